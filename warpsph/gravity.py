@@ -44,9 +44,10 @@ _CHUNK = 1024
 class GravityTree:
     """Device buffers and launches of the tree build (allocated once for N particles)."""
 
-    def __init__(self, state, opening_angle: float, leaf_size: int, group_size: int):
+    def __init__(self, state, opening_angle: float, leaf_size: int, group_size: int, launcher):
         from .kernels import tree as tk
 
+        self.launcher = launcher
         self.tk = tk
         self.state = state
         self.device = state.device
@@ -108,20 +109,20 @@ class GravityTree:
 
     def zeta(self, density, omega, zeta) -> None:
         """zeta (original order) and zeta/Omega (sorted) of the adaptive-softening correction."""
-        tk = self.tk
-        wp.launch(
-            tk.tree_zeta, dim=self.n,
-            inputs=[self.points, self.mass, self.h, self.order, self.group_node, density, omega, *self._tree_args()],
+        tk, n = self.tk, self.n
+        self.launcher.split("tree_zeta", lambda part, parts, dim: wp.launch(
+            tk.tree_zeta, dim=dim,
+            inputs=[part, parts, n, self.points, self.mass, self.h, self.order, self.group_node, density, omega, *self._tree_args()],
             outputs=[zeta, self.zeta_over_omega], device=self.device,
-        )
+        ))
 
     def gravity(self, G, correction: bool, F, potential) -> None:
-        tk = self.tk
-        wp.launch(
-            tk.tree_gravity, dim=self.n,
-            inputs=[self.points, self.mass, self.h, self.zeta_over_omega, self.order, self.group_node, *self._tree_args(), G, int(correction)],
+        tk, n = self.tk, self.n
+        self.launcher.split("tree_gravity", lambda part, parts, dim: wp.launch(
+            tk.tree_gravity, dim=dim,
+            inputs=[part, parts, n, self.points, self.mass, self.h, self.zeta_over_omega, self.order, self.group_node, *self._tree_args(), G, int(correction)],
             outputs=[self.acc, self.pot, F, potential], device=self.device,
-        )
+        ))
 
 
 def resolve_method(method: str, count: int) -> str:
@@ -134,10 +135,14 @@ def resolve_method(method: str, count: int) -> str:
 class SelfGravity:
     """Adds (15)-(16) to F; with adaptive h also the Price & Monaghan (2007) correction."""
 
-    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict | None = None):
+    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict | None = None, launcher=None):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the scene's
-        gravity section (method, opening_angle, leaf_size, group_size; defaults when absent)."""
+        gravity section (method, opening_angle, leaf_size, group_size; defaults when absent);
+        ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one)."""
+        from .parallel import Launcher
+
         config = config or {}
+        self.launcher = launcher if launcher is not None else Launcher(state.device, state.count)
         self.state = state
         self.grid = grid
         self.G = state.scalar(G)
@@ -148,7 +153,7 @@ class SelfGravity:
         self.opening_angle = float(config.get("opening_angle", 0.5))
         self.leaf_size = int(config.get("leaf_size", 8))
         self.group_size = int(config.get("group_size", 16))
-        self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size) if self.method == "tree" else None
+        self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size, self.launcher) if self.method == "tree" else None
 
     def accumulate(self, F: wp.array) -> None:
         st = self.state
@@ -158,21 +163,22 @@ class SelfGravity:
                 self.tree.zeta(st.density, st.omega, self.zeta)
             self.tree.gravity(self.G, self.correction, F, self.potential)
             return
+        n = st.count
         if self.correction:
-            wp.launch(
+            self.launcher.split("gravity_zeta", lambda part, parts, dim: wp.launch(
                 gk.gravity_zeta,
-                dim=st.count,
-                inputs=[self.grid.id, st.points, st.mass, st.smoothing_length, st.density],
+                dim=dim,
+                inputs=[part, parts, n, self.grid.id, st.points, st.mass, st.smoothing_length, st.density],
                 outputs=[self.zeta],
                 device=st.device,
-            )
-        wp.launch(
+            ))
+        self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
             gk.gravity_direct,
-            dim=st.count,
-            inputs=[st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, st.count, int(self.correction)],
+            dim=dim,
+            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, st.count, int(self.correction)],
             outputs=[F, self.potential],
             device=st.device,
-        )
+        ))
 
     def energy(self) -> float:
         """E_grav = 1/2 sum_i m_i potential_i of the last evaluated state (host copy)."""

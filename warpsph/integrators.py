@@ -38,7 +38,7 @@ class Integrator:
         self.dt_next = None  # suggested next step (adaptive)
         self.evaluations = 0
         self.dt_device = wp.zeros(1, dtype=self.scalar, device=self.device)
-        self.graphs = StepGraphs(self.device, lambda: self.model.grid.version)
+        self.graphs = StepGraphs(model.launcher, lambda: self.model.grid.version)
 
     def _zeros(self):
         return wp.zeros(self.shape, dtype=self.scalar, device=self.device)
@@ -86,16 +86,18 @@ class Integrator:
 
 
 class StepGraphs:
-    """Replays a fixed sequence of launches as a captured graph (CPU or CUDA).
+    """Replays a fixed sequence of launches as captured graphs (CPU or CUDA).
 
     The first call of a sequence runs it directly (so Warp loads its modules), the second
     captures it and every later call replays it, which removes the per-launch Python overhead.
-    A graph is recaptured when the neighbour grid is reallocated (its id is baked in). Set
-    WARPSPH_NO_GRAPHS=1 to launch directly every time.
+    On a CPU with several threads the capture is a parallel.Program: serial graphs with the
+    split pair loops' parts between them, replayed side by side. A sequence is recaptured when
+    the neighbour grid is reallocated (its id is baked in). Set WARPSPH_NO_GRAPHS=1 to launch
+    directly every time.
     """
 
-    def __init__(self, device, version):
-        self.device = device
+    def __init__(self, launcher, version):
+        self.launcher = launcher
         self.version = version
         self.enabled = not os.environ.get("WARPSPH_NO_GRAPHS")
         self.graphs = {}
@@ -103,22 +105,18 @@ class StepGraphs:
 
     def run(self, name, launches):
         key = (name, self.version())
-        graph = self.graphs.get(key)
-        if graph is not None:
-            wp.capture_launch(graph)
+        program = self.graphs.get(key)
+        if program is not None:
+            program.replay()
             return
         if not self.enabled or key not in self.warm:
             self.warm.add(key)
             launches()
             return
-        wp.capture_begin(device=self.device)
-        try:
-            launches()
-        finally:
-            graph = wp.capture_end(device=self.device)
+        program = self.launcher.capture(launches)
         self.graphs = {k: g for k, g in self.graphs.items() if k[1] == key[1]}
-        self.graphs[key] = graph
-        wp.capture_launch(graph)
+        self.graphs[key] = program
+        program.replay()
 
 
 class Leapfrog(Integrator):

@@ -21,8 +21,11 @@ _MAX_CELLS = 1 << 24
 class NeighbourGrid:
     """Hash grid over particle positions; rebuilt from the positions before every force pass."""
 
-    def __init__(self, particle_count: int, dimension: int, device, scalar_type):
+    def __init__(self, particle_count: int, dimension: int, device, scalar_type, levels: int = 0, support: float = 2.0):
+        """``levels`` > 0 also keeps that many grouped grids for the h levels (see LevelGrids);
+        ``support`` is the kernel's support radius / h."""
         self.particle_count = particle_count
+        self.levels = LevelGrids(levels, device, scalar_type, particle_count, support) if levels else None
         self.dimension = dimension
         self.device = device
         self.scalar_type = scalar_type
@@ -53,7 +56,7 @@ class NeighbourGrid:
                 self.grid.reserve(self.particle_count)
                 self.dims = dims
                 self.cell_size = cell
-                self.version += 1
+                self._reallocated()
             return
         if self.cell_size is not None and 0.8 < cell / self.cell_size < 1.25:
             cell = self.cell_size  # close enough: keep the grid (and the captured graphs)
@@ -84,7 +87,7 @@ class NeighbourGrid:
             self.grid.reserve(self.particle_count)
             self.dims = dims
             self.cell_size = cell
-            self.version += 1
+            self._reallocated()
 
     def restore(self, dims, cell_size: float) -> None:
         """Recreate the grid with given dims and cell (resuming: the neighbour order, and so the
@@ -94,7 +97,12 @@ class NeighbourGrid:
         self.grid.reserve(self.particle_count)
         self.dims = dims
         self.cell_size = float(cell_size)
+        self._reallocated()
+
+    def _reallocated(self) -> None:
         self.version += 1
+        if self.levels is not None:
+            self.levels.fit(self.dims, self.cell_size)
 
     def build(self, points: wp.array) -> None:
         """Bucket the points (device vec3 array) into the grid."""
@@ -103,3 +111,49 @@ class NeighbourGrid:
     @property
     def id(self):
         return wp.uint64(self.grid.id)
+
+
+class LevelGrids:
+    """Grouped hash grids, one per smoothing-length level, for the pairs a gather misses.
+
+    With adaptive h the pair terms act where r_ij < support max(h_i, h_j). The force loop takes
+    the pairs with r < support h_i from the ordinary grid (a gather over the particle's own
+    support) and the rest, where j's larger support reaches i, from these grids: level l holds
+    the particles with h in (cap_(l-1), cap_l], cap_l = h_ref 2^l, h_ref = cell / support of the
+    ordinary grid (the top level is open-ended); grid l's cells are support cap_l wide (the top
+    one twice the cap below it), and a particle queries only the levels whose h range overlaps
+    (h_i, reach_i], out to support min(reach_i, cap_l): at most 27 cells each, and only that
+    level's particles (the grids are grouped by level, Warp's grouped build). Everything here
+    follows from the ordinary grid's dims and cell, so a resumed run rebuilds the same grids.
+    """
+
+    def __init__(self, count: int, device, scalar_type, particle_count: int, support: float):
+        self.count = int(count)
+        self.support = float(support)
+        self.device = device
+        self.scalar_type = scalar_type
+        self.particle_count = particle_count
+        self.grids = []
+        self.cells = []
+        self.groups = wp.zeros(particle_count, dtype=wp.int32, device=device)
+        self.ids = wp.zeros(self.count, dtype=wp.uint64, device=device)
+        self.caps = wp.zeros(self.count, dtype=scalar_type, device=device)
+
+    def fit(self, dims, cell: float) -> None:
+        """Allocate the level grids for an ordinary grid of ``dims`` x ``cell`` (support h_ref)."""
+        self.grids, self.cells, caps = [], [], []
+        for level in range(self.count):
+            scale = 2 ** level if level < self.count - 1 else 2 ** (self.count - 1)
+            level_dims = tuple(max(1, -(-d // scale)) if d > 1 else 1 for d in dims)
+            grid = wp.HashGrid(*level_dims, device=self.device, dtype=self.scalar_type)
+            grid.reserve(self.particle_count, with_groups=True)
+            self.grids.append(grid)
+            self.cells.append(float(cell) * scale)
+            caps.append(float(cell) / self.support * 2**level if level < self.count - 1 else 1.0e30)
+        self.ids.assign(np.array([g.id for g in self.grids], dtype=np.uint64))
+        self.caps.assign(wp.array(caps, dtype=self.scalar_type, device="cpu"))
+
+    def build(self, points: wp.array) -> None:
+        """Bucket the points into every level grid, grouped by ``groups`` (set on the device)."""
+        for grid, cell in zip(self.grids, self.cells):
+            grid.build(points, cell, groups=self.groups)

@@ -25,6 +25,7 @@ from .kernels import hydro
 from .kernels import reduce as reduce_kernels
 from .kernels.smoothing import KERNEL_IDS, SUPPORT_FACTORS
 from .neighbours import NeighbourGrid
+from .parallel import Launcher
 from .reduction import Reducer
 from .state import ParticleState
 
@@ -32,9 +33,14 @@ from .state import ParticleState
 class ForceModel:
     """Hydrodynamics (+ optional self-gravity) for one scene on one device."""
 
-    #: 1-D adaptive h: bound each particle's pair-loop query by its neighbour reach (see
+    #: adaptive h: bound each particle's pair-loop query by its neighbour reach (see
     #: kernels/hydro.neighbour_reach) instead of the global h_max; the sums are unchanged
     REACH = True
+    #: 2-D/3-D adaptive h: the hash-grid cell is the support of this quantile of h (measured on
+    #: the 2 x 50 000 collision, benchmarks/bench_gravity.py --step; see the README)
+    CELL_QUANTILE = 0.5
+    #: 2-D/3-D adaptive h: h levels (factors of 2 from the cell's h; the last is open-ended)
+    LEVELS = 5
 
     def __init__(self, scene, state: ParticleState, internal: dict | None = None):
         self.state = state
@@ -81,7 +87,7 @@ class ForceModel:
         self.limiter = state.zeros() if self.gradients else wp.ones(max(1, n if self.switch else 1), dtype=s, device=self.device)
         smoothing = hydro_cfg["smoothing"]
         self.adaptive_h = smoothing["mode"] == "adaptive"
-        self.use_reach = bool(self.REACH and self.adaptive_h and self.dim == 1)
+        self.use_reach = bool(self.REACH and self.adaptive_h)
         self.reach = state.zeros() if self.use_reach else dummy
         self.bin_h, self.bin_count, self.bin_cell, self._bins_version = dummy, 1, 1.0, None
         if self.adaptive_h:
@@ -93,15 +99,24 @@ class ForceModel:
         integ = scene["integrator"]
         self.c_courant = s(integ["courant"])
         self.c_force = s(integ["force_factor"])
+        self.launcher = Launcher(self.device, state.count)
+        # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
+        self.marks = self.use_reach and self.dim > 1
+        rows = self.launcher.parts if self.marks else 1
+        self.reach_parts = wp.zeros((rows, n if self.marks else 1), dtype=s, device=self.device)
+        self.reach_parts_flat = self.reach_parts.flatten()
         self.reducer = Reducer(state.count, s, self.device)
         self.h_max_slot = Reducer.SLOTS.index("h_max")
-        self.grid = NeighbourGrid(state.count, self.dim, self.device, s)
+        # 2-D/3-D adaptive h: grouped grids per h level for the pairs a gather misses
+        self.levels = self.LEVELS if self.use_reach and self.dim > 1 else 0
+        self.grid = NeighbourGrid(state.count, self.dim, self.device, s, levels=self.levels, support=self.support)
+        self._no_levels = (wp.zeros(1, dtype=wp.uint64, device=self.device), dummy)
         self.gravity = None
         if scene["gravity"] is not None:
             from .gravity import SelfGravity  # imported (and compiled) only for scenes with gravity
 
             G = (internal or {}).get("G", scene["gravity"]["G"])
-            self.gravity = SelfGravity(G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"])
+            self.gravity = SelfGravity(G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher)
         self.refit_grid()
 
     # ------------------------------------------------------------------ set-up and bookkeeping
@@ -113,29 +128,58 @@ class ForceModel:
         h_max = float(np.max(h))
         self.h_max_host = h_max
         self.reducer.max(self.state.smoothing_length, "h_max")
-        # Adaptive h may grow between refits; a cell smaller than the query radius stays correct
-        # (the query spans more cells), a larger one costs time. The support (2 h_max for the
-        # cubic spline) is the sweet spot.
-        # A periodic tube takes the cell from the median h: with the reach bound below the pair
-        # loops of the many small-h particles then visit few candidates.
-        h_cell = float(np.median(h)) if self.period > 0.0 else h_max
+        # Any cell size is correct (a query spans as many cells as its radius needs); it only sets
+        # the cost. With one h (or h within a small factor) the support, 2 h_max for the cubic
+        # spline, is the sweet spot. Where h varies by a large factor (planets: 10x from core to
+        # surface) cells sized to h_max would make the many small-h particles scan thousands of
+        # candidates; with the reach bound (adaptive h) the pair loops query only as far as the
+        # particles around them reach, so the cell follows a typical h instead:
+        # the median in a periodic 1-D tube, the CELL_QUANTILE of h in 2-D and 3-D.
+        if self.period > 0.0:
+            h_cell = float(np.median(h))
+        elif self.use_reach and self.dim > 1:
+            h_cell = float(np.quantile(h, self.CELL_QUANTILE))
+        else:
+            h_cell = h_max
         self.grid.fit(positions, self.support * h_cell, period=float(self.period))
         self.grid_arrays()
 
     def grid_arrays(self) -> None:
         """(Re)allocate what belongs to a grid (call after the grid is fitted or restored).
 
-        The reach bound's bins are about one support radius of h_max wide (a particle then
-        looks at about three of them); they change only with the grid, whose version the
-        captured step graphs are keyed on."""
+        1-D: the reach bound's bins are about one support radius of h_max wide (a particle then
+        looks at about three of them). 2-D/3-D: one max-h entry per grid cell (the same cells and
+        wrapping as the hash grid). Both change only with the grid, whose version the captured
+        step graphs are keyed on."""
         if not self.use_reach or self._bins_version == self.grid.version:
             return
         self._bins_version = self.grid.version
+        s = self.state.scalar
+        if self.dim > 1:
+            return
         span = self.grid.dims[0] * self.grid.cell_size  # the box (periodic) or the grid's extent
         width = max(self.support * self.h_max_host, self.grid.cell_size)
         self.bin_count = max(1, int(math.floor(span / width)))
         self.bin_cell = span / self.bin_count if self.period > 0.0 else width
-        self.bin_h = wp.zeros(self.bin_count, dtype=self.state.scalar, device=self.device)
+        self.bin_h = wp.zeros(self.bin_count, dtype=s, device=self.device)
+
+    def _reach_launches(self) -> None:
+        """reach_i >= max h_j over the particles j that can interact with i (adaptive h): the
+        force loop then queries support reach_i instead of support h_max."""
+        st, dev, n, s = self.state, self.device, self.state.count, self.state.scalar
+        if self.dim > 1:
+            # the density passes marked every particle with the h of each support containing it
+            wp.launch(hydro.reach_combine, dim=n, inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]], outputs=[self.reach], device=dev)
+            return
+        wp.launch(hydro.fill_values, dim=self.bin_count, inputs=[self.bin_h, s(0.0)], device=dev)
+        wp.launch(hydro.bin_max_h, dim=n, inputs=[st.points, st.smoothing_length, s(1.0 / self.bin_cell), self.bin_count], outputs=[self.bin_h], device=dev)
+        wp.launch(
+            hydro.neighbour_reach,
+            dim=n,
+            inputs=[st.points, st.smoothing_length, self.reducer.slots, self.h_max_slot, s(self.bin_cell), self.bin_count, s(self.support), self.bin_h],
+            outputs=[self.reach],
+            device=dev,
+        )
 
     # ------------------------------------------------------------------ the right-hand side
 
@@ -144,65 +188,66 @@ class ForceModel:
         st, dev, n = self.state, self.device, self.state.count
         wp.launch(hydro.positions_from_state, dim=n, inputs=[Y, st.points], device=dev)
         self.grid.build(st.points)
+        split = self.launcher.split
+        if self.marks:
+            wp.launch(hydro.fill_values, dim=self.reach_parts_flat.shape[0], inputs=[self.reach_parts_flat, st.scalar(0.0)], device=dev)
         if self.adaptive_h:
-            wp.launch(
+            split("density", lambda part, parts, dim: wp.launch(
                 hydro.density_adaptive_h,
-                dim=n,
+                dim=dim,
                 inputs=[
-                    self.grid.id, st.points, st.mass, self.eta,
+                    part, parts, n, self.grid.id, st.points, st.mass, self.eta,
                     st.scalar(0.0), st.scalar(1.0e30), self.h_tolerance, self.h_iterations, self.dim,
-                    self.kernel, self.period, int(self.fast_h),
+                    self.kernel, self.period, int(self.fast_h), int(self.marks), self.reach_parts,
                 ],
                 outputs=[st.smoothing_length, st.density, st.omega, self.iterations],
                 device=dev,
-            )
+            ))
             self.reducer.max(st.smoothing_length, "h_max")
         else:
-            wp.launch(
+            split("density", lambda part, parts, dim: wp.launch(
                 hydro.density_fixed_h,
-                dim=n,
-                inputs=[self.grid.id, st.points, st.mass, st.smoothing_length, self.dim, self.kernel, self.period],
+                dim=dim,
+                inputs=[part, parts, n, self.grid.id, st.points, st.mass, st.smoothing_length, self.dim, self.kernel, self.period],
                 outputs=[st.density, st.omega],
                 device=dev,
-            )
+            ))
         wp.launch(hydro.ideal_gas_eos, dim=n, inputs=[Y, st.density, self.gamma], outputs=[st.pressure, st.sound_speed, st.p_over_rho2], device=dev)
         if self.use_reach:
-            s = st.scalar
-            wp.launch(hydro.fill_values, dim=self.bin_count, inputs=[self.bin_h, s(0.0)], device=dev)
-            wp.launch(hydro.bin_max_h, dim=n, inputs=[st.points, st.smoothing_length, s(1.0 / self.bin_cell), self.bin_count], outputs=[self.bin_h], device=dev)
-            wp.launch(
-                hydro.neighbour_reach,
-                dim=n,
-                inputs=[st.points, st.smoothing_length, self.reducer.slots, self.h_max_slot, s(self.bin_cell), self.bin_count, s(self.support), self.bin_h],
-                outputs=[self.reach],
-                device=dev,
-            )
+            self._reach_launches()
+        if self.levels:
+            lv = self.grid.levels
+            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.levels], outputs=[lv.groups], device=dev)
+            lv.build(st.points)
+            level_args = [lv.ids, lv.caps, self.levels]
+        else:
+            level_args = [*self._no_levels, 0]
         if self.gradients:
-            wp.launch(
+            split("gradients", lambda part, parts, dim: wp.launch(
                 hydro.velocity_gradients,
-                dim=n,
+                dim=dim,
                 inputs=[
-                    self.grid.id, st.points, Y, st.mass, st.smoothing_length, st.density, st.omega,
+                    part, parts, n, self.grid.id, st.points, Y, st.mass, st.smoothing_length, st.density, st.omega,
                     st.sound_speed, self.div_v_old, self.kernel, self.period, self.dim,
                 ],
                 outputs=[self.balsara_factor, self.limiter],
                 device=dev,
-            )
-        wp.launch(
+            ))
+        split("forces", lambda part, parts, dim: wp.launch(
             hydro.hydro_forces,
-            dim=n,
+            dim=dim,
             inputs=[
-                self.grid.id, st.points, Y, st.mass, st.smoothing_length, st.density, st.p_over_rho2,
+                part, parts, n, self.grid.id, st.points, Y, st.mass, st.smoothing_length, st.density, st.p_over_rho2,
                 st.sound_speed, st.omega, self.reducer.slots, self.h_max_slot,
                 self.alpha, self.beta, self.visc_eps, self.visc_c_factor, int(self.adaptive_h), self.dim,
                 self.kernel, self.period, self.form,
                 self.alpha_particle, int(self.switch != 0), self.balsara_factor, int(self.balsara),
-                st.pressure, self.alpha_u, self.cond_signal, self.reach, int(self.use_reach), int(self.switch != 0),
+                st.pressure, self.alpha_u, self.cond_signal, self.reach, int(self.use_reach), *level_args, int(self.switch != 0),
                 int(self.adaptive_h and self.fast_h),
             ],
             outputs=[F, st.signal, self.div_v, self.v_signal],
             device=dev,
-        )
+        ))
         if self.gravity is not None:
             self.gravity.accumulate(F)
 

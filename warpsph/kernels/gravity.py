@@ -18,6 +18,7 @@ from typing import Any
 import warp as wp
 
 from . import instantiate
+from .split import split_index
 
 from .smoothing import kernel_grad_w, softened_force, softened_potential, softened_potential_dh
 
@@ -70,6 +71,9 @@ def zeta_pair(r: Any, hi: Any, mj: Any):
 
 @wp.kernel
 def gravity_zeta(
+    part: int,
+    parts: int,
+    count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
     mass: wp.array(dtype=Any),
@@ -80,7 +84,10 @@ def gravity_zeta(
     """zeta_i = (dh_i/drho_i) sum_j m_j dphi(r_ij, h_i)/dh_i, dh/drho = -h/(3 rho)
     (Price & Monaghan 2007), for the adaptive-softening correction. Only pairs with r < 2 h_i
     contribute (dphi/dh = 0 beyond the kernel support)."""
-    i = wp.tid()
+    i = split_index(wp.tid(), part, parts)
+    if i >= count:
+        return
+    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     hi = h[i]
     support = type(hi)(2.0) * hi
@@ -96,6 +103,9 @@ def gravity_zeta(
 
 @wp.kernel
 def gravity_direct(
+    part: int,
+    parts: int,
+    count: int,
     points: wp.array(dtype=Any),
     mass: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
@@ -115,7 +125,9 @@ def gravity_direct(
     and write the potential per unit mass, potential_i = (G/2) sum_j m_j [phi(r,h_i) + phi(r,h_j)],
     so that E_grav = 1/2 sum_i m_i potential_i (pair by pair: :func:`pair_near`, :func:`pair_newton`).
     """
-    i = wp.tid()
+    i = split_index(wp.tid(), part, parts)
+    if i >= count:
+        return
     xi = points[i]
     hi = h[i]
     zero = type(G)(0.0)

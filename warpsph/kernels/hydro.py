@@ -13,6 +13,7 @@ from typing import Any
 import warp as wp
 
 from . import instantiate
+from .split import split_index
 
 from .smoothing import (
     kernel_dw_dh_k,
@@ -36,6 +37,9 @@ def positions_from_state(Y: wp.array2d(dtype=Any), points: wp.array(dtype=Any)):
 
 @wp.kernel
 def density_fixed_h(
+    part: int,
+    parts: int,
+    count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
     mass: wp.array(dtype=Any),
@@ -50,7 +54,10 @@ def density_fixed_h(
 
     ``kind`` is the kernel id (smoothing.KERNEL_IDS; 0 = the cubic spline of eq. 1), ``period``
     the length of a periodic x axis (0: none; separations are then minimum images)."""
-    i = wp.tid()
+    i = split_index(wp.tid(), part, parts)
+    if i >= count:
+        return
+    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     hi = h[i]
     support = support_factor(kind, hi) * hi
@@ -60,9 +67,10 @@ def density_fixed_h(
     query = wp.hash_grid_query(grid, xi, support)
     j = int(0)
     while wp.hash_grid_query_next(query, j):
-        r = wp.length(min_image(xi - points[j], period))
-        if r < support:
-            rho += mass[j] * kernel_shape(kind, dim, r * inv_h)
+        dx = min_image(xi - points[j], period)
+        r2 = wp.dot(dx, dx)
+        if r2 < support * support:  # squared: no square root for the candidates outside
+            rho += mass[j] * kernel_shape(kind, dim, wp.sqrt(r2) * inv_h)
     density[i] = sigma * rho
     omega[i] = type(hi)(1.0)
 
@@ -78,30 +86,45 @@ def density_sums(
     kind: int,
     period: Any,
     fast: int,
+    mark: int,
+    part: int,
+    reach_parts: wp.array2d(dtype=Any),
 ):
-    """rho_i = sum_j m_j W(r_ij, h_i) and sum_j m_j dW_ij/dh_i at the trial h_i (one pass)."""
+    """rho_i = sum_j m_j W(r_ij, h_i) and sum_j m_j dW_ij/dh_i at the trial h_i (one pass).
+
+    mark = 1 also raises reach_parts[part, j] to h_i for every j inside the support (see
+    reach_combine): over all passes the row then holds, for each j, at least the largest final
+    h_i whose support contains x_j."""
     support = support_factor(kind, hi) * hi
+    support2 = support * support  # candidates are tested on r^2: no square root outside
     rho = type(hi)(0.0)
     sum_dwdh = type(hi)(0.0)
     query = wp.hash_grid_query(grid, xi, support)
     j = int(0)
     if fast == 0:
         while wp.hash_grid_query_next(query, j):
-            r = wp.length(min_image(xi - points[j], period))
-            if r < support:
+            dx = min_image(xi - points[j], period)
+            r2 = wp.dot(dx, dx)
+            if r2 < support2:
+                r = wp.sqrt(r2)
                 rho += mass[j] * kernel_w_k(kind, r, hi, dim)
                 sum_dwdh += mass[j] * kernel_dw_dh_k(kind, r, hi, dim)
+                if mark != 0:
+                    wp.atomic_max(reach_parts, part, j, hi)
     else:
         # W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h taken out of the sums
         inv_h = type(hi)(1.0) / hi
         d = type(hi)(float(dim))
         while wp.hash_grid_query_next(query, j):
-            r = wp.length(min_image(xi - points[j], period))
-            if r < support:
-                R = r * inv_h
+            dx = min_image(xi - points[j], period)
+            r2 = wp.dot(dx, dx)
+            if r2 < support2:
+                R = wp.sqrt(r2) * inv_h
                 f = kernel_shape(kind, dim, R)
                 rho += mass[j] * f
                 sum_dwdh += mass[j] * (d * f + R * kernel_shape_df(kind, dim, R))
+                if mark != 0:
+                    wp.atomic_max(reach_parts, part, j, hi)
         sigma = kernel_norm(kind, dim, hi)
         rho = sigma * rho
         sum_dwdh = -sigma * inv_h * sum_dwdh
@@ -110,6 +133,9 @@ def density_sums(
 
 @wp.kernel
 def density_adaptive_h(
+    part: int,
+    parts: int,
+    count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
     mass: wp.array(dtype=Any),
@@ -122,6 +148,8 @@ def density_adaptive_h(
     kind: int,
     period: Any,
     fast: int,
+    mark: int,
+    reach_parts: wp.array2d(dtype=Any),
     h: wp.array(dtype=Any),
     density: wp.array(dtype=Any),
     omega: wp.array(dtype=Any),
@@ -138,7 +166,10 @@ def density_adaptive_h(
     fast = 1 (hydro.smoothing.fast): the kernel normalisation is taken out of the
     sums, and a converged h_i keeps the rho, Omega of its own pass instead of one more pass.
     """
-    i = wp.tid()
+    i = split_index(wp.tid(), part, parts)
+    if i >= count:
+        return
+    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     mi = mass[i]
     hi = h[i]
@@ -151,7 +182,7 @@ def density_adaptive_h(
     bracket_lo = h_min
     bracket_hi = h_max_allowed
     while it < max_iterations and converged == 0:
-        rho, sum_dwdh = density_sums(grid, points, mass, xi, hi, dim, kind, period, fast)
+        rho, sum_dwdh = density_sums(grid, points, mass, xi, hi, dim, kind, period, fast, mark, part, reach_parts)
         rho_h = mi * wp.pow(eta / hi, d)
         f = rho - rho_h
         # Newton on the neighbour number rho h^d / m - eta^d, which increases monotonically with h
@@ -180,7 +211,7 @@ def density_adaptive_h(
     # density and Omega at the final h (one more pass so that they belong to the same h); with
     # fast, a converged h_i is kept with the rho and Omega just computed at it (no extra pass)
     if converged == 0 or fast == 0:
-        rho, sum_dwdh = density_sums(grid, points, mass, xi, hi, dim, kind, period, fast)
+        rho, sum_dwdh = density_sums(grid, points, mass, xi, hi, dim, kind, period, fast, mark, part, reach_parts)
     h[i] = hi
     density[i] = rho
     omega[i] = one + hi / (d * rho) * sum_dwdh
@@ -210,6 +241,9 @@ def ideal_gas_eos(
 
 @wp.kernel
 def hydro_forces(
+    part: int,
+    parts: int,
+    count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
     Y: wp.array2d(dtype=Any),
@@ -239,6 +273,9 @@ def hydro_forces(
     cond_signal: int,
     reach: wp.array(dtype=Any),
     use_reach: int,
+    level_grids: wp.array(dtype=wp.uint64),
+    level_cap: wp.array(dtype=Any),
+    n_levels: int,
     want_div: int,
     fast: int,
     F: wp.array2d(dtype=Any),
@@ -273,7 +310,10 @@ def hydro_forces(
         div v_i = -1/(Omega_i rho_i) sum_j m_j v_ij . gW   (gW(h_i), or gW(h_ij) for constant h)
         v_signal_i = max_j (c_i + c_j)/2 - min(0, v_ij . r_hat)   (adiabatic c; Cullen & Dehnen 2010)
     """
-    i = wp.tid()
+    i = split_index(wp.tid(), part, parts)
+    if i >= count:
+        return
+    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     zero = type(alpha)(0.0)
     half = type(alpha)(0.5)
@@ -301,19 +341,36 @@ def hydro_forces(
     max_phi = zero
     div_sum = zero
     vsig_i = sound_speed[i]
-    # pairs interact where r < 2 max(h_i, h_j): query out to 2 h_max (a device scalar), or to
-    # 2 reach_i >= 2 max_j h_j over the particles that can interact (see neighbour_reach)
+    # pairs interact where r < 2 max(h_i, h_j). n_levels = 0: one query out to 2 h_max (a device
+    # scalar), or to 2 reach_i >= 2 max_j h_j over the particles that can interact (1-D, see
+    # neighbour_reach). n_levels > 0 (2-D/3-D adaptive h): a gather over r < 2 h_i, then for
+    # each h level (neighbours.LevelGrids) whose range (cap_(l-1), cap_l] overlaps (h_i, reach_i]
+    # a grouped query of that level's particles for the pairs 2 h_i <= r < 2 h_j.
+    reach_i = hi
     radius = two * wp.max(hi, h_max[h_max_slot])
     if use_reach != 0:
-        radius = two * reach[i]
+        reach_i = reach[i]
+        radius = two * reach_i
+    if n_levels > 0:
+        radius = two * hi
     query = wp.hash_grid_query(grid, xi, radius)
-    j = int(0)
-    while wp.hash_grid_query_next(query, j):
-        if j != i:
+    level = int(-1)
+    while level < n_levels:
+        j = int(0)
+        while wp.hash_grid_query_next(query, j):
             dx = min_image(xi - points[j], period)
-            r = wp.length(dx)
+            r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
             hj = h[j]
-            if r < two * wp.max(hi, hj):
+            s_i2 = two * two * hi * hi
+            s_j2 = two * two * hj * hj
+            near = j != i and r2 < wp.max(s_i2, s_j2)
+            if n_levels > 0:
+                if level < 0:
+                    near = j != i and r2 < s_i2
+                else:
+                    near = r2 >= s_i2 and r2 < s_j2
+            if near:
+                r = wp.sqrt(r2)
                 vj = type(xi)(Y[j, 3], Y[j, 4], Y[j, 5])
                 vij = vi - vj
                 hij = half * (hi + hj)
@@ -391,6 +448,12 @@ def hydro_forces(
                         v_u = wp.abs(vdotx) / r
                     F_ij = wp.dot(gw, dx) / r
                     dedt += mj * alpha_u * v_u * (ei - Y[j, 6]) * F_ij / rhobar_u
+        # the next level whose h range (cap_(l-1), cap_l] overlaps (h_i, reach_i], if any
+        level += 1
+        while level < n_levels and not (level_cap[level] > hi and (level == 0 or level_cap[wp.max(level - 1, 0)] < reach_i)):
+            level += 1
+        if level < n_levels:
+            query = wp.hash_grid_query(level_grids[level], xi, two * wp.min(reach_i, level_cap[level]), level)
     F[i, 0] = vi[0]
     F[i, 1] = vi[1]
     F[i, 2] = vi[2]
@@ -406,6 +469,9 @@ def hydro_forces(
 
 @wp.kernel
 def velocity_gradients(
+    part: int,
+    parts: int,
+    count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
     Y: wp.array2d(dtype=Any),
@@ -432,7 +498,10 @@ def velocity_gradients(
                   2010 eq. 18), R_i = 1/rho_i sum_j sign(div v_j) m_j W_ij with the div v of the
                   previous step (div_old); 1 where both terms vanish
     """
-    i = wp.tid()
+    i = split_index(wp.tid(), part, parts)
+    if i >= count:
+        return
+    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     hi = h[i]
     zero = type(hi)(0.0)
@@ -598,6 +667,31 @@ def neighbour_reach(
         if d < support * hb:
             out = wp.max(out, hb)
     reach[i] = out
+
+
+@wp.kernel
+def reach_combine(h: wp.array(dtype=Any), reach_parts: wp.array2d(dtype=Any), parts: int, reach: wp.array(dtype=Any)):
+    """reach_i = max(h_i, max over the parts' rows of marks): at least the largest h_j of any j
+    whose support contains x_i, so every pair with r_ij < support max(h_i, h_j) lies within
+    support reach_i. The marks are set by the density passes (density_sums with mark = 1), each
+    thread part into its own row: Warp's CPU atomics are not atomic across host threads, so no
+    two parts write one row; on a GPU (one part) the atomic max is exact in any order."""
+    i = wp.tid()
+    r = h[i]
+    for p in range(parts):
+        r = wp.max(r, reach_parts[p, i])
+    reach[i] = r
+
+
+@wp.kernel
+def h_levels(h: wp.array(dtype=Any), level_cap: wp.array(dtype=Any), n_levels: int, level: wp.array(dtype=wp.int32)):
+    """level_i = the first l with h_i <= cap_l (the last level takes every larger h)."""
+    i = wp.tid()
+    hi = h[i]
+    l = int(0)
+    while l < n_levels - 1 and hi > level_cap[l]:
+        l += 1
+    level[i] = l
 
 
 @wp.kernel

@@ -58,6 +58,7 @@ from typing import Any
 import warp as wp
 
 from . import instantiate
+from .split import split_index
 from .gravity import pair_is_near, pair_near, pair_newton, zeta_pair
 
 # Forward only: nothing differentiates through the tree, and the adjoint code would double the
@@ -436,6 +437,9 @@ def node_box_distance2(node: wp.array2d(dtype=Any), c: int, lo: Any, hi: Any):
 
 @wp.kernel
 def tree_zeta(
+    part: int,
+    parts: int,
+    count: int,
     points: wp.array(dtype=Any),
     mass: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
@@ -457,7 +461,9 @@ def tree_zeta(
     tree's neighbours within 2 h_i instead of the hash grid's (the tree adapts to h; the grid's
     cells are 2 h_max wide). Writes zeta (original order) and zeta/Omega (sorted order, for
     ``tree_gravity``); zeta_over_omega holds the running sums meanwhile."""
-    k = wp.tid()
+    k = split_index(wp.tid(), part, parts)
+    if k >= count:
+        return
     g = int(group_node[k])
     if g < 0:
         return
@@ -529,6 +535,9 @@ def quadrupole_field(dx: Any, M: Any, qxx: Any, qxy: Any, qxz: Any, qyy: Any, qy
 
 @wp.kernel
 def tree_gravity(
+    part: int,
+    parts: int,
+    count: int,
     points: wp.array(dtype=Any),
     mass: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
@@ -565,7 +574,9 @@ def tree_gravity(
     pair functions, softening and correction included). So every member sees what a walk of its
     own with the test (*) would give, apart from the nodes its group opened for its neighbours,
     which it sees at finer resolution. ``acc``/``pot`` are the scratch sums (sorted order)."""
-    k = wp.tid()
+    k = split_index(wp.tid(), part, parts)
+    if k >= count:
+        return
     g = int(group_node[k])
     if g < 0:
         return

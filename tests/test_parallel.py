@@ -1,0 +1,138 @@
+"""Split pair loops (parallel.py) and the 3-D neighbour reach / h-level grids (neighbours.py).
+
+Both only change how the pairs are found and which host thread computes a particle, never the
+terms: a run on two threads is bitwise identical to one on one thread, and the reach / level
+query finds exactly the pairs of a query out to the global support 2 h_max.
+"""
+
+import numpy as np
+import pytest
+import warp as wp
+
+import warpsph
+from warpsph import parallel
+from warpsph.physics import ForceModel
+
+from conftest import SCENES
+from helpers import evaluate, force_model
+
+
+def halo_cloud(seed=3):
+    """A dense Gaussian core inside a sparse halo: adaptive h spans a factor of about 30."""
+    rng = np.random.default_rng(seed)
+    core = rng.normal(0.0, 0.3, (1200, 3))
+    direction = rng.normal(size=(400, 3))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    halo = direction * rng.uniform(1.0, 6.0, 400)[:, None] ** 1.0
+    x = np.vstack([core, halo]) - 2.0  # negative coordinates as well
+    n = len(x)
+    v = rng.normal(0.0, 0.3, (n, 3))
+    e = rng.uniform(1.0, 2.0, n)
+    m = np.full(n, 1.0 / n)
+    return x, v, m, e
+
+
+ADAPTIVE = {"hydro.smoothing.mode": "adaptive", "hydro.smoothing.eta": 1.2, "hydro.viscosity.sound_speed": "adiabatic"}
+
+
+def adaptive_model(x, v, m, e, reach=True):
+    old = ForceModel.REACH
+    ForceModel.REACH = reach
+    try:
+        model, state = force_model(x, v, m, e, 0.3, 3, ADAPTIVE)
+        for _ in range(3):  # converge h from the guess (each pass starts from the last h)
+            evaluate(model, state)
+        model.refit_grid()  # cells and levels from the converged h
+        return model, state, evaluate(model, state)
+    finally:
+        ForceModel.REACH = old
+
+
+def test_reach_is_an_upper_bound_on_every_reaching_h():
+    """reach_i >= h_j for every j whose support 2 h_j contains x_i (O(N^2) check), and the
+    bound is tight where it matters: reach_i = that maximum (or h_i) exactly, because the
+    density passes mark with the final h (the marks of a Newton trial h can only raise it)."""
+    x, v, m, e = halo_cloud()
+    model, state, _ = adaptive_model(x, v, m, e)
+    h = state.smoothing_length.numpy()
+    reach = model.reach.numpy()
+    r = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    reaching = np.where(r < 2.0 * h[None, :], h[None, :], 0.0).max(axis=1)
+    exact = np.maximum(h, reaching)
+    assert np.all(reach >= exact)
+    assert np.median(reach / exact) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_level_grids_find_the_pairs_of_the_full_query():
+    """h spans more than the five levels' factor 16 (the open top level is used): the forces
+    with the reach bound and the level grids equal those of one query out to 2 h_max for every
+    particle. The two sum the same terms in another order (and the density's candidates come in
+    another order, so h converges to other last bits): relative 1e-10 of the largest term."""
+    x, v, m, e = halo_cloud()
+    model, state, (F, rho, _) = adaptive_model(x, v, m, e)
+    h = state.smoothing_length.numpy()
+    caps = model.grid.levels.caps.numpy()
+    assert model.levels == 5 and h.max() > caps[3], (h.max(), caps)
+    groups = model.grid.levels.groups.numpy()
+    assert set(np.unique(groups)) == {0, 1, 2, 3, 4}
+    _, _, (F_full, rho_full, _) = adaptive_model(x, v, m, e, reach=False)
+    assert np.allclose(rho, rho_full, rtol=1e-10, atol=0)
+    for col in range(3, 7):
+        scale = np.abs(F_full[:, col]).max()
+        assert np.max(np.abs(F[:, col] - F_full[:, col])) < 1e-10 * scale, col
+
+
+def _run(scene_file, threads, monkeypatch, overrides):
+    monkeypatch.setattr(parallel, "SPLIT_ABOVE", 0)
+    monkeypatch.setenv("WARPSPH_THREADS", str(threads))
+    scene = warpsph.load_scene(SCENES / scene_file, overrides)
+    parts = []
+    original = parallel.Launcher.__init__
+
+    def record(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        parts.append(self.parts)
+
+    monkeypatch.setattr(parallel.Launcher, "__init__", record)
+    result = warpsph.run(scene)
+    assert parts and set(parts) == {threads}
+    return result
+
+
+@pytest.mark.parametrize(
+    "scene_file, overrides",
+    [
+        ("sod_best.yaml", {"time.t_end": 0.02, "time.output_interval": 0.02, "output.vtk": False, "output.snapshots": False}),
+        (
+            "collision.yaml",
+            {
+                "initial.bodies": [{"particles": 300}, {"particles": 300}],
+                "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
+                "initial.separation": 1.3e8, "gravity.method": "tree",
+                "time.t_end": 400.0, "time.output_interval": 400.0,
+                "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+            },
+        ),
+    ],
+)
+def test_two_threads_change_no_bit(scene_file, overrides, monkeypatch):
+    """The same run on one and on two host threads (pair loops split into interleaved blocks,
+    each part replayed from its own captured graph): every array bitwise equal. The collision
+    uses tree gravity and adaptive h (reach marks in per-thread rows, level grids)."""
+    one = _run(scene_file, 1, monkeypatch, overrides)
+    two = _run(scene_file, 2, monkeypatch, overrides)
+    assert one.summary["steps"] == two.summary["steps"] > 3
+    for key in ("positions", "velocities", "density", "internal_energy", "smoothing_length"):
+        assert np.array_equal(one.final[key], two.final[key]), key
+
+
+def test_thread_count_from_the_environment(monkeypatch):
+    monkeypatch.setenv("WARPSPH_THREADS", "3")
+    assert parallel.available_threads() == 3
+    monkeypatch.setenv("WARPSPH_THREADS", "zero")
+    with pytest.raises(ValueError, match="WARPSPH_THREADS"):
+        parallel.available_threads()
+    # below SPLIT_ABOVE particles, or on a GPU, a launch is not split
+    monkeypatch.setenv("WARPSPH_THREADS", "2")
+    assert parallel.Launcher("cpu", parallel.SPLIT_ABOVE - 1).parts == 1
+    assert parallel.Launcher("cpu", parallel.SPLIT_ABOVE).parts == 2

@@ -1,0 +1,131 @@
+"""Using every CPU core: the heavy pair loops are split over host threads.
+
+Warp runs a CPU kernel on one thread, and a CPU launch (or the replay of a captured CPU graph)
+releases Python's GIL. So a pair-loop kernel launched as ``parts`` launches, each over every
+parts-th block of particles (kernels/split.py), runs on ``parts`` cores at once when each launch
+is issued from its own host thread. Each particle is computed exactly as in one launch, so the
+results are identical for any number of threads.
+
+A step is a sequence of *segments*: serial launches (hash-grid build, reductions, the
+integrator's row updates: cheap, or not splittable) and split launches (density, forces,
+gravity). While a step is captured (integrators.StepGraphs), each serial run of launches becomes
+one graph and each part of a split launch a graph of its own; a replay launches the serial
+graphs in order and the parts of a split segment side by side, waiting for all of them (the
+barrier between phases) before the next segment.
+
+Threads: ``WARPSPH_THREADS`` (default: the cores this process may use); 1 on a GPU, where one
+launch already fills the device, and below SPLIT_ABOVE particles, where the per-phase hand-off
+(about 60 us on this project's CPU) would cost more than it saves.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import warp as wp
+
+from .kernels.split import SPLIT_BLOCK
+
+#: Split pair loops from this many particles on (measured with benchmarks/run.py --threads).
+SPLIT_ABOVE = 2048
+
+
+def available_threads() -> int:
+    env = os.environ.get("WARPSPH_THREADS")
+    if env:
+        try:
+            value = int(env)
+        except ValueError:
+            raise ValueError(f"WARPSPH_THREADS must be a positive integer, got {env!r}") from None
+        if value < 1:
+            raise ValueError(f"WARPSPH_THREADS must be a positive integer, got {env!r}")
+        return value
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class Launcher:
+    """Issues split launches for ``count`` particles on ``device`` and records captured steps."""
+
+    def __init__(self, device, count: int, threads: int | None = None):
+        self.device = wp.get_device(device)
+        self.count = int(count)
+        if threads is None:
+            threads = available_threads() if self.device.is_cpu and self.count >= SPLIT_ABOVE else 1
+        self.parts = max(1, min(int(threads), (self.count + SPLIT_BLOCK - 1) // SPLIT_BLOCK))
+        self._pool = ThreadPoolExecutor(self.parts - 1, thread_name_prefix="warpsph") if self.parts > 1 else None
+        self._loaded = set()  # split launches run once sequentially (Warp loads their modules)
+        self._segments = None  # while capturing: the recorded segments
+
+    def dim(self, parts: int) -> int:
+        """Launch dimension of one part: whole blocks, the kernels skip indices >= count."""
+        if parts == 1:
+            return self.count
+        blocks = (self.count + SPLIT_BLOCK - 1) // SPLIT_BLOCK
+        return ((blocks + parts - 1) // parts) * SPLIT_BLOCK
+
+    def split(self, name: str, launch) -> None:
+        """Issue ``launch(part, parts, dim)`` for every part (see the module docstring)."""
+        parts = self.parts
+        if parts == 1:
+            launch(0, 1, self.count)
+            return
+        dim = self.dim(parts)
+        if self._segments is not None:
+            self._segments.append(("serial", wp.capture_end(device=self.device)))
+            graphs = []
+            for part in range(parts):
+                wp.capture_begin(device=self.device)
+                try:
+                    launch(part, parts, dim)
+                finally:
+                    graphs.append(wp.capture_end(device=self.device))
+            self._segments.append(("split", graphs))
+            wp.capture_begin(device=self.device)
+            return
+        if name not in self._loaded:
+            self._loaded.add(name)
+            for part in range(parts):
+                launch(part, parts, dim)
+            return
+        self._side_by_side([lambda part=part: launch(part, parts, dim) for part in range(parts)])
+
+    def _side_by_side(self, calls) -> None:
+        futures = [self._pool.submit(call) for call in calls[1:]]
+        try:
+            calls[0]()
+        finally:
+            for f in futures:
+                f.result()
+
+    # ------------------------------------------------------------------ captured steps
+
+    def capture(self, launches) -> "Program":
+        """Capture ``launches()`` into a Program (serial graphs and split segments)."""
+        self._segments = []
+        wp.capture_begin(device=self.device)
+        try:
+            launches()
+        finally:
+            last = wp.capture_end(device=self.device)
+            segments, self._segments = self._segments, None
+        segments.append(("serial", last))
+        return Program(self, segments)
+
+
+class Program:
+    """A captured step: replays its segments in order, split ones side by side."""
+
+    def __init__(self, launcher: Launcher, segments):
+        self.launcher = launcher
+        self.segments = segments
+
+    def replay(self) -> None:
+        for kind, graph in self.segments:
+            if kind == "serial":
+                wp.capture_launch(graph)
+            else:
+                self.launcher._side_by_side([lambda g=g: wp.capture_launch(g) for g in graph])
