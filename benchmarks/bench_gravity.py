@@ -4,7 +4,7 @@
                                        [--skip-collisions] [--repeat 5]
     python benchmarks/bench_gravity.py --tree [--tree-sizes 10000,100000] [--thetas 0.3,0.5,0.7,1.0]
     python benchmarks/bench_gravity.py --break-even [--break-even-sizes 300,600,1000,2000,5000]
-    python benchmarks/bench_gravity.py --step [--step-particles 50000] [--steps 2]
+    python benchmarks/bench_gravity.py --step [--step-particles 50000] [--steps 2] [--step-gravity tree] [--step-threads 2,1]
 
 1. Pair interactions per second of the direct-sum gravity kernel (kernels/gravity.py), adaptive
    softening correction on (as in planet runs), float32 and float64: N particles of a planet-like
@@ -22,11 +22,14 @@
    the ``method: auto`` switch (warpsph.gravity.TREE_ABOVE).
 5. ``--step``: one full step (hydro + gravity, leapfrog, the captured step graph) of
    scenes/collision.yaml with 2 x --step-particles particles, unrelaxed
-   (initial.relax.dynamical_times = 0), timed over --steps steps after the first (compile,
-   capture), then the force evaluation split into hydro and gravity (one direct launch each).
+   (initial.relax.dynamical_times = 0), gravity method --step-gravity (default tree), timed
+   over --steps steps after two (compile, capture), then the force evaluation split into hydro
+   and gravity (launched directly); once per host thread count in --step-threads, on the same
+   model side by side (parallel.py), with the speed-up over the first.
 
 Prints one table per part. Timings depend on the machine; the numbers quoted in reports name it.
-Warp runs a CPU kernel on one thread, so every figure is one core's.
+Warp runs a CPU kernel on one thread; the pair loops are split over WARPSPH_THREADS host
+threads (default: every core, parallel.py) from parallel.SPLIT_ABOVE particles on.
 """
 
 from __future__ import annotations
@@ -155,8 +158,9 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
     from warpsph.kernels import gravity as gk
 
     print("tree against direct sum (float64, planet-like clump, adaptive softening + correction; leaf 8, group 16)")
-    print("| N | method | theta | median rel. error | 99 % | s / evaluation | build | zeta | walk |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("zeta (the correction's neighbour sum) comes from the density pass in a simulation and is not timed here; the direct row includes its hash-grid pass")
+    print("| N | method | theta | median rel. error | 99 % | s / evaluation | build | walk |")
+    print("|---|---|---|---|---|---|---|---|")
     for n in sizes:
         x, m, h = _planet_clump(n)
         model, state = _gravity_model(x, m, h, device, method="direct")
@@ -168,13 +172,13 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         F = wp.zeros_like(state.F)
 
         def zeta():
-            wp.launch(gk.gravity_zeta, dim=n, inputs=[model.grid.id, state.points, state.mass, state.smoothing_length, state.density], outputs=[direct.zeta], device=device)
+            wp.launch(gk.gravity_zeta, dim=n, inputs=[0, 1, n, model.grid.id, state.points, state.mass, state.smoothing_length, state.density], outputs=[direct.zeta], device=device)
 
         def reference():
             F.zero_()
             wp.launch(
                 gk.gravity_direct, dim=k,
-                inputs=[state.points, state.mass, state.smoothing_length, state.omega, direct.zeta, direct.G, n, 1],
+                inputs=[0, 1, k, state.points, state.mass, state.smoothing_length, state.omega, direct.zeta, direct.G, n, 1],
                 outputs=[F, direct.potential], device=device,
             )
 
@@ -182,7 +186,7 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         t_direct = _seconds(zeta, device, 1 if n > 20000 else repeat) + _seconds(reference, device, 1 if n > 20000 else repeat) * n / k
         a_ref = F.numpy()[:k, 3:6].astype(np.float64)
         note = "" if k == n else f" (est. from {k})"
-        print(f"| {n} | direct | – | 0 | 0 | {t_direct:.3g}{note} | | | |", flush=True)
+        print(f"| {n} | direct | – | 0 | 0 | {t_direct:.3g}{note} | | |", flush=True)
         for theta in thetas:
             grav = SelfGravity(1.0, state, model.grid, True, {"method": "tree", "opening_angle": theta})
             tree = grav.tree
@@ -193,12 +197,11 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
             err = np.linalg.norm(a - a_ref, axis=1) / np.linalg.norm(a_ref, axis=1)
             r = 2 if n > 20000 else repeat
             t_build = _seconds(lambda: tree.build(state.points, state.mass, state.smoothing_length), device, r)
-            t_zeta = _seconds(lambda: tree.zeta(state.density, state.omega, grav.zeta), device, r)
             t_walk = _seconds(lambda: tree.gravity(grav.G, True, F, grav.potential), device, r)
-            total = t_build + t_zeta + t_walk
+            total = t_build + t_walk
             print(
                 f"| {n} | tree | {theta:g} | {np.median(err):.2e} | {np.percentile(err, 99):.2e} | {total:.3g} | "
-                f"{t_build:.3g} | {t_zeta:.3g} | {t_walk:.3g} |",
+                f"{t_build:.3g} | {t_walk:.3g} |",
                 flush=True,
             )
 
@@ -220,10 +223,11 @@ def break_even(sizes, device: str, repeat: int) -> None:
         print(f"| {n} | {t['direct']:.3g} | {t['tree']:.3g} | {t['direct'] / t['tree']:.2f} |", flush=True)
 
 
-def collision_step(n: int, steps: int, device: str) -> None:
+def collision_step(n: int, steps: int, device: str, method: str, threads_list) -> None:
     import warp as wp
 
     import warpsph
+    from warpsph.integrators import StepGraphs
     from warpsph.scene import load_scene
 
     overrides = {
@@ -231,29 +235,37 @@ def collision_step(n: int, steps: int, device: str) -> None:
         "initial.relax.dynamical_times": 0,
         "initial.relax.cache": False,
         "scene.device": device,
+        "gravity.method": method,
     }
+    os.environ["WARPSPH_THREADS"] = str(max(threads_list))
     scene = load_scene(ROOT / "scenes" / "collision.yaml", overrides)
     t0 = time.perf_counter()
     sim = warpsph.Simulation(scene)
     integ = sim.integrator
     integ.start()
-    integ.step(integ.dt_next)  # loads the modules (launched directly)
-    integ.step(integ.dt_next)  # captures the step graph
     wp.synchronize_device(device)
     setup = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        integ.step(integ.dt_next)
-    wp.synchronize_device(device)
-    per_step = (time.perf_counter() - t0) / steps
     model, st = sim.model, sim.state
     grav = model.gravity
-    t_rhs = _seconds(lambda: model.rhs(st.Y, st.F), device, 1)
-    t_grav = _seconds(lambda: grav.accumulate(st.F), device, 1)
-    print(f"scenes/collision.yaml, 2 x {n} particles, unrelaxed, float64, leapfrog; gravity method {grav.method}, theta {grav.opening_angle:g}")
-    print("| particles | set-up + 2 steps s | s / step | force evaluation s | hydro s | gravity s |")
-    print("|---|---|---|---|---|---|")
-    print(f"| {2 * n} | {setup:.1f} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} | {t_grav:.3g} |", flush=True)
+    print(f"scenes/collision.yaml, 2 x {n} particles, unrelaxed, float64, leapfrog; gravity method {grav.method}, theta {grav.opening_angle:g}; set-up {setup:.1f} s")
+    print("| particles | threads | s / step | force evaluation s | hydro s | gravity s | step speed-up |")
+    print("|---|---|---|---|---|---|---|")
+    first = None
+    for threads in threads_list:
+        model.launcher.use_threads(threads)
+        integ.graphs = StepGraphs(model.launcher, lambda: model.grid.version)
+        integ.step(integ.dt_next)  # launched directly (loads the modules the first time)
+        integ.step(integ.dt_next)  # captures the step
+        wp.synchronize_device(device)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            integ.step(integ.dt_next)
+        wp.synchronize_device(device)
+        per_step = (time.perf_counter() - t0) / steps
+        t_rhs = _seconds(lambda: model.rhs(st.Y, st.F), device, 1)
+        t_grav = _seconds(lambda: grav.accumulate(st.F), device, 1)
+        first = first or per_step
+        print(f"| {2 * n} | {model.launcher.parts} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} | {t_grav:.3g} | {first / per_step:.2f} |", flush=True)
 
 
 def main() -> int:
@@ -274,6 +286,8 @@ def main() -> int:
     p.add_argument("--step", action="store_true", help="part 5 only: one step of a large collision")
     p.add_argument("--step-particles", type=int, default=50000, help="particles per planet (part 5)")
     p.add_argument("--steps", type=int, default=2, help="timed steps (part 5)")
+    p.add_argument("--step-gravity", default="tree", choices=("direct", "tree", "auto"), help="gravity.method for part 5")
+    p.add_argument("--step-threads", default="2,1", help="host thread counts timed side by side (part 5)")
     args = p.parse_args()
     os.environ.setdefault("WARP_CACHE_PATH", str(ROOT / ".warp_cache"))
     import warp as wp
@@ -290,7 +304,7 @@ def main() -> int:
             break_even([int(v) for v in args.break_even_sizes.split(",")], args.device, args.repeat)
             print()
         if args.step:
-            collision_step(args.step_particles, args.steps, args.device)
+            collision_step(args.step_particles, args.steps, args.device, args.step_gravity, [int(v) for v in args.step_threads.split(",")])
         return 0
     print("gravity direct sum (adaptive-softening correction on)")
     print(f"{'N':>7} {'precision':>9} {'s/launch':>10} {'pairs/s':>10}")

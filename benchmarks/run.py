@@ -8,9 +8,13 @@ Rows:
   tube N        particle updates/s of leapfrog steps of the lab tube (1-D, ~21 neighbours)
   hydro3d N     particle updates/s of leapfrog steps of a uniform 3-D gas (~50 neighbours)
   gravity N     pair interactions/s of the direct-sum gravity kernel
+  ... 1 thread  the same figure with the pair loops on one host thread, measured beside it
+  ... speed-up  the all-threads figure over the 1-thread one (two cores: target >= 1.7)
   scene NAME    wall time of a reference scene run (seconds, lower is better)
-Each size is warmed up first (kernel compilation and graph capture are not timed). Ratios are
-this run's figure over the stored one (>1 is faster for rates, slower for times).
+Figures without "1 thread" use every core (WARPSPH_THREADS, default all; parallel.py splits
+pair loops from parallel.SPLIT_ABOVE particles on). Each size is warmed up first (kernel
+compilation and graph capture are not timed). Ratios are this run's figure over the stored
+one (>1 is faster for rates, slower for times).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -50,15 +55,25 @@ def _time_steps(integ, steps: int) -> float:
     return time.perf_counter() - t0
 
 
-def tube_rate(n: int, steps: int) -> float:
+def _threads(threads: int | None) -> None:
+    """Thread count for the models built next (parallel.Launcher reads WARPSPH_THREADS)."""
+    if threads is None:
+        os.environ.pop("WARPSPH_THREADS", None)
+    else:
+        os.environ["WARPSPH_THREADS"] = str(threads)
+
+
+def tube_rate(n: int, steps: int, threads: int | None = None) -> float:
+    _threads(threads)
     scene = warpsph.load_scene(SOD, {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n, "integrator.method": "leapfrog"})
     sim = warpsph.Simulation(scene)
     return n * steps / _time_steps(sim.integrator, steps)
 
 
-def hydro3d_rate(n: int, steps: int, neighbours: float = 50.0) -> float:
+def hydro3d_rate(n: int, steps: int, neighbours: float = 50.0, threads: int | None = None) -> float:
     """Uniform gas on a jittered cubic lattice in a unit-density box; h from the neighbour count
     N = (4/3) pi (2h)^3 n_density."""
+    _threads(threads)
     side = int(round(n ** (1 / 3)))
     n = side**3
     rng = np.random.default_rng(0)
@@ -80,8 +95,9 @@ def hydro3d_rate(n: int, steps: int, neighbours: float = 50.0) -> float:
     return n * steps / _time_steps(integ, steps)
 
 
-def gravity_rate(n: int, repeats: int) -> float:
+def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     from warpsph.kernels import gravity as gk
+    from warpsph.parallel import Launcher, available_threads
 
     rng = np.random.default_rng(1)
     x = wp.array(rng.normal(0, 1, (n, 3)), dtype=wp.vec3d)
@@ -91,11 +107,16 @@ def gravity_rate(n: int, repeats: int) -> float:
     F = wp.zeros((n, 7), dtype=wp.float64)
     pot = wp.zeros(n, dtype=wp.float64)
     args = [x, m, h, ones, ones, wp.float64(1.0), n, 0]
-    wp.launch(gk.gravity_direct, dim=n, inputs=args, outputs=[F, pot])
+    launcher = Launcher("cpu", n, threads=available_threads() if threads is None else threads)
+
+    def launch():
+        launcher.split("gravity", lambda part, parts, dim: wp.launch(gk.gravity_direct, dim=dim, inputs=[part, parts, n, *args], outputs=[F, pot]))
+
+    launch()
     wp.synchronize()
     t0 = time.perf_counter()
     for _ in range(repeats):
-        wp.launch(gk.gravity_direct, dim=n, inputs=args, outputs=[F, pot])
+        launch()
     wp.synchronize()
     return n * (n - 1) * repeats / (time.perf_counter() - t0)
 
@@ -111,10 +132,20 @@ def measure(quick: bool) -> dict:
     rows = {}
     for n in [1000, 10_000, 100_000, *big]:
         rows[f"tube {n:.0e} particle-updates/s"] = tube_rate(n, 20 if n < 10**6 else 5)
+    one = tube_rate(100_000, 20, threads=1)
+    rows["tube 1e+05 particle-updates/s, 1 thread"] = one
+    rows["tube 1e+05 speed-up"] = rows["tube 1e+05 particle-updates/s"] / one
     for n in [1000, 10_000, 100_000, *big]:
         rows[f"hydro3d {n:.0e} particle-updates/s"] = hydro3d_rate(n, 10 if n < 10**6 else 2)
+    one = hydro3d_rate(100_000, 10, threads=1)
+    rows["hydro3d 1e+05 particle-updates/s, 1 thread"] = one
+    rows["hydro3d 1e+05 speed-up"] = rows["hydro3d 1e+05 particle-updates/s"] / one
     for n in [1000, 4000]:
         rows[f"gravity {n:.0e} pairs/s"] = gravity_rate(n, 10)
+    one = gravity_rate(4000, 10, threads=1)
+    rows["gravity 4e+03 pairs/s, 1 thread"] = one
+    rows["gravity 4e+03 speed-up"] = rows["gravity 4e+03 pairs/s"] / one
+    _threads(None)
     rows["scene sod.yaml wall s"] = scene_time(SOD, {})
     rows["scene sod_classic.yaml wall s"] = scene_time(ROOT / "scenes" / "sod_classic.yaml", {})
     rows["scene planet.yaml (150 particles, 2 t_dyn) wall s"] = scene_time(

@@ -107,14 +107,9 @@ class GravityTree:
     def _tree_args(self):
         return [self.first, self.last, self.left, self.right_of_split, self.node, self.n, self.leaf_size]
 
-    def zeta(self, density, omega, zeta) -> None:
-        """zeta (original order) and zeta/Omega (sorted) of the adaptive-softening correction."""
-        tk, n = self.tk, self.n
-        self.launcher.split("tree_zeta", lambda part, parts, dim: wp.launch(
-            tk.tree_zeta, dim=dim,
-            inputs=[part, parts, n, self.points, self.mass, self.h, self.order, self.group_node, density, omega, *self._tree_args()],
-            outputs=[zeta, self.zeta_over_omega], device=self.device,
-        ))
+    def sort_zeta(self, zeta, omega) -> None:
+        """zeta/Omega in the tree's (sorted) order, for the correction terms of the walk."""
+        wp.launch(self.tk.sorted_zeta_over_omega, dim=self.n, inputs=[self.order, zeta, omega], outputs=[self.zeta_over_omega], device=self.device)
 
     def gravity(self, G, correction: bool, F, potential) -> None:
         tk, n = self.tk, self.n
@@ -135,10 +130,12 @@ def resolve_method(method: str, count: int) -> str:
 class SelfGravity:
     """Adds (15)-(16) to F; with adaptive h also the Price & Monaghan (2007) correction."""
 
-    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict | None = None, launcher=None):
+    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict | None = None, launcher=None, zeta_from_density: bool = False):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the scene's
         gravity section (method, opening_angle, leaf_size, group_size; defaults when absent);
-        ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one)."""
+        ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).
+        ``zeta_from_density``: the density pass fills ``self.zeta`` (physics.ForceModel does, from
+        the same pairs); otherwise accumulate() computes it with a pass over the hash grid."""
         from .parallel import Launcher
 
         config = config or {}
@@ -148,6 +145,7 @@ class SelfGravity:
         self.G = state.scalar(G)
         self.correction = bool(adaptive_h)
         self.zeta = state.zeros()
+        self.zeta_from_density = bool(zeta_from_density)
         self.potential = state.zeros()
         self.method = resolve_method(config.get("method", "direct"), state.count)
         self.opening_angle = float(config.get("opening_angle", 0.5))
@@ -157,14 +155,8 @@ class SelfGravity:
 
     def accumulate(self, F: wp.array) -> None:
         st = self.state
-        if self.tree is not None:
-            self.tree.build(st.points, st.mass, st.smoothing_length)
-            if self.correction:
-                self.tree.zeta(st.density, st.omega, self.zeta)
-            self.tree.gravity(self.G, self.correction, F, self.potential)
-            return
         n = st.count
-        if self.correction:
+        if self.correction and not self.zeta_from_density:
             self.launcher.split("gravity_zeta", lambda part, parts, dim: wp.launch(
                 gk.gravity_zeta,
                 dim=dim,
@@ -172,6 +164,12 @@ class SelfGravity:
                 outputs=[self.zeta],
                 device=st.device,
             ))
+        if self.tree is not None:
+            self.tree.build(st.points, st.mass, st.smoothing_length)
+            if self.correction:
+                self.tree.sort_zeta(self.zeta, st.omega)
+            self.tree.gravity(self.G, self.correction, F, self.potential)
+            return
         self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
             gk.gravity_direct,
             dim=dim,

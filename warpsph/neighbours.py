@@ -1,4 +1,13 @@
-"""The neighbour query: a ``wp.HashGrid`` whose cell size is the support radius 2 h_max.
+"""The neighbour query: a ``wp.HashGrid`` whose cell size is the support radius 2 h_max (or a
+typical h's, see physics.ForceModel.refit_grid), kept in two copies.
+
+Memory order: the grid built over the particles' positions gives their cell order (Warp's
+``hash_grid_point_id``); the positions (and, after the density pass, h) are then copied into
+that order and a second grid of the same dims and cell is built over the copies. The pair loops
+query the second one: a cell's candidates are contiguous in memory, and only the pairs that pass
+the distance test read the other per-particle arrays, through ``order``. Both grids bucket the
+same coordinates into the same cells and keep each cell's particles in index order, so the
+candidates come in exactly the order of a query of the first grid (the sums are unchanged).
 
 The grid's dimensions are chosen from the particles' extent so that dims x cell covers the
 occupied box (Warp wraps cell coordinates modulo the dims, so particles that leave the box are
@@ -26,6 +35,11 @@ class NeighbourGrid:
         ``support`` is the kernel's support radius / h."""
         self.particle_count = particle_count
         self.levels = LevelGrids(levels, device, scalar_type, particle_count, support) if levels else None
+        self.order = wp.zeros(particle_count, dtype=wp.int32, device=device)
+        vector = wp.vec3d if scalar_type == wp.float64 else wp.vec3f
+        self.sorted_points = wp.zeros(particle_count, dtype=vector, device=device)
+        self.sorted_h = wp.zeros(particle_count, dtype=scalar_type, device=device)
+        self.sorted_grid = None
         self.dimension = dimension
         self.device = device
         self.scalar_type = scalar_type
@@ -101,16 +115,33 @@ class NeighbourGrid:
 
     def _reallocated(self) -> None:
         self.version += 1
+        self.sorted_grid = wp.HashGrid(*self.dims, device=self.device, dtype=self.scalar_type)
+        self.sorted_grid.reserve(self.particle_count)
         if self.levels is not None:
             self.levels.fit(self.dims, self.cell_size)
 
     def build(self, points: wp.array) -> None:
-        """Bucket the points (device vec3 array) into the grid."""
+        """Bucket the points (device vec3 array) into the grid, copy them into its cell order and
+        bucket the copies into the sorted grid (see the module docstring)."""
+        from .kernels import hydro
+
         self.grid.build(points, self.cell_size)
+        wp.launch(hydro.gather_cell_order, dim=self.particle_count, inputs=[self.id, points], outputs=[self.order, self.sorted_points], device=self.device)
+        self.sorted_grid.build(self.sorted_points, self.cell_size)
+
+    def sort_h(self, h: wp.array) -> None:
+        """sorted_h = h in cell order (after the density pass has set h)."""
+        from .kernels import hydro
+
+        wp.launch(hydro.gather_values, dim=self.particle_count, inputs=[self.order, h], outputs=[self.sorted_h], device=self.device)
 
     @property
     def id(self):
         return wp.uint64(self.grid.id)
+
+    @property
+    def sorted_id(self):
+        return wp.uint64(self.sorted_grid.id)
 
 
 class LevelGrids:
@@ -126,6 +157,9 @@ class LevelGrids:
     level's particles (the grids are grouped by level, Warp's grouped build). Everything here
     follows from the ordinary grid's dims and cell, so a resumed run rebuilds the same grids.
     """
+
+    #: h ratio between consecutive levels
+    factor = 2.0
 
     def __init__(self, count: int, device, scalar_type, particle_count: int, support: float):
         self.count = int(count)
@@ -143,13 +177,13 @@ class LevelGrids:
         """Allocate the level grids for an ordinary grid of ``dims`` x ``cell`` (support h_ref)."""
         self.grids, self.cells, caps = [], [], []
         for level in range(self.count):
-            scale = 2 ** level if level < self.count - 1 else 2 ** (self.count - 1)
-            level_dims = tuple(max(1, -(-d // scale)) if d > 1 else 1 for d in dims)
+            scale = self.factor**level if level < self.count - 1 else self.factor ** (self.count - 1)
+            level_dims = tuple(max(1, int(math.ceil(d / scale))) if d > 1 else 1 for d in dims)
             grid = wp.HashGrid(*level_dims, device=self.device, dtype=self.scalar_type)
             grid.reserve(self.particle_count, with_groups=True)
             self.grids.append(grid)
             self.cells.append(float(cell) * scale)
-            caps.append(float(cell) / self.support * 2**level if level < self.count - 1 else 1.0e30)
+            caps.append(float(cell) / self.support * self.factor**level if level < self.count - 1 else 1.0e30)
         self.ids.assign(np.array([g.id for g in self.grids], dtype=np.uint64))
         self.caps.assign(wp.array(caps, dtype=self.scalar_type, device="cpu"))
 

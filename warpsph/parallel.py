@@ -60,6 +60,12 @@ class Launcher:
         self._loaded = set()  # split launches run once sequentially (Warp loads their modules)
         self._segments = None  # while capturing: the recorded segments
 
+    def use_threads(self, threads: int) -> None:
+        """Split into ``threads`` parts from now on (at most the count this launcher was made
+        for; benchmarks compare thread counts on one model). Captured steps must be recaptured."""
+        limit = 1 if self._pool is None else self._pool._max_workers + 1
+        self.parts = max(1, min(int(threads), limit))
+
     def dim(self, parts: int) -> int:
         """Launch dimension of one part: whole blocks, the kernels skip indices >= count."""
         if parts == 1:

@@ -111,12 +111,18 @@ class ForceModel:
         self.levels = self.LEVELS if self.use_reach and self.dim > 1 else 0
         self.grid = NeighbourGrid(state.count, self.dim, self.device, s, levels=self.levels, support=self.support)
         self._no_levels = (wp.zeros(1, dtype=wp.uint64, device=self.device), dummy)
+        self._no_level_ids = wp.zeros(1, dtype=wp.int32, device=self.device)
         self.gravity = None
         if scene["gravity"] is not None:
             from .gravity import SelfGravity  # imported (and compiled) only for scenes with gravity
 
             G = (internal or {}).get("G", scene["gravity"]["G"])
-            self.gravity = SelfGravity(G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher)
+            self.gravity = SelfGravity(
+                G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h
+            )
+        # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)
+        self.want_zeta = self.gravity is not None and self.adaptive_h
+        self.zeta = self.gravity.zeta if self.want_zeta else dummy
         self.refit_grid()
 
     # ------------------------------------------------------------------ set-up and bookkeeping
@@ -196,11 +202,11 @@ class ForceModel:
                 hydro.density_adaptive_h,
                 dim=dim,
                 inputs=[
-                    part, parts, n, self.grid.id, st.points, st.mass, self.eta,
+                    part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.order, st.mass, self.eta,
                     st.scalar(0.0), st.scalar(1.0e30), self.h_tolerance, self.h_iterations, self.dim,
-                    self.kernel, self.period, int(self.fast_h), int(self.marks), self.reach_parts,
+                    self.kernel, self.period, int(self.fast_h), int(self.marks), self.reach_parts, int(self.want_zeta),
                 ],
-                outputs=[st.smoothing_length, st.density, st.omega, self.iterations],
+                outputs=[st.smoothing_length, st.density, st.omega, self.iterations, self.zeta],
                 device=dev,
             ))
             self.reducer.max(st.smoothing_length, "h_max")
@@ -208,20 +214,21 @@ class ForceModel:
             split("density", lambda part, parts, dim: wp.launch(
                 hydro.density_fixed_h,
                 dim=dim,
-                inputs=[part, parts, n, self.grid.id, st.points, st.mass, st.smoothing_length, self.dim, self.kernel, self.period],
+                inputs=[part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.order, st.mass, st.smoothing_length, self.dim, self.kernel, self.period],
                 outputs=[st.density, st.omega],
                 device=dev,
             ))
         wp.launch(hydro.ideal_gas_eos, dim=n, inputs=[Y, st.density, self.gamma], outputs=[st.pressure, st.sound_speed, st.p_over_rho2], device=dev)
         if self.use_reach:
             self._reach_launches()
+        self.grid.sort_h(st.smoothing_length)
         if self.levels:
             lv = self.grid.levels
-            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.levels], outputs=[lv.groups], device=dev)
-            lv.build(st.points)
-            level_args = [lv.ids, lv.caps, self.levels]
+            wp.launch(hydro.h_levels, dim=n, inputs=[self.grid.sorted_h, lv.caps, self.levels], outputs=[lv.groups], device=dev)
+            lv.build(self.grid.sorted_points)
+            level_args = [lv.ids, lv.caps, self.levels, lv.groups]
         else:
-            level_args = [*self._no_levels, 0]
+            level_args = [*self._no_levels, 0, self._no_level_ids]
         if self.gradients:
             split("gradients", lambda part, parts, dim: wp.launch(
                 hydro.velocity_gradients,
@@ -237,13 +244,13 @@ class ForceModel:
             hydro.hydro_forces,
             dim=dim,
             inputs=[
-                part, parts, n, self.grid.id, st.points, Y, st.mass, st.smoothing_length, st.density, st.p_over_rho2,
+                part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.sorted_h, self.grid.order,
+                Y, st.mass, st.smoothing_length, st.density, st.p_over_rho2,
                 st.sound_speed, st.omega, self.reducer.slots, self.h_max_slot,
                 self.alpha, self.beta, self.visc_eps, self.visc_c_factor, int(self.adaptive_h), self.dim,
                 self.kernel, self.period, self.form,
                 self.alpha_particle, int(self.switch != 0), self.balsara_factor, int(self.balsara),
                 st.pressure, self.alpha_u, self.cond_signal, self.reach, int(self.use_reach), *level_args, int(self.switch != 0),
-                int(self.adaptive_h and self.fast_h),
             ],
             outputs=[F, st.signal, self.div_v, self.v_signal],
             device=dev,

@@ -157,7 +157,7 @@ SCHEMA = Section(
                         "fast": Key(
                             "bool", False,
                             "adaptive: a converged h keeps the rho and Omega of its own pass (no extra pass at the new h, which "
-                            "differs by less than the tolerance) and kernel constants leave the pair sums; about 1.5x faster, "
+                            "differs by less than the tolerance); one neighbour pass fewer per evaluation, "
                             "results differ from false at the tolerance's level",
                         ),
                     }

@@ -16,7 +16,7 @@ from . import instantiate
 from .split import split_index
 
 from .smoothing import (
-    kernel_dw_dh_k,
+    softening_dh_shape,
     kernel_shape_df,
     kernel_grad_w_k,
     kernel_norm,
@@ -26,6 +26,22 @@ from .smoothing import (
     min_image,
     support_factor,
 )
+
+
+@wp.kernel
+def gather_cell_order(grid: wp.uint64, points: wp.array(dtype=Any), order: wp.array(dtype=wp.int32), sorted_points: wp.array(dtype=Any)):
+    """order[k] = the k-th particle in the grid's cell order; sorted_points[k] its position."""
+    k = wp.tid()
+    i = wp.hash_grid_point_id(grid, k)
+    order[k] = i
+    sorted_points[k] = points[i]
+
+
+@wp.kernel
+def gather_values(order: wp.array(dtype=wp.int32), src: wp.array(dtype=Any), dst: wp.array(dtype=Any)):
+    """dst[k] = src[order[k]]."""
+    k = wp.tid()
+    dst[k] = src[order[k]]
 
 
 @wp.kernel
@@ -42,6 +58,8 @@ def density_fixed_h(
     count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
+    sorted_points: wp.array(dtype=Any),
+    order: wp.array(dtype=wp.int32),
     mass: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
     dim: int,
@@ -53,11 +71,13 @@ def density_fixed_h(
     """Summation density rho_i = sum_j m_j W(r_ij, h_i), eq. (6), self term included; Omega_i = 1.
 
     ``kind`` is the kernel id (smoothing.KERNEL_IDS; 0 = the cubic spline of eq. 1), ``period``
-    the length of a periodic x axis (0: none; separations are then minimum images)."""
+    the length of a periodic x axis (0: none; separations are then minimum images).
+    ``grid`` is the cell-ordered grid (neighbours.NeighbourGrid): candidates k are read from
+    ``sorted_points`` (contiguous per cell), j = order[k] indexes everything else."""
     i = split_index(wp.tid(), part, parts)
     if i >= count:
         return
-    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
+    i = order[i]  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     hi = h[i]
     support = support_factor(kind, hi) * hi
@@ -65,12 +85,12 @@ def density_fixed_h(
     inv_h = type(hi)(1.0) / hi
     rho = type(hi)(0.0)
     query = wp.hash_grid_query(grid, xi, support)
-    j = int(0)
-    while wp.hash_grid_query_next(query, j):
-        dx = min_image(xi - points[j], period)
+    k = int(0)
+    while wp.hash_grid_query_next(query, k):
+        dx = min_image(xi - sorted_points[k], period)
         r2 = wp.dot(dx, dx)
         if r2 < support * support:  # squared: no square root for the candidates outside
-            rho += mass[j] * kernel_shape(kind, dim, wp.sqrt(r2) * inv_h)
+            rho += mass[order[k]] * kernel_shape(kind, dim, wp.sqrt(r2) * inv_h)
     density[i] = sigma * rho
     omega[i] = type(hi)(1.0)
 
@@ -78,57 +98,60 @@ def density_fixed_h(
 @wp.func
 def density_sums(
     grid: wp.uint64,
-    points: wp.array(dtype=Any),
+    sorted_points: wp.array(dtype=Any),
+    order: wp.array(dtype=wp.int32),
     mass: wp.array(dtype=Any),
     xi: Any,
     hi: Any,
     dim: int,
     kind: int,
     period: Any,
-    fast: int,
     mark: int,
     part: int,
     reach_parts: wp.array2d(dtype=Any),
+    want_zeta: int,
+    i: int,
 ):
-    """rho_i = sum_j m_j W(r_ij, h_i) and sum_j m_j dW_ij/dh_i at the trial h_i (one pass).
+    """rho_i = sum_j m_j W(r_ij, h_i) and sum_j m_j dW_ij/dh_i at the trial h_i (one pass), with
+    W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h are taken out of the sums.
+
+    want_zeta = 1 (self-gravity with adaptive softening) also returns
+    sum_{j != i} m_j dphi(r_ij, h_i)/dh_i, the sum in zeta_i (Price & Monaghan 2007; the cubic
+    spline softening, whose support 2 h_i lies inside every kernel's support), from the same pairs.
 
     mark = 1 also raises reach_parts[part, j] to h_i for every j inside the support (see
     reach_combine): over all passes the row then holds, for each j, at least the largest final
     h_i whose support contains x_j."""
     support = support_factor(kind, hi) * hi
     support2 = support * support  # candidates are tested on r^2: no square root outside
+    soft2 = type(hi)(4.0) * hi * hi  # the gravitational softening's support (2 h_i)
+    inv_h = type(hi)(1.0) / hi
     rho = type(hi)(0.0)
     sum_dwdh = type(hi)(0.0)
+    sum_dphidh = type(hi)(0.0)
     query = wp.hash_grid_query(grid, xi, support)
-    j = int(0)
-    if fast == 0:
-        while wp.hash_grid_query_next(query, j):
-            dx = min_image(xi - points[j], period)
-            r2 = wp.dot(dx, dx)
-            if r2 < support2:
-                r = wp.sqrt(r2)
-                rho += mass[j] * kernel_w_k(kind, r, hi, dim)
-                sum_dwdh += mass[j] * kernel_dw_dh_k(kind, r, hi, dim)
-                if mark != 0:
-                    wp.atomic_max(reach_parts, part, j, hi)
-    else:
-        # W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h taken out of the sums
-        inv_h = type(hi)(1.0) / hi
-        d = type(hi)(float(dim))
-        while wp.hash_grid_query_next(query, j):
-            dx = min_image(xi - points[j], period)
-            r2 = wp.dot(dx, dx)
-            if r2 < support2:
-                R = wp.sqrt(r2) * inv_h
-                f = kernel_shape(kind, dim, R)
-                rho += mass[j] * f
-                sum_dwdh += mass[j] * (d * f + R * kernel_shape_df(kind, dim, R))
-                if mark != 0:
-                    wp.atomic_max(reach_parts, part, j, hi)
-        sigma = kernel_norm(kind, dim, hi)
-        rho = sigma * rho
-        sum_dwdh = -sigma * inv_h * sum_dwdh
-    return rho, sum_dwdh
+    k = int(0)
+    # W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h taken out of the sums
+    d = type(hi)(float(dim))
+    while wp.hash_grid_query_next(query, k):
+        dx = min_image(xi - sorted_points[k], period)
+        r2 = wp.dot(dx, dx)
+        if r2 < support2:
+            j = order[k]
+            r = wp.sqrt(r2)
+            R = r * inv_h
+            f = kernel_shape(kind, dim, R)
+            rho += mass[j] * f
+            sum_dwdh += mass[j] * (d * f + R * kernel_shape_df(kind, dim, R))
+            if mark != 0:
+                wp.atomic_max(reach_parts, part, j, hi)
+            if want_zeta != 0 and r2 < soft2 and j != i:
+                sum_dphidh += mass[j] * softening_dh_shape(r * inv_h)
+    sigma = kernel_norm(kind, dim, hi)
+    rho = sigma * rho
+    sum_dwdh = -sigma * inv_h * sum_dwdh
+    # dphi/dh = -s(R)/h^2 (smoothing.softening_dh_shape)
+    return rho, sum_dwdh, -inv_h * inv_h * sum_dphidh
 
 
 @wp.kernel
@@ -138,6 +161,8 @@ def density_adaptive_h(
     count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
+    sorted_points: wp.array(dtype=Any),
+    order: wp.array(dtype=wp.int32),
     mass: wp.array(dtype=Any),
     eta: Any,
     h_min: Any,
@@ -150,10 +175,12 @@ def density_adaptive_h(
     fast: int,
     mark: int,
     reach_parts: wp.array2d(dtype=Any),
+    want_zeta: int,
     h: wp.array(dtype=Any),
     density: wp.array(dtype=Any),
     omega: wp.array(dtype=Any),
     iterations: wp.array(dtype=int),
+    zeta: wp.array(dtype=Any),
 ):
     """Solve h_i = eta (m_i/rho_i)^(1/d) together with rho_i = sum_j m_j W(r_ij, h_i).
 
@@ -163,13 +190,13 @@ def density_adaptive_h(
     the root when Newton leaves it. On exit
     Omega_i = 1 + h_i/(d rho_i) sum_j m_j dW_ij/dh (the grad-h term, Price 2012 eq. 30).
     The query radius grows with the trial h, so the grid's cell size only affects speed.
-    fast = 1 (hydro.smoothing.fast): the kernel normalisation is taken out of the
-    sums, and a converged h_i keeps the rho, Omega of its own pass instead of one more pass.
+    fast = 1 (hydro.smoothing.fast): a converged h_i keeps the rho, Omega of its own pass
+    instead of one more pass at the new h.
     """
     i = split_index(wp.tid(), part, parts)
     if i >= count:
         return
-    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
+    i = order[i]  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     mi = mass[i]
     hi = h[i]
@@ -177,12 +204,16 @@ def density_adaptive_h(
     one = type(hi)(1.0)
     rho = type(hi)(0.0)
     sum_dwdh = type(hi)(0.0)
+    sum_dphidh = type(hi)(0.0)
     it = int(0)
     converged = int(0)
     bracket_lo = h_min
     bracket_hi = h_max_allowed
+    # zeta (want_zeta) is summed on the pass whose h is kept: the extra final pass, or with fast
+    # every pass (the converged one is the last)
+    zeta_each_pass = want_zeta * fast
     while it < max_iterations and converged == 0:
-        rho, sum_dwdh = density_sums(grid, points, mass, xi, hi, dim, kind, period, fast, mark, part, reach_parts)
+        rho, sum_dwdh, sum_dphidh = density_sums(grid, sorted_points, order, mass, xi, hi, dim, kind, period, mark, part, reach_parts, zeta_each_pass, i)
         rho_h = mi * wp.pow(eta / hi, d)
         f = rho - rho_h
         # Newton on the neighbour number rho h^d / m - eta^d, which increases monotonically with h
@@ -211,11 +242,14 @@ def density_adaptive_h(
     # density and Omega at the final h (one more pass so that they belong to the same h); with
     # fast, a converged h_i is kept with the rho and Omega just computed at it (no extra pass)
     if converged == 0 or fast == 0:
-        rho, sum_dwdh = density_sums(grid, points, mass, xi, hi, dim, kind, period, fast, mark, part, reach_parts)
+        rho, sum_dwdh, sum_dphidh = density_sums(grid, sorted_points, order, mass, xi, hi, dim, kind, period, mark, part, reach_parts, want_zeta, i)
     h[i] = hi
     density[i] = rho
     omega[i] = one + hi / (d * rho) * sum_dwdh
     iterations[i] = it
+    if want_zeta != 0:
+        # zeta_i = (dh_i/drho_i) sum_j m_j dphi(r_ij, h_i)/dh_i, dh/drho = -h/(3 rho)
+        zeta[i] = -hi / (type(hi)(3.0) * rho) * sum_dphidh
 
 
 @wp.kernel
@@ -246,6 +280,9 @@ def hydro_forces(
     count: int,
     grid: wp.uint64,
     points: wp.array(dtype=Any),
+    sorted_points: wp.array(dtype=Any),
+    sorted_h: wp.array(dtype=Any),
+    order: wp.array(dtype=wp.int32),
     Y: wp.array2d(dtype=Any),
     mass: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
@@ -276,8 +313,8 @@ def hydro_forces(
     level_grids: wp.array(dtype=wp.uint64),
     level_cap: wp.array(dtype=Any),
     n_levels: int,
+    sorted_level: wp.array(dtype=wp.int32),
     want_div: int,
-    fast: int,
     F: wp.array2d(dtype=Any),
     signal: wp.array(dtype=Any),
     div_v: wp.array(dtype=Any),
@@ -305,7 +342,6 @@ def hydro_forces(
     v_sig^u = sqrt(|p_i - p_j| / rhobar) (cond_signal 0) or |v_ij . r_hat| (cond_signal 1); the pair
     term is antisymmetric, so total energy is conserved exactly.
     ``kind``: kernel id (0 = cubic spline, eq. 1); ``period``: periodic x length (0: none).
-    fast = 1 (hydro.smoothing.fast, grad-h only): kernel constants per thread, one division per pair.
     want_div = 1 (viscosity switches) also writes, from the same pair loop,
         div v_i = -1/(Omega_i rho_i) sum_j m_j v_ij . gW   (gW(h_i), or gW(h_ij) for constant h)
         v_signal_i = max_j (c_i + c_j)/2 - min(0, v_ij . r_hat)   (adiabatic c; Cullen & Dehnen 2010)
@@ -313,7 +349,8 @@ def hydro_forces(
     i = split_index(wp.tid(), part, parts)
     if i >= count:
         return
-    i = wp.hash_grid_point_id(grid, i)  # cell order: neighbouring threads share neighbours in cache
+    i_sorted = i
+    i = order[i]  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     zero = type(alpha)(0.0)
     half = type(alpha)(0.5)
@@ -343,32 +380,35 @@ def hydro_forces(
     vsig_i = sound_speed[i]
     # pairs interact where r < 2 max(h_i, h_j). n_levels = 0: one query out to 2 h_max (a device
     # scalar), or to 2 reach_i >= 2 max_j h_j over the particles that can interact (1-D, see
-    # neighbour_reach). n_levels > 0 (2-D/3-D adaptive h): a gather over r < 2 h_i, then for
-    # each h level (neighbours.LevelGrids) whose range (cap_(l-1), cap_l] overlaps (h_i, reach_i]
-    # a grouped query of that level's particles for the pairs 2 h_i <= r < 2 h_j.
+    # neighbour_reach). n_levels > 0 (2-D/3-D adaptive h, neighbours.LevelGrids): the particles
+    # of levels up to i's own (h_j <= cap_li) come from one query of the cell-ordered grid out to
+    # 2 min(reach_i, cap_li); those of each higher level whose range (cap_(l-1), cap_l] reaches
+    # below reach_i from a grouped query of that level out to 2 min(reach_i, cap_l). The levels
+    # partition the particles, so every interacting pair is taken once.
     reach_i = hi
     radius = two * wp.max(hi, h_max[h_max_slot])
     if use_reach != 0:
         reach_i = reach[i]
         radius = two * reach_i
+    level_i = int(0)
     if n_levels > 0:
-        radius = two * hi
+        level_i = sorted_level[i_sorted]
+        radius = two * wp.min(reach_i, level_cap[level_i])
     query = wp.hash_grid_query(grid, xi, radius)
     level = int(-1)
+    s_i2 = two * two * hi * hi
     while level < n_levels:
-        j = int(0)
-        while wp.hash_grid_query_next(query, j):
-            dx = min_image(xi - points[j], period)
+        k = int(0)
+        while wp.hash_grid_query_next(query, k):
+            # candidate k of the cell-ordered copies (contiguous per cell); j indexes the rest
+            dx = min_image(xi - sorted_points[k], period)
             r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
-            hj = h[j]
-            s_i2 = two * two * hi * hi
+            hj = sorted_h[k]
+            j = order[k]
             s_j2 = two * two * hj * hj
             near = j != i and r2 < wp.max(s_i2, s_j2)
-            if n_levels > 0:
-                if level < 0:
-                    near = j != i and r2 < s_i2
-                else:
-                    near = r2 >= s_i2 and r2 < s_j2
+            if n_levels > 0 and level < 0:
+                near = near and sorted_level[k] <= level_i
             if near:
                 r = wp.sqrt(r2)
                 vj = type(xi)(Y[j, 3], Y[j, 4], Y[j, 5])
@@ -415,22 +455,16 @@ def hydro_forces(
                     if want_div != 0:
                         div_sum += mj * wp.dot(vij, gw)
                 else:
-                    gwi = dx
-                    gwj = dx
-                    if fast == 0:
-                        gwi = kernel_grad_w_k(kind, dx, r, hi, dim)
-                        gwj = kernel_grad_w_k(kind, dx, r, hj, dim)
-                    else:
-                        # the same gradients with the constants of h_i per thread and one
-                        # division for h_j (hydro.smoothing.fast)
-                        gwi = dx * (grad_factor_i * kernel_shape_df_over_R(kind, dim, r * inv_hi))
-                        inv_hj = type(hi)(1.0) / hj
-                        gf_j = norm_unit * inv_hj * inv_hj * inv_hj
-                        if dim >= 2:
-                            gf_j = gf_j * inv_hj
-                        if dim == 3:
-                            gf_j = gf_j * inv_hj
-                        gwj = dx * (gf_j * kernel_shape_df_over_R(kind, dim, r * inv_hj))
+                    # grad W(h_i), grad W(h_j) (eq. 2) with the constants of h_i per thread and
+                    # one division for h_j
+                    gwi = dx * (grad_factor_i * kernel_shape_df_over_R(kind, dim, r * inv_hi))
+                    inv_hj = type(hi)(1.0) / hj
+                    gf_j = norm_unit * inv_hj * inv_hj * inv_hj
+                    if dim >= 2:
+                        gf_j = gf_j * inv_hj
+                    if dim == 3:
+                        gf_j = gf_j * inv_hj
+                    gwj = dx * (gf_j * kernel_shape_df_over_R(kind, dim, r * inv_hj))
                     gw = half * (gwi + gwj)
                     acc -= mj * (Pi_i_omega * gwi + (Pj / omega[j]) * gwj + visc * gw)
                     dedt += mj * (Pi_i_omega * wp.dot(vij, gwi) + half * visc * wp.dot(vij, gw))
@@ -448,9 +482,11 @@ def hydro_forces(
                         v_u = wp.abs(vdotx) / r
                     F_ij = wp.dot(gw, dx) / r
                     dedt += mj * alpha_u * v_u * (ei - Y[j, 6]) * F_ij / rhobar_u
-        # the next level whose h range (cap_(l-1), cap_l] overlaps (h_i, reach_i], if any
+        # the next level above i's whose h range (cap_(l-1), cap_l] reaches below reach_i, if any
+        if level < 0:
+            level = level_i
         level += 1
-        while level < n_levels and not (level_cap[level] > hi and (level == 0 or level_cap[wp.max(level - 1, 0)] < reach_i)):
+        while level < n_levels and not (level_cap[level - 1] < reach_i):
             level += 1
         if level < n_levels:
             query = wp.hash_grid_query(level_grids[level], xi, two * wp.min(reach_i, level_cap[level]), level)
@@ -715,4 +751,4 @@ def wrap_positions(Y: wp.array2d(dtype=Any), x_lo: Any, period: Any):
     Y[i, 0] = x_lo + (x - period * wp.floor(x / period))
 
 
-instantiate(globals())
+instantiate(globals(), vectors=("points", "sorted_points"))

@@ -136,19 +136,27 @@ def softened_potential(r: Any, h: Any):
 
 
 @wp.func
-def softened_potential_dh(r: Any, h: Any):
-    """d phi(r, h) / dh per unit G m (for the adaptive-softening correction, Price & Monaghan 2007).
+def softening_dh_shape(R: Any):
+    """s(R) = g(R) + R g'(R) with g(R) = h phi(r, h) (eq. 16 integrated), so that
+    dphi(r, h)/dh = -s(R)/h^2 per unit G m. From the two pieces of g:
+        R < 1:      s = 2 R^2 - 3/2 R^4 + 3/5 R^5 - 7/5
+        1 <= R < 2: s = 4 R^2 - 4 R^3 + 3/2 R^4 - 1/5 R^5 - 8/5    (the 1/(15 R) terms cancel)
+    continuous at R = 1 (-3/10) and zero at R = 2 (no softening beyond)."""
+    one = type(R)(1.0)
+    R2 = R * R
+    if R < one:
+        return R2 * (type(R)(2.0) + R2 * (type(R)(-1.5) + type(R)(0.6) * R)) - type(R)(1.4)
+    if R < type(R)(2.0):
+        return R2 * (type(R)(4.0) + R * (type(R)(-4.0) + R * (type(R)(1.5) - type(R)(0.2) * R))) - type(R)(1.6)
+    return type(R)(0.0)
 
-    phi = g(R)/h with R = r/h, so dphi/dh = -(g(R) + R g'(R)) / h^2, and g' = h^2 phi'(r,h)
-    for R < 2 (eq. 16). Zero for R >= 2.
-    """
-    R = r / h
-    two = type(r)(2.0)
-    if R < two:
-        g = softened_potential(r, h) * h
-        dg = softened_force(r, h) * h * h
-        return -(g + R * dg) / (h * h)
-    return type(r)(0.0)
+
+@wp.func
+def softened_potential_dh(r: Any, h: Any):
+    """d phi(r, h) / dh per unit G m (for the adaptive-softening correction, Price & Monaghan 2007):
+    phi = g(R)/h with R = r/h, so dphi/dh = -(g(R) + R g'(R)) / h^2 (softening_dh_shape); zero
+    for R >= 2."""
+    return -softening_dh_shape(r / h) / (h * h)
 
 
 # --------------------------------------------------------------------------- further kernels

@@ -21,9 +21,10 @@ Built from scratch at every force evaluation (the positions change), all launche
    neither atomics nor memory fences (a Karras bottom-up pass with atomic counters needs a fence
    between the children's write and the parent's read on a GPU, which Warp does not expose);
 6. ``mark_groups``: the walk groups, the largest nodes of at most ``group_size`` particles;
-7. walks, one thread per group (Morton-contiguous, so spatially compact), each writing only its
-   own members: ``tree_zeta`` (the neighbour sum of the adaptive-softening zeta, opening only
-   nodes whose box is within 2 h of the group) and ``tree_gravity``.
+7. ``tree_gravity``: walks, one thread per group (Morton-contiguous, so spatially compact), each
+   writing only its own members. The adaptive-softening zeta comes from the density pass
+   (kernels/hydro.py, the same pairs r < 2 h_i), put into sorted order by
+   ``sorted_zeta_over_omega``.
 
 Opening rule of ``tree_gravity``. The per-particle test
 
@@ -59,7 +60,7 @@ import warp as wp
 
 from . import instantiate
 from .split import split_index
-from .gravity import pair_is_near, pair_near, pair_newton, zeta_pair
+from .gravity import pair_is_near, pair_near, pair_newton
 
 # Forward only: nothing differentiates through the tree, and the adjoint code would double the
 # module's compile time (15 s -> 8 s on one CPU core).
@@ -432,87 +433,15 @@ def node_box_distance2(node: wp.array2d(dtype=Any), c: int, lo: Any, hi: Any):
 # branchy node visits over the group and gives the out-of-order core independent members to
 # overlap; with group_size 1 it is a walk per particle (the most parallel form, for GPUs).
 # The thread writes only its own members' rows: sums go to per-member scratch rows (sorted
-# order) that no other thread touches, then to F / potential / zeta at the members' indices.
+# order) that no other thread touches, then to F / potential at the members' indices.
 
 
 @wp.kernel
-def tree_zeta(
-    part: int,
-    parts: int,
-    count: int,
-    points: wp.array(dtype=Any),
-    mass: wp.array(dtype=Any),
-    h: wp.array(dtype=Any),
-    order: wp.array(dtype=wp.int32),
-    group_node: wp.array(dtype=wp.int32),
-    density: wp.array(dtype=Any),
-    omega: wp.array(dtype=Any),
-    first: wp.array(dtype=wp.int32),
-    last: wp.array(dtype=wp.int32),
-    left: wp.array(dtype=wp.int32),
-    right_of_split: wp.array(dtype=wp.int32),
-    node: wp.array2d(dtype=Any),
-    n: int,
-    leaf_size: int,
-    zeta: wp.array(dtype=Any),
-    zeta_over_omega: wp.array(dtype=Any),
-):
-    """zeta of each member of group k as kernels/gravity.py's gravity_zeta computes it, over the
-    tree's neighbours within 2 h_i instead of the hash grid's (the tree adapts to h; the grid's
-    cells are 2 h_max wide). Writes zeta (original order) and zeta/Omega (sorted order, for
-    ``tree_gravity``); zeta_over_omega holds the running sums meanwhile."""
-    k = split_index(wp.tid(), part, parts)
-    if k >= count:
-        return
-    g = int(group_node[k])
-    if g < 0:
-        return
-    gf, gl = node_range(first, last, n, g)
-    glo, ghi, ghmax = group_box(node, points, h, n, g)
-    reach = type(ghmax)(2.0) * ghmax
-    reach2 = reach * reach
-    zero = type(ghmax)(0.0)
-    for p in range(gf, gl + 1):
-        zeta_over_omega[p] = zero
-    current = int(0)
-    while current >= 0:
-        f, l = node_range(first, last, n, current)
-        if current < n - 1:
-            if node_box_distance2(node, current, glo, ghi) >= reach2:
-                current = next_node(right_of_split, n, l)  # no member reaches the node: skip it
-            elif l - f + 1 > leaf_size:
-                current = int(left[current])
-            else:
-                clo = type(glo)(node[current, NODE_LO], node[current, NODE_LO + 1], node[current, NODE_LO + 2])
-                chi = type(glo)(node[current, NODE_HI], node[current, NODE_HI + 1], node[current, NODE_HI + 2])
-                for p in range(gf, gl + 1):
-                    xp = points[p]
-                    hp = h[p]
-                    support2 = type(hp)(4.0) * hp * hp
-                    if point_box_distance2(xp, clo, chi) < support2:
-                        sp = zeta_over_omega[p]
-                        for j in range(f, l + 1):
-                            dx = xp - points[j]
-                            r2 = wp.dot(dx, dx)
-                            if r2 < support2 and j != p:
-                                sp += zeta_pair(wp.sqrt(r2), hp, mass[j])
-                        zeta_over_omega[p] = sp
-                current = next_node(right_of_split, n, l)
-        else:
-            xj = points[f]
-            mj = mass[f]
-            for p in range(gf, gl + 1):
-                hp = h[p]
-                dx = points[p] - xj
-                r2 = wp.dot(dx, dx)
-                if r2 < type(hp)(4.0) * hp * hp and f != p:
-                    zeta_over_omega[p] = zeta_over_omega[p] + zeta_pair(wp.sqrt(r2), hp, mj)
-            current = next_node(right_of_split, n, l)
-    for p in range(gf, gl + 1):
-        q = order[p]
-        z = -h[p] / (type(ghmax)(3.0) * density[q]) * zeta_over_omega[p]
-        zeta[q] = z
-        zeta_over_omega[p] = z / omega[q]
+def sorted_zeta_over_omega(order: wp.array(dtype=wp.int32), zeta: wp.array(dtype=Any), omega: wp.array(dtype=Any), zeta_over_omega: wp.array(dtype=Any)):
+    """zeta/Omega of the particle at sorted position k (zeta from the density pass)."""
+    k = wp.tid()
+    q = order[k]
+    zeta_over_omega[k] = zeta[q] / omega[q]
 
 
 @wp.func
