@@ -104,3 +104,34 @@ def test_coincident_particles_are_finite():
     F, rho, p = evaluate(model, state)
     assert np.all(np.isfinite(F)) and np.all(np.isfinite(rho))
     assert F[0, 3] == pytest.approx(F[1, 3], abs=0)
+
+
+def test_cell_ordered_copy_keeps_the_candidate_order():
+    """NeighbourGrid.build copies the positions into the grid's cell order and buckets the
+    copies into a second grid of the same dims and cell: that grid must keep the copies in
+    place (its own cell order is the identity), so a query visits the same particles in the
+    same order as a query of the first grid (the pair sums are unchanged), negative and
+    far-outside coordinates included."""
+    import warp as wp
+
+    from warpsph.neighbours import NeighbourGrid
+
+    rng = np.random.default_rng(11)
+    x = rng.uniform(-3.0, 1.0, (3000, 3))
+    x[:30] += 40.0  # outside the fitted box: wrapped cells
+    grid = NeighbourGrid(len(x), 3, "cpu", wp.float64)
+    grid.fit(x[30:], 0.3)
+    points = wp.array(x, dtype=wp.vec3d)
+    grid.build(points)
+    order = grid.order.numpy()
+    assert np.array_equal(np.sort(order), np.arange(len(x)))
+    assert np.array_equal(grid.sorted_points.numpy(), x[order])
+
+    @wp.kernel
+    def point_ids(grid_id: wp.uint64, out: wp.array(dtype=int)):
+        k = wp.tid()
+        out[k] = wp.hash_grid_point_id(grid_id, k)
+
+    ids = wp.zeros(len(x), dtype=int)
+    wp.launch(point_ids, dim=len(x), inputs=[grid.sorted_id, ids])
+    assert np.array_equal(ids.numpy(), np.arange(len(x)))
