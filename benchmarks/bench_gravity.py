@@ -5,6 +5,7 @@
     python benchmarks/bench_gravity.py --tree [--tree-sizes 10000,100000] [--thetas 0.3,0.5,0.7,1.0]
     python benchmarks/bench_gravity.py --break-even [--break-even-sizes 300,600,1000,2000,5000]
     python benchmarks/bench_gravity.py --step [--step-particles 50000] [--steps 2] [--step-gravity tree] [--step-threads 2,1]
+                                       [--step-set hydro.smoothing.fast=true]
 
 1. Pair interactions per second of the direct-sum gravity kernel (kernels/gravity.py), adaptive
    softening correction on (as in planet runs), float32 and float64: N particles of a planet-like
@@ -223,12 +224,12 @@ def break_even(sizes, device: str, repeat: int) -> None:
         print(f"| {n} | {t['direct']:.3g} | {t['tree']:.3g} | {t['direct'] / t['tree']:.2f} |", flush=True)
 
 
-def collision_step(n: int, steps: int, device: str, method: str, threads_list) -> None:
+def collision_step(n: int, steps: int, device: str, method: str, threads_list, settings=()) -> None:
     import warp as wp
 
     import warpsph
     from warpsph.integrators import StepGraphs
-    from warpsph.scene import load_scene
+    from warpsph.scene import load_scene, parse_override
 
     overrides = {
         "initial.bodies": [{"particles": n}, {"particles": n}],
@@ -237,6 +238,7 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list) -
         "scene.device": device,
         "gravity.method": method,
     }
+    overrides.update(dict(parse_override(text) for text in settings))
     os.environ["WARPSPH_THREADS"] = str(max(threads_list))
     scene = load_scene(ROOT / "scenes" / "collision.yaml", overrides)
     t0 = time.perf_counter()
@@ -247,7 +249,12 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list) -
     setup = time.perf_counter() - t0
     model, st = sim.model, sim.state
     grav = model.gravity
-    print(f"scenes/collision.yaml, 2 x {n} particles, unrelaxed, float64, leapfrog; gravity method {grav.method}, theta {grav.opening_angle:g}; set-up {setup:.1f} s")
+    extra = "".join(f"; --set {text}" for text in settings)
+    iterations = float(np.mean(model.iterations.numpy())) if model.adaptive_h else 0.0
+    print(
+        f"scenes/collision.yaml, 2 x {n} particles, unrelaxed, float64, leapfrog; gravity method {grav.method}, "
+        f"theta {grav.opening_angle:g}{extra}; set-up {setup:.1f} s; mean Newton iterations for h {iterations:.2f}"
+    )
     print("| particles | threads | s / step | force evaluation s | hydro s | gravity s | step speed-up |")
     print("|---|---|---|---|---|---|---|")
     first = None
@@ -288,6 +295,7 @@ def main() -> int:
     p.add_argument("--steps", type=int, default=2, help="timed steps (part 5)")
     p.add_argument("--step-gravity", default="tree", choices=("direct", "tree", "auto"), help="gravity.method for part 5")
     p.add_argument("--step-threads", default="2,1", help="host thread counts timed side by side (part 5)")
+    p.add_argument("--step-set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="scene override for part 5 (repeatable)")
     args = p.parse_args()
     os.environ.setdefault("WARP_CACHE_PATH", str(ROOT / ".warp_cache"))
     import warp as wp
@@ -304,7 +312,7 @@ def main() -> int:
             break_even([int(v) for v in args.break_even_sizes.split(",")], args.device, args.repeat)
             print()
         if args.step:
-            collision_step(args.step_particles, args.steps, args.device, args.step_gravity, [int(v) for v in args.step_threads.split(",")])
+            collision_step(args.step_particles, args.steps, args.device, args.step_gravity, [int(v) for v in args.step_threads.split(",")], args.step_set)
         return 0
     print("gravity direct sum (adaptive-softening correction on)")
     print(f"{'N':>7} {'precision':>9} {'s/launch':>10} {'pairs/s':>10}")

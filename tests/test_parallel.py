@@ -136,3 +136,28 @@ def test_thread_count_from_the_environment(monkeypatch):
     monkeypatch.setenv("WARPSPH_THREADS", "2")
     assert parallel.Launcher("cpu", parallel.SPLIT_ABOVE - 1).parts == 1
     assert parallel.Launcher("cpu", parallel.SPLIT_ABOVE).parts == 2
+
+
+@pytest.mark.parametrize("fast", [False, True])
+def test_zeta_from_the_density_pass_equals_its_own_pass(fast):
+    """Adaptive softening: zeta_i = -h_i/(3 rho_i) sum_j m_j dphi(r_ij, h_i)/dh_i is summed by the
+    density pass (the same pairs r < 2 h_i, at the final h). It equals the separate hash-grid
+    pass of kernels/gravity.py to summation round-off (the same terms in the same order; the
+    shape function s(R) is factored as -s(R)/h^2 outside the sum): relative 1e-12 of max |zeta|."""
+    from warpsph.kernels import gravity as gk
+
+    scene = warpsph.load_scene(
+        SCENES / "planet.yaml",
+        {"initial.bodies": [{"particles": 400}], "initial.relax.dynamical_times": 0, "initial.relax.cache": False, "hydro.smoothing.fast": fast},
+    )
+    sim = warpsph.Simulation(scene)
+    model, st = sim.model, sim.state
+    model.rhs(st.Y, st.F)
+    wp.synchronize()
+    from_density = model.gravity.zeta.numpy().copy()
+    separate = wp.zeros_like(model.gravity.zeta)
+    n = st.count
+    wp.launch(gk.gravity_zeta, dim=n, inputs=[0, 1, n, model.grid.id, st.points, st.mass, st.smoothing_length, st.density], outputs=[separate])
+    separate = separate.numpy()
+    assert np.abs(separate).max() > 0
+    assert np.max(np.abs(from_density - separate)) < 1e-12 * np.abs(separate).max()

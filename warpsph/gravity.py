@@ -93,11 +93,12 @@ class GravityTree:
                 tk.radix_tree, dim=n - 1, inputs=[self.keys, n],
                 outputs=[self.first, self.last, self.left, self.right, self.right_of_split], device=dev,
             )
-            wp.launch(
-                tk.node_moments, dim=n - 1,
-                inputs=[self.points, self.mass, self.h, self.first, self.last, self.inv_theta2],
+            # each node gathers its own range (O(N depth) in all): split over the threads
+            self.launcher.split("node_moments", lambda part, parts, dim: wp.launch(
+                tk.node_moments, dim=dim,
+                inputs=[part, parts, n - 1, self.points, self.mass, self.h, self.first, self.last, self.inv_theta2],
                 outputs=[self.node], device=dev,
-            )
+            ), count=n - 1)
             wp.launch(
                 tk.mark_groups, dim=n - 1,
                 inputs=[self.first, self.last, self.left, self.right, n, self.group_size],

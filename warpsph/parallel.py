@@ -66,20 +66,22 @@ class Launcher:
         limit = 1 if self._pool is None else self._pool._max_workers + 1
         self.parts = max(1, min(int(threads), limit))
 
-    def dim(self, parts: int) -> int:
+    def dim(self, parts: int, count: int | None = None) -> int:
         """Launch dimension of one part: whole blocks, the kernels skip indices >= count."""
+        count = self.count if count is None else count
         if parts == 1:
-            return self.count
-        blocks = (self.count + SPLIT_BLOCK - 1) // SPLIT_BLOCK
+            return count
+        blocks = (count + SPLIT_BLOCK - 1) // SPLIT_BLOCK
         return ((blocks + parts - 1) // parts) * SPLIT_BLOCK
 
-    def split(self, name: str, launch) -> None:
-        """Issue ``launch(part, parts, dim)`` for every part (see the module docstring)."""
+    def split(self, name: str, launch, count: int | None = None) -> None:
+        """Issue ``launch(part, parts, dim)`` for every part (see the module docstring); ``count``
+        is the number of items split (default: the particles)."""
         parts = self.parts
         if parts == 1:
-            launch(0, 1, self.count)
+            launch(0, 1, self.count if count is None else count)
             return
-        dim = self.dim(parts)
+        dim = self.dim(parts, count)
         if self._segments is not None:
             self._segments.append(("serial", wp.capture_end(device=self.device)))
             graphs = []

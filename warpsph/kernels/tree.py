@@ -267,6 +267,9 @@ def next_node(right_of_split: wp.array(dtype=wp.int32), n: int, last_index: int)
 
 @wp.kernel
 def node_moments(
+    part: int,
+    parts: int,
+    count: int,
     points: wp.array(dtype=Any),
     mass: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
@@ -280,7 +283,9 @@ def node_moments(
     Second moments are summed about the range's first particle (a member, so no cancellation
     beyond the node's own size) and shifted to the centre of mass. A massless node takes its box
     centre as centre (its field is zero)."""
-    i = wp.tid()
+    i = split_index(wp.tid(), part, parts)
+    if i >= count:
+        return
     f = int(first[i])
     l = int(last[i])
     x0 = points[f]
