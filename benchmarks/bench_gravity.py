@@ -25,8 +25,9 @@
    scenes/collision.yaml with 2 x --step-particles particles, unrelaxed
    (initial.relax.dynamical_times = 0), gravity method --step-gravity (default tree), timed
    over --steps steps after two (compile, capture), then the force evaluation split into hydro
-   and gravity (launched directly); once per host thread count in --step-threads, on the same
-   model side by side (parallel.py), with the speed-up over the first.
+   and gravity (launched directly), and the mean Newton iterations for h of the last timed
+   step; once per host thread count in --step-threads, on the same model side by side
+   (parallel.py), with the speed-up over the first.
 
 Prints one table per part. Timings depend on the machine; the numbers quoted in reports name it.
 Warp runs a CPU kernel on one thread; the pair loops are split over WARPSPH_THREADS host
@@ -250,13 +251,12 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
     model, st = sim.model, sim.state
     grav = model.gravity
     extra = "".join(f"; --set {text}" for text in settings)
-    iterations = float(np.mean(model.iterations.numpy())) if model.adaptive_h else 0.0
     print(
         f"scenes/collision.yaml, 2 x {n} particles, unrelaxed, float64, leapfrog; gravity method {grav.method}, "
-        f"theta {grav.opening_angle:g}{extra}; set-up {setup:.1f} s; mean Newton iterations for h {iterations:.2f}"
+        f"theta {grav.opening_angle:g}{extra}; set-up {setup:.1f} s"
     )
-    print("| particles | threads | s / step | force evaluation s | hydro s | gravity s | step speed-up |")
-    print("|---|---|---|---|---|---|---|")
+    print("| particles | threads | s / step | force evaluation s | hydro s | gravity s | h iterations | step speed-up |")
+    print("|---|---|---|---|---|---|---|---|")
     first = None
     for threads in threads_list:
         model.launcher.use_threads(threads)
@@ -269,10 +269,11 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
             integ.step(integ.dt_next)
         wp.synchronize_device(device)
         per_step = (time.perf_counter() - t0) / steps
+        iterations = float(np.mean(model.iterations.numpy())) if model.adaptive_h else 0.0
         t_rhs = _seconds(lambda: model.rhs(st.Y, st.F), device, 1)
         t_grav = _seconds(lambda: grav.accumulate(st.F), device, 1)
         first = first or per_step
-        print(f"| {2 * n} | {model.launcher.parts} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} | {t_grav:.3g} | {first / per_step:.2f} |", flush=True)
+        print(f"| {2 * n} | {model.launcher.parts} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} | {t_grav:.3g} | {iterations:.2f} | {first / per_step:.2f} |", flush=True)
 
 
 def main() -> int:

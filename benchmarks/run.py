@@ -99,6 +99,7 @@ def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     from warpsph.kernels import gravity as gk
     from warpsph.parallel import Launcher, available_threads
 
+    _threads(threads)
     rng = np.random.default_rng(1)
     x = wp.array(rng.normal(0, 1, (n, 3)), dtype=wp.vec3d)
     m = wp.array(np.full(n, 1.0 / n), dtype=wp.float64)
@@ -107,7 +108,7 @@ def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     F = wp.zeros((n, 7), dtype=wp.float64)
     pot = wp.zeros(n, dtype=wp.float64)
     args = [x, m, h, ones, ones, wp.float64(1.0), n, 0]
-    launcher = Launcher("cpu", n, threads=available_threads() if threads is None else threads)
+    launcher = Launcher("cpu", n, threads=available_threads())
 
     def launch():
         launcher.split("gravity", lambda part, parts, dim: wp.launch(gk.gravity_direct, dim=dim, inputs=[part, parts, n, *args], outputs=[F, pot]))

@@ -126,6 +126,27 @@ def test_two_threads_change_no_bit(scene_file, overrides, monkeypatch):
         assert np.array_equal(one.final[key], two.final[key]), key
 
 
+def test_cell_ordered_copies_change_no_bit(monkeypatch):
+    """The cell-ordered copies (neighbours.NeighbourGrid, used from CELL_ORDER_ABOVE particles
+    on) only change where the candidates are read from: a collision with them forced on is
+    bitwise the run without them (adaptive h, level grids, tree gravity, two threads)."""
+    from warpsph import neighbours
+
+    overrides = {
+        "initial.bodies": [{"particles": 300}, {"particles": 300}],
+        "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
+        "initial.separation": 1.3e8, "gravity.method": "tree",
+        "time.t_end": 400.0, "time.output_interval": 400.0,
+        "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+    }
+    plain = _run("collision.yaml", 2, monkeypatch, overrides)
+    monkeypatch.setattr(neighbours, "CELL_ORDER_ABOVE", 0)
+    ordered = _run("collision.yaml", 2, monkeypatch, overrides)
+    assert plain.summary["steps"] == ordered.summary["steps"] > 3
+    for key in ("positions", "velocities", "density", "internal_energy", "smoothing_length"):
+        assert np.array_equal(plain.final[key], ordered.final[key]), key
+
+
 def test_thread_count_from_the_environment(monkeypatch):
     monkeypatch.setenv("WARPSPH_THREADS", "3")
     assert parallel.available_threads() == 3

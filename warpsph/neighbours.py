@@ -21,6 +21,11 @@ import math
 import numpy as np
 import warp as wp
 
+#: The cell-ordered copy (see the module docstring) from this many particles on; below, the
+#: copy and the second grid build cost more than the ordered reads save (measured: 15 % of a
+#: 400-particle tube step).
+CELL_ORDER_ABOVE = 2048
+
 # Upper bound on grid cells: the grid stores two int32 per cell; beyond this a larger cell
 # count only costs memory, since the occupied cells are at most one per particle.
 _MAX_CELLS_FACTOR = 4
@@ -30,15 +35,23 @@ _MAX_CELLS = 1 << 24
 class NeighbourGrid:
     """Hash grid over particle positions; rebuilt from the positions before every force pass."""
 
-    def __init__(self, particle_count: int, dimension: int, device, scalar_type, levels: int = 0, support: float = 2.0):
+    def __init__(self, particle_count: int, dimension: int, device, scalar_type, levels: int = 0, support: float = 2.0, points=None, h=None):
         """``levels`` > 0 also keeps that many grouped grids for the h levels (see LevelGrids);
-        ``support`` is the kernel's support radius / h."""
+        ``support`` is the kernel's support radius / h. Below CELL_ORDER_ABOVE particles (or
+        when ``points``/``h``, the arrays the grid will be built from, are not given) there is
+        no copy: the "sorted" arrays are ``points`` and ``h`` themselves, ``order`` the identity
+        and the sorted grid the grid."""
         self.particle_count = particle_count
         self.levels = LevelGrids(levels, device, scalar_type, particle_count, support) if levels else None
-        self.order = wp.zeros(particle_count, dtype=wp.int32, device=device)
-        vector = wp.vec3d if scalar_type == wp.float64 else wp.vec3f
-        self.sorted_points = wp.zeros(particle_count, dtype=vector, device=device)
-        self.sorted_h = wp.zeros(particle_count, dtype=scalar_type, device=device)
+        self.cell_ordered = points is None or particle_count >= CELL_ORDER_ABOVE
+        if self.cell_ordered:
+            self.order = wp.zeros(particle_count, dtype=wp.int32, device=device)
+            vector = wp.vec3d if scalar_type == wp.float64 else wp.vec3f
+            self.sorted_points = wp.zeros(particle_count, dtype=vector, device=device)
+            self.sorted_h = wp.zeros(particle_count, dtype=scalar_type, device=device)
+        else:
+            self.order = wp.array(np.arange(particle_count, dtype=np.int32), device=device)
+            self.sorted_points, self.sorted_h = points, h
         self.sorted_grid = None
         self.dimension = dimension
         self.device = device
@@ -115,8 +128,11 @@ class NeighbourGrid:
 
     def _reallocated(self) -> None:
         self.version += 1
-        self.sorted_grid = wp.HashGrid(*self.dims, device=self.device, dtype=self.scalar_type)
-        self.sorted_grid.reserve(self.particle_count)
+        if self.cell_ordered:
+            self.sorted_grid = wp.HashGrid(*self.dims, device=self.device, dtype=self.scalar_type)
+            self.sorted_grid.reserve(self.particle_count)
+        else:
+            self.sorted_grid = self.grid
         if self.levels is not None:
             self.levels.fit(self.dims, self.cell_size)
 
@@ -126,6 +142,8 @@ class NeighbourGrid:
         from .kernels import hydro
 
         self.grid.build(points, self.cell_size)
+        if not self.cell_ordered:
+            return
         wp.launch(hydro.gather_cell_order, dim=self.particle_count, inputs=[self.id, points], outputs=[self.order, self.sorted_points], device=self.device)
         self.sorted_grid.build(self.sorted_points, self.cell_size)
 
@@ -133,6 +151,8 @@ class NeighbourGrid:
         """sorted_h = h in cell order (after the density pass has set h)."""
         from .kernels import hydro
 
+        if not self.cell_ordered:
+            return
         wp.launch(hydro.gather_values, dim=self.particle_count, inputs=[self.order, h], outputs=[self.sorted_h], device=self.device)
 
     @property

@@ -2,16 +2,23 @@
 
 ``ForceModel.rhs`` is the one place where the order of a force evaluation is written:
 
-    positions -> hash grid -> density (and h, if adaptive) -> equation of state
+    positions -> hash grid (+ its cell-ordered copy, neighbours.py)
+              -> density (and h, if adaptive; with it the neighbour-reach marks and, for
+                 self-gravity, the adaptive-softening zeta) -> equation of state
+              -> [reach and h-level grids, if adaptive h in 2-D/3-D]
               -> [velocity gradients, if a viscosity switch or the Balsara factor is on]
               -> pressure + viscosity (+ conductivity) forces, de/dt -> [self-gravity, if the scene has it]
+
+The pair loops (density, gradients, forces, gravity) are split over host threads on a CPU
+(parallel.py); everything else is one launch.
 
 Once per step, after the step's last evaluation, ``end_of_step`` advances the per-particle
 viscosity coefficients of a switch and wraps positions into a periodic box (both device launches
 inside the captured step).
 
 Gravity code is neither compiled nor launched for a scene without a ``gravity`` section: the
-gravity kernel module is imported only when that section is present.
+gravity kernel modules are imported only when that section is present (the density pass's zeta
+sum is behind a flag that is off without it).
 """
 
 from __future__ import annotations
@@ -109,7 +116,9 @@ class ForceModel:
         self.h_max_slot = Reducer.SLOTS.index("h_max")
         # 2-D/3-D adaptive h: grouped grids per h level for the pairs a gather misses
         self.levels = self.LEVELS if self.use_reach and self.dim > 1 else 0
-        self.grid = NeighbourGrid(state.count, self.dim, self.device, s, levels=self.levels, support=self.support)
+        self.grid = NeighbourGrid(
+            state.count, self.dim, self.device, s, levels=self.levels, support=self.support, points=state.points, h=state.smoothing_length
+        )
         self._no_levels = (wp.zeros(1, dtype=wp.uint64, device=self.device), dummy)
         self._no_level_ids = wp.zeros(1, dtype=wp.int32, device=self.device)
         self.gravity = None
@@ -224,8 +233,8 @@ class ForceModel:
         self.grid.sort_h(st.smoothing_length)
         if self.levels:
             lv = self.grid.levels
-            wp.launch(hydro.h_levels, dim=n, inputs=[self.grid.sorted_h, lv.caps, self.levels], outputs=[lv.groups], device=dev)
-            lv.build(self.grid.sorted_points)
+            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.levels], outputs=[lv.groups], device=dev)
+            lv.build(st.points)
             level_args = [lv.ids, lv.caps, self.levels, lv.groups]
         else:
             level_args = [*self._no_levels, 0, self._no_level_ids]

@@ -313,7 +313,7 @@ def hydro_forces(
     level_grids: wp.array(dtype=wp.uint64),
     level_cap: wp.array(dtype=Any),
     n_levels: int,
-    sorted_level: wp.array(dtype=wp.int32),
+    level_of: wp.array(dtype=wp.int32),
     want_div: int,
     F: wp.array2d(dtype=Any),
     signal: wp.array(dtype=Any),
@@ -349,7 +349,6 @@ def hydro_forces(
     i = split_index(wp.tid(), part, parts)
     if i >= count:
         return
-    i_sorted = i
     i = order[i]  # cell order: neighbouring threads share neighbours in cache
     xi = points[i]
     zero = type(alpha)(0.0)
@@ -392,7 +391,7 @@ def hydro_forces(
         radius = two * reach_i
     level_i = int(0)
     if n_levels > 0:
-        level_i = sorted_level[i_sorted]
+        level_i = level_of[i]
         radius = two * wp.min(reach_i, level_cap[level_i])
     query = wp.hash_grid_query(grid, xi, radius)
     level = int(-1)
@@ -400,15 +399,24 @@ def hydro_forces(
     while level < n_levels:
         k = int(0)
         while wp.hash_grid_query_next(query, k):
-            # candidate k of the cell-ordered copies (contiguous per cell); j indexes the rest
-            dx = min_image(xi - sorted_points[k], period)
+            # the gather's candidate k is one of the cell-ordered copies (contiguous per cell),
+            # j = order[k] indexes the rest; a level grid holds the particles themselves
+            j = k
+            xj = xi
+            hj = hi
+            if level < 0:
+                xj = sorted_points[k]
+                hj = sorted_h[k]
+                j = order[k]
+            else:
+                xj = points[k]
+                hj = h[k]
+            dx = min_image(xi - xj, period)
             r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
-            hj = sorted_h[k]
-            j = order[k]
             s_j2 = two * two * hj * hj
             near = j != i and r2 < wp.max(s_i2, s_j2)
             if n_levels > 0 and level < 0:
-                near = near and sorted_level[k] <= level_i
+                near = near and level_of[j] <= level_i
             if near:
                 r = wp.sqrt(r2)
                 vj = type(xi)(Y[j, 3], Y[j, 4], Y[j, 5])
