@@ -36,8 +36,8 @@ ADAPTIVE = {"hydro.smoothing.mode": "adaptive", "hydro.smoothing.eta": 1.2, "hyd
 
 
 def adaptive_model(x, v, m, e, reach=True):
-    old = ForceModel.REACH
-    ForceModel.REACH = reach
+    old = ForceModel.REACH, ForceModel.LEVELS_ABOVE
+    ForceModel.REACH, ForceModel.LEVELS_ABOVE = reach, 0
     try:
         model, state = force_model(x, v, m, e, 0.3, 3, ADAPTIVE)
         for _ in range(3):  # converge h from the guess (each pass starts from the last h)
@@ -45,7 +45,7 @@ def adaptive_model(x, v, m, e, reach=True):
         model.refit_grid()  # cells and levels from the converged h
         return model, state, evaluate(model, state)
     finally:
-        ForceModel.REACH = old
+        ForceModel.REACH, ForceModel.LEVELS_ABOVE = old
 
 
 def test_reach_is_an_upper_bound_on_every_reaching_h():
@@ -84,6 +84,7 @@ def test_level_grids_find_the_pairs_of_the_full_query():
 
 def _run(scene_file, threads, monkeypatch, overrides):
     monkeypatch.setattr(parallel, "SPLIT_ABOVE", 0)
+    monkeypatch.setattr(ForceModel, "LEVELS_ABOVE", 0)  # the reach marks and level grids too
     monkeypatch.setenv("WARPSPH_THREADS", str(threads))
     scene = warpsph.load_scene(SCENES / scene_file, overrides)
     parts = []

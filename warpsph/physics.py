@@ -48,6 +48,10 @@ class ForceModel:
     CELL_QUANTILE = 0.5
     #: 2-D/3-D adaptive h: h levels (factors of 2 from the cell's h; the last is open-ended)
     LEVELS = 5
+    #: ... from this many particles on; below, the reach marks and the level grids' builds cost
+    #: more than they save (measured on a planet: 22 % slower at 150 particles, 11 % faster at
+    #: 1000), and the force loop queries out to 2 h_max
+    LEVELS_ABOVE = 500
 
     def __init__(self, scene, state: ParticleState, internal: dict | None = None):
         self.state = state
@@ -94,7 +98,7 @@ class ForceModel:
         self.limiter = state.zeros() if self.gradients else wp.ones(max(1, n if self.switch else 1), dtype=s, device=self.device)
         smoothing = hydro_cfg["smoothing"]
         self.adaptive_h = smoothing["mode"] == "adaptive"
-        self.use_reach = bool(self.REACH and self.adaptive_h)
+        self.use_reach = bool(self.REACH and self.adaptive_h and (self.dim == 1 or n >= self.LEVELS_ABOVE))
         self.reach = state.zeros() if self.use_reach else dummy
         self.bin_h, self.bin_count, self.bin_cell, self._bins_version = dummy, 1, 1.0, None
         if self.adaptive_h:
