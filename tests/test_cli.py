@@ -86,6 +86,15 @@ def test_missing_scene_file(tmp_path, capsys):
     assert code == 2 and "no such scene file" in err
 
 
+@pytest.mark.parametrize("value", ["zero", "0", "-2", "1.5"])
+def test_bad_thread_count_exit_2_nothing_written(value, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("WARPSPH_THREADS", value)
+    out = tmp_path / "out"
+    code, err = run_cli(capsys, SCENES / "sod.yaml", "--out", out, "--quiet")
+    assert code == 2 and err.count("\n") == 1 and "WARPSPH_THREADS must be a positive integer" in err
+    assert not out.exists()
+
+
 def test_existing_output_folder_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()

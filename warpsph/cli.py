@@ -102,8 +102,14 @@ def main(argv=None) -> int:
         parser.error("give a scene file, or --resume DIR (not both)")
     if args.resume and (args.overrides or args.out or args.overwrite):
         parser.error("--resume continues a run as it was: --set, --out and --overwrite do not apply")
+    from .parallel import available_threads
     from .scene import load_scene, parse_override
 
+    try:
+        available_threads()  # WARPSPH_THREADS, checked before anything runs
+    except ValueError as exc:
+        print(f"warpsph: error: {exc}", file=sys.stderr)
+        return 2
     stop = _SignalStop()
     try:
         from .run import UnstableTimeStepWarning, resume, run

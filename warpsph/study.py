@@ -21,7 +21,8 @@ A study file (YAML; ready-made ones in scenes/studies/):
     metric: l1_density             # accuracy on the Pareto plot (see study_report.METRICS)
     cost: total                    # wall time on the Pareto plot: total | stepping | startup_stepping
     series: initial.particles      # points that differ only in this key are joined in the plot
-    workers: 2                     # points at once (default: the machine's cores)
+    workers: 2                     # points at once (default: the machine's cores; each point then
+                                   # gets cores / workers threads unless WARPSPH_THREADS is set)
     timeout_s: 3600                # per point: a point over it is stopped and recorded as timeout
     out: out/studies/lab_tube      # relative to the current folder (default out/studies/NAME)
 
@@ -408,9 +409,15 @@ def run_point(study: Study, point: Point, point_dir: Path) -> dict:
 
     point_dir.mkdir(parents=True, exist_ok=True)
     cmd = point_command(study, point, point_dir)
+    env = dict(os.environ)
+    if "WARPSPH_THREADS" not in env:
+        # points run side by side share the cores (parallel.py would give each all of them)
+        from .parallel import available_threads
+
+        env["WARPSPH_THREADS"] = str(max(1, available_threads() // study.workers))
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=study.timeout_s, stdin=subprocess.DEVNULL)
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=study.timeout_s, stdin=subprocess.DEVNULL, env=env)
         code, stderr = proc.returncode, proc.stderr
         status = _status_of(code)
     except subprocess.TimeoutExpired as exc:
