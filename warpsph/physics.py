@@ -40,8 +40,9 @@ from .state import ParticleState
 class ForceModel:
     """Hydrodynamics (+ optional self-gravity) for one scene on one device."""
 
-    #: adaptive h: bound each particle's pair-loop query by its neighbour reach (see
-    #: kernels/hydro.neighbour_reach) instead of the global h_max; the sums are unchanged
+    #: adaptive h: bound each particle's pair-loop query by its neighbour reach (1-D: bins of
+    #: max h, kernels/hydro.neighbour_reach; 2-D/3-D: the density pass's marks, reach_combine,
+    #: with the h-level grids) instead of the global h_max; the pairs summed are unchanged
     REACH = True
     #: 2-D/3-D adaptive h: the hash-grid cell is the support of this quantile of h (measured on
     #: the 2 x 50 000 collision, benchmarks/bench_gravity.py --step; see the README)
@@ -118,7 +119,7 @@ class ForceModel:
         self.reach_parts_flat = self.reach_parts.flatten()
         self.reducer = Reducer(state.count, s, self.device)
         self.h_max_slot = Reducer.SLOTS.index("h_max")
-        # 2-D/3-D adaptive h: grouped grids per h level for the pairs a gather misses
+        # 2-D/3-D adaptive h: grouped grids per h level, for the neighbours of larger h
         self.levels = self.LEVELS if self.use_reach and self.dim > 1 else 0
         self.grid = NeighbourGrid(
             state.count, self.dim, self.device, s, levels=self.levels, support=self.support, points=state.points, h=state.smoothing_length
@@ -167,9 +168,9 @@ class ForceModel:
         """(Re)allocate what belongs to a grid (call after the grid is fitted or restored).
 
         1-D: the reach bound's bins are about one support radius of h_max wide (a particle then
-        looks at about three of them). 2-D/3-D: one max-h entry per grid cell (the same cells and
-        wrapping as the hash grid). Both change only with the grid, whose version the captured
-        step graphs are keyed on."""
+        looks at about three of them); they change only with the grid, whose version the captured
+        step graphs are keyed on. 2-D/3-D: nothing (the reach comes from the density pass's
+        marks; the level grids belong to the NeighbourGrid)."""
         if not self.use_reach or self._bins_version == self.grid.version:
             return
         self._bins_version = self.grid.version
