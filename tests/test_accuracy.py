@@ -16,7 +16,6 @@ at this commit (stated at each test, with its margin):
 - scenes/sod_best.yaml           meets SWIFT's GADGET-2 SPH at 400 particles: L1(rho) <= 0.0037
 """
 
-import json
 
 import numpy as np
 import pytest

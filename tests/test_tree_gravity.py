@@ -15,8 +15,6 @@ is not conserved exactly (a node acts on a particle, not the particle on the nod
 
 from __future__ import annotations
 
-import math
-import os
 
 import numpy as np
 import pytest

@@ -15,7 +15,7 @@ barrier between phases) before the next segment.
 
 Threads: ``WARPSPH_THREADS`` (default: the cores this process may use); 1 on a GPU, where one
 launch already fills the device, and below SPLIT_ABOVE particles, where the per-phase hand-off
-(about 60 us on this project's CPU) would cost more than it saves.
+(about 60 us on this project's CPU) takes most of what splitting saves.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ import warp as wp
 from .kernels.split import SPLIT_BLOCK
 
 #: Split pair loops from this many particles on. A split phase costs about 60 us of hand-off on
-#: this project's CPU (measured: 58 us per ThreadPoolExecutor round trip); a pair loop over 2048
-#: particles takes a few ms, over the 400 of the lab tube about 0.1 ms, where splitting is a loss.
+#: this project's CPU; a density pass of the lab tube gains 1.09x at 400 particles, 1.59x at
+#: 2048 and 1.95x at 20 000 (benchmarks/bench_threads.py).
 SPLIT_ABOVE = 2048
 
 
@@ -58,6 +58,7 @@ class Launcher:
         if threads is None:
             threads = available_threads() if self.device.is_cpu and self.count >= SPLIT_ABOVE else 1
         self.parts = max(1, min(int(threads), (self.count + SPLIT_BLOCK - 1) // SPLIT_BLOCK))
+        self.max_parts = self.parts
         self._pool = ThreadPoolExecutor(self.parts - 1, thread_name_prefix="warpsph") if self.parts > 1 else None
         self._loaded = set()  # split launches run once sequentially (Warp loads their modules)
         self._segments = None  # while capturing: the recorded segments
@@ -65,8 +66,7 @@ class Launcher:
     def use_threads(self, threads: int) -> None:
         """Split into ``threads`` parts from now on (at most the count this launcher was made
         for; benchmarks compare thread counts on one model). Captured steps must be recaptured."""
-        limit = 1 if self._pool is None else self._pool._max_workers + 1
-        self.parts = max(1, min(int(threads), limit))
+        self.parts = max(1, min(int(threads), self.max_parts))
 
     def dim(self, parts: int, count: int | None = None) -> int:
         """Launch dimension of one part: whole blocks, the kernels skip indices >= count."""
