@@ -15,9 +15,9 @@ for ``relax.dynamical_times`` t_dyn = sqrt(R^3 / (G M)). At the end the velociti
 zero, the body is recentred on its centre of mass, the density is evaluated once more and
 e_i = A_i rho_i^(Gamma-1) / (gamma-1) is set from it, so the run starts from a consistent state.
 
-Time steps are leapfrog steps with the scene's Courant and force factors (the stepping itself is
-the captured step graph of :class:`warpsph.integrators.Leapfrog`; the damping and the adiabat are
-one extra launch after each step).
+Time steps are leapfrog steps with the scene's Courant and force factors, taken by the run's own
+time loop (:class:`warpsph.stepper.Stepper`): the damping and the adiabat are its per-step hook
+(one extra launch after each step), the neighbour grid is refitted every 0.1 t_dyn.
 """
 
 from __future__ import annotations
@@ -29,11 +29,11 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from .errors import NumericalError
 from .integrators import Leapfrog
 from .kernels import instantiate
 from .physics import ForceModel
 from .state import InitialParticles, ParticleState
+from .stepper import RefitEvery, Stepper
 
 
 @wp.kernel
@@ -109,21 +109,15 @@ def relax_body(
     integ.start()
     t_end = dynamical_times * t_dyn
     t_damp = damping_time * t_dyn
-    refit_every = 0.1 * t_dyn
-    t, steps, t_refit = 0.0, 0, 0.0
-    while t < t_end * (1.0 - 1e-12):
-        dt = min(integ.dt_next, t_end - t)
-        if not (dt > 0.0 and math.isfinite(dt)):
-            raise NumericalError(f"relaxation step {steps}: the time step is {dt!r}")
-        _, scalars = integ.step(dt)
-        if scalars["bad"] != 0.0:
-            raise NumericalError(f"relaxation step {steps}, t = {t / t_dyn:.3g} t_dyn: non-finite or negative-energy state")
-        set_adiabat(math.exp(-dt / t_damp))
-        t += dt
-        steps += 1
-        if t - t_refit >= refit_every:
-            model.refit_grid()
-            t_refit = t
+    stepper = Stepper(
+        integ,
+        [t_end] if t_end > 0.0 else [],
+        on_step=lambda t, dt: set_adiabat(math.exp(-dt / t_damp)),
+        refit=RefitEvery(0.1 * t_dyn),
+        label="relaxation step",
+    )
+    stepper.run()
+    t, steps = stepper.t, stepper.step
     host = state.host()
     v = host["velocities"]
     m = host["masses"]

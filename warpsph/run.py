@@ -13,17 +13,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 import warp as wp
 
 from . import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
-from .io.checkpoint import Checkpoint, latest_valid, write_checkpoint
+from .io.checkpoint import latest_valid, make_checkpoint, restore_checkpoint, write_checkpoint
 from .initial import build_initial
 from .integrators import make_integrator
 from .physics import ForceModel
 from .scene import Scene
 from .state import ParticleState
+from .stepper import Stepper
 
 
 class UnstableTimeStepWarning(UserWarning):
@@ -38,45 +38,6 @@ class RunResult:
     final: dict
     out_dir: Path | None = None
     diagnostics: list = field(default_factory=list)
-
-
-def _no_step_cause(state, units) -> str:
-    """Why no step is possible from a finite state: the particle whose internal energy reaches 0
-    soonest at its current de/dt (rk45 then rejects every step: the stages' e < 0 gives a
-    non-finite sound speed). Empty if no energy is falling."""
-    e, dedt = state.Y.numpy()[:, 6].astype(np.float64), state.F.numpy()[:, 6].astype(np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_zero = np.where((dedt < 0) & np.isfinite(e), e / -dedt, np.inf)
-    i = int(np.argmin(t_zero))
-    if not np.isfinite(t_zero[i]):
-        return ""
-    return (
-        f"; internal_energy of particle_id {int(state.particle_id[i])} is {e[i] * units.specific_energy:.3e} "
-        f"and reaches 0 within {t_zero[i] * units.time:.3e} (de/dt = {dedt[i] * units.specific_energy / units.time:.3e})"
-    )
-
-
-def _describe_bad_state(state) -> str:
-    """Name the first non-finite (or negative-energy) quantity and how many particles hold it."""
-    Y = state.Y.numpy()
-    rho = state.density.numpy()
-    p = state.pressure.numpy()
-    checks = [
-        ("position", ~np.all(np.isfinite(Y[:, 0:3]), axis=1)),
-        ("velocity", ~np.all(np.isfinite(Y[:, 3:6]), axis=1)),
-        ("internal_energy", ~np.isfinite(Y[:, 6])),
-        ("density", ~np.isfinite(rho)),
-        ("pressure", ~np.isfinite(p)),
-    ]
-    for name, bad in checks:
-        if bad.any():
-            first = int(state.particle_id[np.argmax(bad)])
-            return f"{name} is non-finite for {int(bad.sum())} particle(s) (first: particle_id {first})"
-    neg = Y[:, 6] < 0
-    if neg.any():
-        first = int(state.particle_id[np.argmax(neg)])
-        return f"internal_energy is negative for {int(neg.sum())} particle(s) (first: particle_id {first}, e = {Y[np.argmax(neg), 6]:.3e})"
-    return "a non-finite value appeared"
 
 
 class Simulation:
@@ -179,106 +140,79 @@ def run(
     output_times = [k * interval for k in range(1, n_outputs + 1)]
     if not output_times or output_times[-1] < t_end * (1 - 1e-12):
         output_times.append(t_end)
-    ck_cfg = scene["checkpoints"]
-    ck_interval = None if ck_cfg["interval"] is None else ck_cfg["interval"] / units.time
     records = [] if resume_from is None else list(resume_from.records)
-    timers = {"output": 0.0, "first_step": 0.0, "stepping_before": 0.0 if resume_from is None else resume_from.elapsed_stepping_s}
 
     def output(t):
-        t1 = clock.perf_counter()
         particles = sim.host_particles()
         diag = sim.diagnostics_now(particles)
         records.append({"time": t * units.time, **diag})
         if writer is not None:
             _guard_io(writer, lambda: writer.write(particles, t * units.time, diag))
-        timers["output"] += clock.perf_counter() - t1
 
+    first_output_s = 0.0  # the output at t = 0, before the loop
     if resume_from is None:
         t, step, k_out = 0.0, 0, 0
+        wall = clock.perf_counter()
         output(0.0)
+        first_output_s = clock.perf_counter() - wall
     else:
         t, step, k_out = resume_from.time, resume_from.step, resume_from.next_output
-    timers["output_before_loop"] = timers["output"]
+    stepping_before = 0.0 if resume_from is None else resume_from.elapsed_stepping_s
 
     bar = None
+    on_step = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=float(scene["time"]["t_end"]), initial=t * units.time, unit="t", file=sys.stderr, bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}] {postfix}")
 
-    def checkpoint(note=None):
+        def on_step(t, dt_taken):
+            bar.set_postfix_str(f"step {stepper.step} dt {dt_taken * units.time:.3g}", refresh=False)
+            bar.update(min(t * units.time, bar.total) - bar.n)  # redraws at most every 0.1 s
+
+    def checkpoint():
         if writer is None:
             return None
-        elapsed = timers["stepping_before"] + (clock.perf_counter() - t_step0) - (timers["output"] - timers["output_before_loop"]) - timers["first_step"]
-        ckpt = make_checkpoint(sim, scene, t, step, k_out, writer.index, records, elapsed)
-        return _guard_io(writer, lambda: write_checkpoint(writer.out_dir / "checkpoints", ckpt, ck_cfg["keep"]))
+        elapsed = stepping_before + stepper.stepping_seconds()
+        ckpt = make_checkpoint(sim, stepper.t, stepper.step, stepper.next_target, writer.index, records, elapsed)
+        return _guard_io(writer, lambda: write_checkpoint(writer.out_dir / "checkpoints", ckpt, scene["checkpoints"]["keep"]))
 
-    steps_this_session = 0
-    last_ck_wall = clock.perf_counter()
-    next_ck = None if ck_interval is None else (math.floor(t / ck_interval + 1e-9) + 1) * ck_interval
-    t_step0 = clock.perf_counter()
+    stepper = Stepper(
+        integ,
+        output_times,
+        fixed_dt=fixed_dt,
+        max_steps=cfg["max_steps"],
+        on_step=on_step,
+        on_output=output,
+        on_checkpoint=CheckpointSchedule(scene["checkpoints"], units, t, checkpoint),
+        should_stop=should_stop,
+        t=t,
+        step=step,
+        next_target=k_out,
+        units=units,
+    )
     try:
-        while k_out < len(output_times):
-            target = output_times[k_out]
-            dt = fixed_dt if fixed_dt is not None else integ.dt_next
-            if not (dt > 0.0 and math.isfinite(dt)):
-                raise NumericalError(f"step {step}, t = {t * units.time:.6g}: the time step is {dt!r} (dt limit non-finite)")
-            remaining = target - t
-            if dt >= remaining * (1.0 - 1e-9):
-                dt = remaining
-            try:
-                dt_taken, scalars = integ.step(dt)
-            except NumericalError as exc:  # raised inside a step (rk45: no step size is accepted)
-                raise NumericalError(f"step {step + 1}, t = {t * units.time:.6g}: {exc}{_no_step_cause(sim.state, units)}") from None
-            step += 1
-            steps_this_session += 1
-            if steps_this_session == 1:
-                # The first step loads (or compiles) the integrator's kernels and captures the
-                # step graph: it counts as start-up, not as stepping.
-                wp.synchronize_device(sim.device)
-                timers["first_step"] = clock.perf_counter() - t_step0
-            t = target if dt_taken == remaining else t + dt_taken
-            if scalars["bad"] != 0.0:
-                raise NumericalError(f"step {step}, t = {t * units.time:.6g}: {_describe_bad_state(sim.state)}")
-            if step >= cfg["max_steps"]:
-                raise NumericalError(f"step {step}, t = {t * units.time:.6g}: reached integrator.max_steps ({cfg['max_steps']})")
-            if bar is not None:
-                bar.set_postfix_str(f"step {step} dt {dt_taken * units.time:.3g}", refresh=False)
-                bar.update(min(t * units.time, bar.total) - bar.n)  # redraws at most every 0.1 s
-            if t >= target:
-                k_out += 1
-                output(t)
-                sim.model.refit_grid()
-            due = next_ck is not None and t >= next_ck * (1 - 1e-12)
-            if ck_cfg["wall_interval"] is not None and clock.perf_counter() - last_ck_wall >= ck_cfg["wall_interval"]:
-                due = True
-            if due and k_out < len(output_times):
-                checkpoint()
-                last_ck_wall = clock.perf_counter()
-                if next_ck is not None:
-                    next_ck = (math.floor(t / ck_interval + 1e-9) + 1) * ck_interval
-            reason = should_stop() if should_stop is not None else None
-            if reason and k_out < len(output_times):
-                path = checkpoint()
-                if bar is not None:
-                    bar.close()
-                message = f"interrupted by {reason} at step {step}, t = {t * units.time:.6g}"
-                if path is not None:
-                    message += f"; checkpoint {path}; continue with --resume {writer.out_dir}"
-                    _guard_io(writer, lambda: writer.write_summary({"status": "interrupted", "reason": reason, "note": message, "steps": step, "t": t * units.time, "checkpoint": str(path)}))
-                raise Interrupted(message, reason)
+        reason = stepper.run()
     except NumericalError as exc:
         if bar is not None:
             bar.close()
         kept = f"; last good snapshot: {writer.last_snapshot}" if writer is not None and writer.last_snapshot else ""
         message = f"numerical failure at {exc}{kept}"
         if writer is not None:
-            _guard_io(writer, lambda: writer.write_summary({"status": "failed", "error": message, "steps": step, "t": t * units.time}))
+            _guard_io(writer, lambda: writer.write_summary({"status": "failed", "error": message, "steps": stepper.step, "t": stepper.t * units.time}))
         raise NumericalError(message) from None
-    wp.synchronize_device(sim.device)
-    loop_output = timers["output"] - timers["output_before_loop"]
-    t_stepping = timers["stepping_before"] + clock.perf_counter() - t_step0 - loop_output - timers["first_step"]
-    t_startup += timers["first_step"]
+    t, step = stepper.t, stepper.step
+    if reason:
+        path = checkpoint()
+        if bar is not None:
+            bar.close()
+        message = f"interrupted by {reason} at step {step}, t = {t * units.time:.6g}"
+        if path is not None:
+            message += f"; checkpoint {path}; continue with --resume {writer.out_dir}"
+            _guard_io(writer, lambda: writer.write_summary({"status": "interrupted", "reason": reason, "note": message, "steps": step, "t": t * units.time, "checkpoint": str(path)}))
+        raise Interrupted(message, reason)
+    t_stepping = stepping_before + stepper.stepping_seconds()
+    t_startup += stepper.first_step_seconds
     if bar is not None:
         bar.close()
 
@@ -298,7 +232,7 @@ def run(
         "wall_time_s": {
             "startup": t_startup,
             "stepping": t_stepping,
-            "output": timers["output"],
+            "output": first_output_s + stepper.output_seconds,
             "total": clock.perf_counter() - t_wall0,
         },
         "particle_updates_per_s": n * timed_steps / t_stepping if t_stepping > 0 and timed_steps > 0 else None,
@@ -342,6 +276,28 @@ def _check_fixed_dt(cfg, integ, fixed_dt, limit, units) -> None:
         )
 
 
+class CheckpointSchedule:
+    """Checkpoint hook of a run: writes through ``write`` when the scene's checkpoints.interval
+    (simulated time) or checkpoints.wall_interval (wall seconds) has passed."""
+
+    def __init__(self, config: dict, units, t: float, write: Callable[[], object]):
+        self.write = write
+        self.interval = None if config["interval"] is None else config["interval"] / units.time
+        self.wall_interval = config["wall_interval"]
+        self.next_t = None if self.interval is None else (math.floor(t / self.interval + 1e-9) + 1) * self.interval
+        self.last_wall = clock.perf_counter()
+
+    def __call__(self, t: float) -> None:
+        due = self.next_t is not None and t >= self.next_t * (1 - 1e-12)
+        if self.wall_interval is not None and clock.perf_counter() - self.last_wall >= self.wall_interval:
+            due = True
+        if due:
+            self.write()
+            self.last_wall = clock.perf_counter()
+            if self.next_t is not None:
+                self.next_t = (math.floor(t / self.interval + 1e-9) + 1) * self.interval
+
+
 def _guard_io(writer, action):
     """Run a write; an OSError (full disk, read-only folder) becomes an OutputError naming the
     path and the last complete checkpoint, which stays readable."""
@@ -352,57 +308,6 @@ def _guard_io(writer, action):
         ckpts = sorted((writer.out_dir / "checkpoints").glob("checkpoint_*.hdf5"))
         kept = f"; last complete checkpoint: {ckpts[-1]}" if ckpts else ""
         raise OutputError(f"cannot write {where}: {exc.strerror or exc}{kept}") from None
-
-
-# --------------------------------------------------------------------------- checkpoints
-
-
-def make_checkpoint(sim, scene, t, step, next_output, output_index, records, elapsed) -> Checkpoint:
-    integ, st = sim.integrator, sim.state
-    return Checkpoint(
-        scene_yaml=scene.to_yaml(),
-        time=t,
-        step=step,
-        dt_next=float(integ.dt_next),
-        next_output=next_output,
-        output_index=output_index,
-        integrator=integ.name,
-        evaluations=integ.evaluations,
-        rejected_steps=getattr(integ, "rejected_steps", 0),
-        grid_dims=tuple(sim.model.grid.dims),
-        grid_cell=float(sim.model.grid.cell_size),
-        elapsed_stepping_s=elapsed,
-        records=records,
-        Y=st.Y.numpy(),
-        F=st.F.numpy(),
-        smoothing_length=st.smoothing_length.numpy(),
-        masses=st.mass.numpy(),
-        particle_id=st.particle_id,
-        body=st.body,
-        extra={name: values.numpy() for name, values in sim.model.extra_state().items()},
-    )
-
-
-def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
-    """Put a checkpoint's state into a freshly built Simulation of the same scene."""
-    st, integ = sim.state, sim.integrator
-    if ckpt.Y.shape != tuple(st.Y.shape) or ckpt.integrator != integ.name:
-        raise SceneError(f"{ckpt.path}: does not match the scene (particles {ckpt.Y.shape[0]} vs {st.count}, integrator {ckpt.integrator} vs {integ.name})")
-    st.Y.assign(ckpt.Y.astype(st.numpy_type))
-    st.F.assign(ckpt.F.astype(st.numpy_type))
-    st.smoothing_length.assign(ckpt.smoothing_length.astype(st.numpy_type))
-    st.mass.assign(ckpt.masses.astype(st.numpy_type))
-    for name, values in sim.model.extra_state().items():
-        if name not in (ckpt.extra or {}):
-            raise SceneError(f"{ckpt.path}: does not match the scene (no {name} in the checkpoint)")
-        values.assign(ckpt.extra[name].astype(st.numpy_type))
-    sim.model.grid.restore(ckpt.grid_dims, ckpt.grid_cell)
-    sim.model.grid_arrays()
-    sim.model.reducer.max(st.smoothing_length, "h_max")
-    integ.dt_next = ckpt.dt_next
-    integ.evaluations = ckpt.evaluations
-    if hasattr(integ, "rejected_steps"):
-        integ.rejected_steps = ckpt.rejected_steps
 
 
 def resume(out_dir, device: str | None = None, progress: bool = False, should_stop=None) -> RunResult:

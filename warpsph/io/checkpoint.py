@@ -1,4 +1,5 @@
-"""Checkpoints: everything a run needs to continue bit for bit, in one HDF5 file each.
+"""Checkpoints: everything a run needs to continue bit for bit, in one HDF5 file each; made from
+and restored into a Simulation (make_checkpoint, restore_checkpoint).
 
     OUT/checkpoints/checkpoint_SSSSSSSSS.hdf5   (S = step number)
       /Run        attrs: format, scene (resolved YAML), time, step, dt_next, next_output,
@@ -149,3 +150,52 @@ def latest_valid(folder) -> Checkpoint:
         except SceneError as exc:
             problems.append(str(exc))
     raise SceneError(f"{folder}: no readable checkpoint ({problems[0]})")
+
+
+def make_checkpoint(sim, t: float, step: int, next_output: int, output_index: int, records: list, elapsed: float) -> Checkpoint:
+    """The checkpoint of a running Simulation at internal time ``t`` after ``step`` steps."""
+    integ, st, model = sim.integrator, sim.state, sim.model
+    return Checkpoint(
+        scene_yaml=sim.scene.to_yaml(),
+        time=t,
+        step=step,
+        dt_next=float(integ.dt_next),
+        next_output=next_output,
+        output_index=output_index,
+        integrator=integ.name,
+        evaluations=integ.evaluations,
+        rejected_steps=getattr(integ, "rejected_steps", 0),
+        grid_dims=tuple(model.grid.dims),
+        grid_cell=float(model.grid.cell_size),
+        elapsed_stepping_s=elapsed,
+        records=records,
+        Y=st.Y.numpy(),
+        F=st.F.numpy(),
+        smoothing_length=st.smoothing_length.numpy(),
+        masses=st.mass.numpy(),
+        particle_id=st.particle_id,
+        body=st.body,
+        extra={name: values.numpy() for name, values in model.extra_state().items()},
+    )
+
+
+def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
+    """Put a checkpoint's state into a freshly built Simulation of the same scene."""
+    st, integ, model = sim.state, sim.integrator, sim.model
+    if ckpt.Y.shape != tuple(st.Y.shape) or ckpt.integrator != integ.name:
+        raise SceneError(f"{ckpt.path}: does not match the scene (particles {ckpt.Y.shape[0]} vs {st.count}, integrator {ckpt.integrator} vs {integ.name})")
+    st.Y.assign(ckpt.Y.astype(st.numpy_type))
+    st.F.assign(ckpt.F.astype(st.numpy_type))
+    st.smoothing_length.assign(ckpt.smoothing_length.astype(st.numpy_type))
+    st.mass.assign(ckpt.masses.astype(st.numpy_type))
+    for name, values in model.extra_state().items():
+        if name not in (ckpt.extra or {}):
+            raise SceneError(f"{ckpt.path}: does not match the scene (no {name} in the checkpoint)")
+        values.assign(ckpt.extra[name].astype(st.numpy_type))
+    model.grid.restore(ckpt.grid_dims, ckpt.grid_cell)
+    model.grid_arrays()
+    model.reducer.max(st.smoothing_length, "h_max")
+    integ.dt_next = ckpt.dt_next
+    integ.evaluations = ckpt.evaluations
+    if hasattr(integ, "rejected_steps"):
+        integ.rejected_steps = ckpt.rejected_steps
