@@ -11,13 +11,23 @@ import pytest
 import warp as wp
 
 from warpsph.kernels.smoothing import (
-    kernel_dw_dh,
     kernel_grad_w,
+    kernel_norm,
+    kernel_shape,
+    kernel_shape_df,
     kernel_w,
     softened_force,
     softened_potential,
     softened_potential_dh,
 )
+
+
+@wp.func
+def density_pass_dw_dh(kind: int, r: wp.float64, h: wp.float64, dim: int):
+    """dW/dh = -sigma_d / h^(d+1) (d f(R) + R f'(R)) (Price 2012, eq. 29), written from the shape
+    functions as the density pass (kernels/hydro.density_sums) sums it."""
+    R = r / h
+    return -kernel_norm(kind, dim, h) / h * (wp.float64(float(dim)) * kernel_shape(kind, dim, R) + R * kernel_shape_df(kind, dim, R))
 
 
 @wp.kernel
@@ -26,7 +36,7 @@ def _eval(r: wp.array(dtype=wp.float64), h: wp.float64, dim: int, w: wp.array(dt
     i = wp.tid()
     ri = r[i]
     w[i] = kernel_w(ri, h, dim)
-    dwdh[i] = kernel_dw_dh(ri, h, dim)
+    dwdh[i] = density_pass_dw_dh(0, ri, h, dim)
     g = kernel_grad_w(wp.vec3d(ri, wp.float64(0.0), wp.float64(0.0)), ri, h, dim)
     grad[i] = g[0]
     force[i] = softened_force(ri, h)
@@ -139,7 +149,7 @@ def test_potential_h_derivative_is_finite_difference():
 # quintic spline (support 3h), Wendland C2 / C4 (support 2h; 1-D forms differ from 2-D/3-D),
 # through the generic entry points with a kernel id (warpsph.kernels.smoothing.KERNEL_IDS)
 
-from warpsph.kernels.smoothing import KERNEL_IDS, SUPPORT_FACTORS, kernel_dw_dh_k, kernel_grad_w_k, kernel_w_k  # noqa: E402
+from warpsph.kernels.smoothing import KERNEL_IDS, SUPPORT_FACTORS, kernel_grad_w_k, kernel_w_k  # noqa: E402
 
 
 @wp.kernel
@@ -150,7 +160,7 @@ def _eval_k(kind: int, r: wp.array(dtype=wp.float64), h: wp.float64, dim: int, w
     w[i] = kernel_w_k(kind, ri, h, dim)
     g = kernel_grad_w_k(kind, wp.vec3d(ri, wp.float64(0.0), wp.float64(0.0)), ri, h, dim)
     grad[i] = g[0]
-    dwdh[i] = kernel_dw_dh_k(kind, ri, h, dim)
+    dwdh[i] = density_pass_dw_dh(kind, ri, h, dim)
 
 
 def evaluate_k(name, r, h=1.0, dim=3):

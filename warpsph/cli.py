@@ -17,16 +17,12 @@ import sys
 import warnings
 from pathlib import Path
 
+from .argparsing import OneLineParser
 from .errors import Interrupted, NumericalError, OutputError, SceneError
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2, no usage dump
-        self.exit(2, f"warpsph: error: {message}\n")
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = OneLineParser(
         prog="python -m warpsph",
         description="Smoothed particle hydrodynamics of compressible gas (Warp kernels).",
         epilog="Also: 'python -m warpsph keys' lists every scene key; 'python -m warpsph study STUDY.yaml' "

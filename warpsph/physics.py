@@ -30,10 +30,10 @@ import warp as wp
 
 from .kernels import hydro
 from .kernels import reduce as reduce_kernels
-from .kernels.smoothing import KERNEL_IDS, SUPPORT_FACTORS
 from .neighbours import NeighbourGrid
 from .parallel import Launcher
 from .reduction import Reducer
+from .scheme import HydroScheme
 from .state import ParticleState
 
 
@@ -59,6 +59,8 @@ class ForceModel:
         self.device = state.device
         self.dim = state.dimension
         s = state.scalar
+        n = state.count
+        scheme = self.scheme = HydroScheme.from_scene(scene, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE)
         gas, hydro_cfg = scene["gas"], scene["hydro"]
         visc = hydro_cfg["viscosity"]
         self.gamma = s(gas["gamma"])
@@ -67,28 +69,19 @@ class ForceModel:
         self.visc_eps = s(visc["epsilon"])
         # The report's sound speed sqrt((gamma-1)e) is the adiabatic one divided by sqrt(gamma).
         self.visc_c_factor = s(1.0 / math.sqrt(gas["gamma"]) if visc["sound_speed"] == "report" else 1.0)
-        self.kernel = KERNEL_IDS[hydro_cfg.get("kernel", "cubic_spline")]
-        self.support = SUPPORT_FACTORS[self.kernel]  # support radius / h
-        self.form = 1 if visc.get("form", "monaghan") == "signal_velocity" else 0
-        switch = visc.get("switch", "none")
-        self.switch = {"none": 0, "morris_monaghan": 1, "cullen_dehnen": 2}[switch]
-        self.balsara = bool(visc.get("balsara", False))
-        self.alpha_min = s(visc.get("alpha_min", 0.0))
-        self.visc_decay = s(visc.get("decay", 0.1))
-        cond = hydro_cfg.get("conductivity")
+        self.kernel = scheme.kernel
+        self.support = scheme.support  # support radius / h
+        self.form = scheme.viscosity_form
+        self.switch = scheme.switch
+        self.balsara = scheme.balsara
+        self.alpha_min = s(visc["alpha_min"])
+        self.visc_decay = s(visc["decay"])
+        cond = hydro_cfg["conductivity"]
         self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])
-        self.cond_signal = 0 if cond is None or cond["signal"] == "pressure" else 1
-        init = scene["initial"]
-        self.x_lo, self.period = s(0.0), s(0.0)
-        if init["kind"] == "riemann_tube" and init.get("boundary", "free") == "periodic":
-            lo, hi = init["x_range"]
-            self.x_lo, self.period = s(lo), s(2.0 * (hi - lo))
-        # div v and v_signal come from the force loop (switches); the Balsara factor and the
-        # Cullen & Dehnen limiter need a velocity-gradient pass before it, in 2-D and 3-D only
-        # (both are identically 1 in 1-D)
-        self.gradients = (self.balsara or self.switch == 2) and self.dim > 1
+        self.cond_signal = scheme.conductivity_signal
+        self.x_lo, self.period = s(scheme.x_lo), s(scheme.period)
+        self.gradients = scheme.velocity_gradients
         dummy = wp.zeros(1, dtype=s, device=self.device)
-        n = state.count
         # per-particle viscosity state (a switch) and velocity-gradient quantities; one-element
         # placeholders when the scene does not use them (the kernels do not index them then)
         self.alpha_particle = wp.full(n, s(visc["alpha"]), dtype=s, device=self.device) if self.switch else dummy
@@ -98,29 +91,29 @@ class ForceModel:
         self.balsara_factor = state.zeros() if self.gradients else wp.ones(max(1, n if self.balsara else 1), dtype=s, device=self.device)
         self.limiter = state.zeros() if self.gradients else wp.ones(max(1, n if self.switch else 1), dtype=s, device=self.device)
         smoothing = hydro_cfg["smoothing"]
-        self.adaptive_h = smoothing["mode"] == "adaptive"
-        self.use_reach = bool(self.REACH and self.adaptive_h and (self.dim == 1 or n >= self.LEVELS_ABOVE))
+        self.adaptive_h = scheme.adaptive_h
+        self.use_reach = scheme.reach
         self.reach = state.zeros() if self.use_reach else dummy
         self.bin_h, self.bin_count, self.bin_cell, self._bins_version = dummy, 1, 1.0, None
         if self.adaptive_h:
             self.eta = s(smoothing["eta"])
             self.h_tolerance = s(smoothing["tolerance"])
             self.h_iterations = int(smoothing["max_iterations"])
-            self.fast_h = bool(smoothing.get("fast", False))
+            self.fast_h = scheme.fast_h
             self.iterations = wp.zeros(state.count, dtype=int, device=self.device)
         integ = scene["integrator"]
         self.c_courant = s(integ["courant"])
         self.c_force = s(integ["force_factor"])
         self.launcher = Launcher(self.device, state.count)
         # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
-        self.marks = self.use_reach and self.dim > 1
+        self.marks = scheme.marks
         rows = self.launcher.parts if self.marks else 1
         self.reach_parts = wp.zeros((rows, n if self.marks else 1), dtype=s, device=self.device)
         self.reach_parts_flat = self.reach_parts.flatten()
         self.reducer = Reducer(state.count, s, self.device)
         self.h_max_slot = Reducer.SLOTS.index("h_max")
         # 2-D/3-D adaptive h: grouped grids per h level, for the neighbours of larger h
-        self.levels = self.LEVELS if self.use_reach and self.dim > 1 else 0
+        self.levels = scheme.levels
         self.grid = NeighbourGrid(
             state.count, self.dim, self.device, s, levels=self.levels, support=self.support, points=state.points, h=state.smoothing_length
         )
@@ -135,7 +128,7 @@ class ForceModel:
                 G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h
             )
         # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)
-        self.want_zeta = self.gravity is not None and self.adaptive_h
+        self.want_zeta = scheme.zeta
         self.zeta = self.gravity.zeta if self.want_zeta else dummy
         self.refit_grid()
 
@@ -266,7 +259,7 @@ class ForceModel:
                 self.alpha_particle, int(self.switch != 0), self.balsara_factor, int(self.balsara),
                 st.pressure, self.alpha_u, self.cond_signal, self.reach, int(self.use_reach), *level_args, int(self.switch != 0),
             ],
-            outputs=[F, st.signal, self.div_v, self.v_signal],
+            outputs=[F, st.viscous_phi_max, self.div_v, self.v_signal],
             device=dev,
         ))
         if self.gravity is not None:
@@ -309,7 +302,7 @@ class ForceModel:
         wp.launch(
             reduce_kernels.courant_time_step,
             dim=st.count,
-            inputs=[st.smoothing_length, st.sound_speed, st.signal, F, self.alpha, self.beta, self.c_courant, self.c_force],
+            inputs=[st.smoothing_length, st.sound_speed, st.viscous_phi_max, F, self.alpha, self.beta, self.c_courant, self.c_force],
             outputs=[st.dt_limit],
             device=self.device,
         )

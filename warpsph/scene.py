@@ -20,6 +20,7 @@ from typing import Any
 import yaml
 
 from .errors import SceneError
+from .scheme import support_radius_factor
 
 REQUIRED = object()  # marker: the key has no default
 
@@ -390,7 +391,6 @@ def _resolve(path: str, spec, value: Any) -> Any:
 
 # --------------------------------------------------------------------------- cross-key checks
 
-_BODY = PLANET_BODY
 
 
 def _check_scene(data: dict) -> None:
@@ -419,7 +419,7 @@ def _check_scene(data: dict) -> None:
     if visc["switch"] != "none" and not visc["alpha_min"] < visc["alpha"]:
         _fail("hydro.viscosity.alpha_min", f"must be < hydro.viscosity.alpha ({visc['alpha']:g}, the switch's alpha_max), got {visc['alpha_min']:g}")
     if init["kind"] == "riemann_tube" and init["boundary"] == "periodic" and smoothing["mode"] == "constant":
-        factor = 3.0 if hydro["kernel"] == "quintic_spline" else 2.0
+        factor = support_radius_factor(hydro["kernel"])
         lo, hi = init["x_range"]
         if not factor * smoothing["length"] < hi - lo:
             _fail("hydro.smoothing.length", f"the support {factor:g}h must be shorter than half the periodic box ({hi - lo:g}), got h = {smoothing['length']:g}")
@@ -434,7 +434,7 @@ def _check_scene(data: dict) -> None:
             _fail("initial.bodies", f"expected one or two bodies, got {len(bodies)}")
         resolved = []
         for k, body in enumerate(bodies):
-            body = _resolve(f"initial.bodies[{k}]", _BODY, body)
+            body = _resolve(f"initial.bodies[{k}]", PLANET_BODY, body)
             for name in ("position", "velocity", "spin"):
                 vec = body[name]
                 if len(vec) != 3:

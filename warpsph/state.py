@@ -1,4 +1,5 @@
-"""Particle arrays on a device. Only the arrays that the scene's terms need are allocated."""
+"""Particle arrays on a device: the state rows, their derivatives and the per-particle quantities
+every scene needs (the arrays of optional terms belong to the force model)."""
 
 from __future__ import annotations
 
@@ -40,7 +41,7 @@ class ParticleState:
     F  [N, 7]  their time derivatives (v, a, de/dt)
     mass, smoothing_length, density, pressure, p_over_rho2 (p/rho^2), sound_speed (adiabatic),
     omega (grad-h factor),
-    signal (max_j |phi_ij|, for the CFL limit), dt_limit (per-particle step limit), scratch.
+    viscous_phi_max (max_j -phi_ij of approaching pairs, for the CFL limit), dt_limit (per-particle step limit), scratch.
     Host-only: particle_id, body.
     """
 
@@ -64,7 +65,7 @@ class ParticleState:
         self.p_over_rho2 = self.zeros()
         self.sound_speed = self.zeros()
         self.omega = self.zeros()
-        self.signal = self.zeros()
+        self.viscous_phi_max = self.zeros()
         self.dt_limit = self.zeros()
         self.scratch = self.zeros()
         self.particle_id = np.asarray(initial.particle_id, dtype=np.int64)

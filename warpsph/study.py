@@ -61,6 +61,7 @@ from typing import Any
 import yaml
 
 from . import arith
+from .argparsing import OneLineParser
 from .errors import SceneError
 from .io.atomic import atomic_write_text
 
@@ -591,9 +592,7 @@ def _machine() -> dict:
 
 
 def _parser():
-    from .cli import _Parser
-
-    p = _Parser(prog="python -m warpsph study", description="Run a scene at many settings; measure wall time against accuracy.")
+    p = OneLineParser(prog="python -m warpsph study", description="Run a scene at many settings; measure wall time against accuracy.")
     p.add_argument("study", help="study file (YAML), e.g. scenes/studies/lab_tube.yaml")
     p.add_argument("--out", help="study folder (default: the file's out, or out/studies/NAME)")
     p.add_argument("--workers", type=int, help="points run at once (default: the file's, or the machine's cores)")

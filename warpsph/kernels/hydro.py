@@ -290,7 +290,7 @@ def hydro_forces(
     p_over_rho2: wp.array(dtype=Any),
     sound_speed: wp.array(dtype=Any),
     omega: wp.array(dtype=Any),
-    h_max: wp.array(dtype=Any),
+    reduced: wp.array(dtype=Any),
     h_max_slot: int,
     alpha: Any,
     beta: Any,
@@ -316,11 +316,11 @@ def hydro_forces(
     level_of: wp.array(dtype=wp.int32),
     want_div: int,
     F: wp.array2d(dtype=Any),
-    signal: wp.array(dtype=Any),
+    viscous_phi_max: wp.array(dtype=Any),
     div_v: wp.array(dtype=Any),
     v_signal: wp.array(dtype=Any),
 ):
-    """Acceleration and de/dt of particle i; writes row F[i] and the viscous signal max_j |phi_ij|.
+    """Acceleration and de/dt of particle i; writes row F[i] and viscous_phi_max[i] = max_j -phi_ij.
 
     grad_h = 0, the report's scheme (constant h): with P = p/rho^2 and h_ij = (h_i + h_j)/2,
         dv_i/dt = -sum_j m_j (P_i + P_j + Pi_ij) grad_i W_ij(h_ij)                        (9)
@@ -353,12 +353,12 @@ def hydro_forces(
     xi = points[i]
     zero = type(alpha)(0.0)
     half = type(alpha)(0.5)
-    two = support_factor(kind, alpha)  # the support radius in units of h (2 for the cubic spline)
+    support_h = support_factor(kind, alpha)  # the support radius in units of h (2 for the cubic spline)
     vi = type(xi)(Y[i, 3], Y[i, 4], Y[i, 5])
     hi = h[i]
     rhoi = density[i]
-    Pi_i = p_over_rho2[i]
-    Pi_i_omega = Pi_i / omega[i]
+    P_i = p_over_rho2[i]
+    P_i_omega = P_i / omega[i]
     # grad W(h_i) = dx * grad_factor_i * f'(R)/R with R = r/h_i (eq. 2), reused for h_j == h_i
     grad_factor_i = kernel_norm(kind, dim, hi) / (hi * hi)
     inv_hi = type(hi)(1.0) / hi
@@ -385,17 +385,17 @@ def hydro_forces(
     # below reach_i from a grouped query of that level out to 2 min(reach_i, cap_l). The levels
     # partition the particles, so every interacting pair is taken once.
     reach_i = hi
-    radius = two * wp.max(hi, h_max[h_max_slot])
+    radius = support_h * wp.max(hi, reduced[h_max_slot])
     if use_reach != 0:
         reach_i = reach[i]
-        radius = two * reach_i
+        radius = support_h * reach_i
     level_i = int(0)
     if n_levels > 0:
         level_i = level_of[i]
-        radius = two * wp.min(reach_i, level_cap[level_i])
+        radius = support_h * wp.min(reach_i, level_cap[level_i])
     query = wp.hash_grid_query(grid, xi, radius)
     level = int(-1)
-    s_i2 = two * two * hi * hi
+    s_i2 = support_h * support_h * hi * hi
     while level < n_levels:
         k = int(0)
         while wp.hash_grid_query_next(query, k):
@@ -413,7 +413,7 @@ def hydro_forces(
                 hj = h[k]
             dx = min_image(xi - xj, period)
             r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
-            s_j2 = two * two * hj * hj
+            s_j2 = support_h * support_h * hj * hj
             near = j != i and r2 < wp.max(s_i2, s_j2)
             if n_levels > 0 and level < 0:
                 near = near and level_of[j] <= level_i
@@ -423,7 +423,7 @@ def hydro_forces(
                 vij = vi - vj
                 hij = half * (hi + hj)
                 rhoj = density[j]
-                Pj = p_over_rho2[j]
+                P_j = p_over_rho2[j]
                 # artificial viscosity, eqs. (10)-(12) or the signal-velocity form
                 visc = zero
                 vdotx = wp.dot(vij, dx)
@@ -457,7 +457,7 @@ def hydro_forces(
                         gw = dx * (grad_factor_i * kernel_shape_df_over_R(kind, dim, r * inv_hi))
                     else:
                         gw = kernel_grad_w_k(kind, dx, r, hij, dim)
-                    coef = Pi_i + Pj + visc
+                    coef = P_i + P_j + visc
                     acc -= (mj * coef) * gw
                     dedt += half * mj * coef * wp.dot(vij, gw)
                     if want_div != 0:
@@ -474,8 +474,8 @@ def hydro_forces(
                         gf_j = gf_j * inv_hj
                     gwj = dx * (gf_j * kernel_shape_df_over_R(kind, dim, r * inv_hj))
                     gw = half * (gwi + gwj)
-                    acc -= mj * (Pi_i_omega * gwi + (Pj / omega[j]) * gwj + visc * gw)
-                    dedt += mj * (Pi_i_omega * wp.dot(vij, gwi) + half * visc * wp.dot(vij, gw))
+                    acc -= mj * (P_i_omega * gwi + (P_j / omega[j]) * gwj + visc * gw)
+                    dedt += mj * (P_i_omega * wp.dot(vij, gwi) + half * visc * wp.dot(vij, gw))
                     if want_div != 0:
                         div_sum += mj * wp.dot(vij, gwi)
                 if want_div != 0 and r > zero:
@@ -497,7 +497,7 @@ def hydro_forces(
         while level < n_levels and not (level_cap[level - 1] < reach_i):
             level += 1
         if level < n_levels:
-            query = wp.hash_grid_query(level_grids[level], xi, two * wp.min(reach_i, level_cap[level]), level)
+            query = wp.hash_grid_query(level_grids[level], xi, support_h * wp.min(reach_i, level_cap[level]), level)
     F[i, 0] = vi[0]
     F[i, 1] = vi[1]
     F[i, 2] = vi[2]
@@ -505,7 +505,7 @@ def hydro_forces(
     F[i, 4] = acc[1]
     F[i, 5] = acc[2]
     F[i, 6] = dedt
-    signal[i] = max_phi
+    viscous_phi_max[i] = max_phi
     if want_div != 0:
         div_v[i] = -div_sum / (omega[i] * rhoi)
         v_signal[i] = vsig_i
@@ -673,7 +673,7 @@ def bin_max_h(points: wp.array(dtype=Any), h: wp.array(dtype=Any), inv_cell: Any
 def neighbour_reach(
     points: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
-    h_max: wp.array(dtype=Any),
+    reduced: wp.array(dtype=Any),
     h_max_slot: int,
     cell: Any,
     n_bins: int,
@@ -694,7 +694,7 @@ def neighbour_reach(
     i = wp.tid()
     x = points[i][0]
     hi = h[i]
-    radius = support * h_max[h_max_slot]
+    radius = support * reduced[h_max_slot]
     k0 = int(wp.floor((x - radius) / cell))
     k1 = int(wp.floor((x + radius) / cell))
     if k1 - k0 >= n_bins:
@@ -742,13 +742,6 @@ def h_levels(h: wp.array(dtype=Any), level_cap: wp.array(dtype=Any), n_levels: i
 def fill_values(dst: wp.array(dtype=Any), value: Any):
     i = wp.tid()
     dst[i] = value
-
-
-@wp.kernel
-def copy_values(src: wp.array(dtype=Any), dst: wp.array(dtype=Any)):
-    """dst = src (a launch, so that it is part of a captured step)."""
-    i = wp.tid()
-    dst[i] = src[i]
 
 
 @wp.kernel

@@ -66,14 +66,6 @@ def drift(Y: wp.array2d(dtype=Any), dt: wp.array(dtype=Any)):
 
 
 @wp.kernel
-def damp_velocities(Y: wp.array2d(dtype=Any), factor: Any):
-    """v *= factor (relaxation of initial conditions)."""
-    i = wp.tid()
-    for k in range(3, 6):
-        Y[i, k] = Y[i, k] * factor
-
-
-@wp.kernel
 def copy_rows(src: wp.array2d(dtype=Any), dst: wp.array2d(dtype=Any)):
     """dst = src (state buffers keep their addresses, so captured graphs stay valid)."""
     i = wp.tid()

@@ -48,7 +48,7 @@ def reduce_final(partial: wp.array(dtype=Any), n_chunks: int, op: int, out: wp.a
 def courant_time_step(
     h: wp.array(dtype=Any),
     sound_speed: wp.array(dtype=Any),
-    signal: wp.array(dtype=Any),
+    viscous_phi_max: wp.array(dtype=Any),
     F: wp.array2d(dtype=Any),
     alpha: Any,
     beta: Any,
@@ -64,7 +64,7 @@ def courant_time_step(
     i = wp.tid()
     hi = h[i]
     ci = sound_speed[i]
-    denom = ci + type(hi)(1.2) * (alpha * ci + beta * signal[i])
+    denom = ci + type(hi)(1.2) * (alpha * ci + beta * viscous_phi_max[i])
     big = type(hi)(1.0e30)
     dt = big
     if denom > type(hi)(0.0):

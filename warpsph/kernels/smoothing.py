@@ -17,6 +17,8 @@ from typing import Any
 
 import warp as wp
 
+from ..scheme import SMOOTHING_KERNELS
+
 
 @wp.func
 def kernel_sigma(dim: int, h: Any):
@@ -78,13 +80,6 @@ def kernel_w(r: Any, h: Any, dim: int):
 def kernel_grad_w(dx: Any, r: Any, h: Any, dim: int):
     """grad_i W(|x_i - x_j|, h) for dx = x_i - x_j, eq. (2): sigma_d/h^d * f'(R)/R * dx / h^2."""
     return dx * (kernel_sigma(dim, h) * spline_df_over_R(r / h) / (h * h))
-
-
-@wp.func
-def kernel_dw_dh(r: Any, h: Any, dim: int):
-    """dW/dh = -sigma_d / h^(d+1) * (d f(R) + R f'(R)), for the grad-h terms (Price 2012, eq. 29)."""
-    R = r / h
-    return -kernel_sigma(dim, h) / h * (type(h)(float(dim)) * spline_f(R) + R * spline_df(R))
 
 
 @wp.func
@@ -181,8 +176,8 @@ def softened_potential_dh(r: Any, h: Any):
 # Kernel id 0 calls the cubic-spline functions above unchanged, so the report's scheme computes
 # exactly the same numbers through these entry points.
 
-KERNEL_IDS = {"cubic_spline": 0, "quintic_spline": 1, "wendland_c2": 2, "wendland_c4": 3}
-SUPPORT_FACTORS = {0: 2.0, 1: 3.0, 2: 2.0, 3: 2.0}  # support radius / h
+KERNEL_IDS = {name: kind for name, (kind, _) in SMOOTHING_KERNELS.items()}
+SUPPORT_FACTORS = {kind: support for kind, support in SMOOTHING_KERNELS.values()}  # support radius / h
 
 
 @wp.func
@@ -316,15 +311,6 @@ def kernel_grad_w_k(kind: int, dx: Any, r: Any, h: Any, dim: int):
     if kind == 0:
         return kernel_grad_w(dx, r, h, dim)
     return dx * (kernel_norm(kind, dim, h) * kernel_shape_df_over_R(kind, dim, r / h) / (h * h))
-
-
-@wp.func
-def kernel_dw_dh_k(kind: int, r: Any, h: Any, dim: int):
-    """dW/dh = -sigma_d / h^(d+1) (d f(R) + R f'(R)) of kernel ``kind``."""
-    if kind == 0:
-        return kernel_dw_dh(r, h, dim)
-    R = r / h
-    return -kernel_norm(kind, dim, h) / h * (type(h)(float(dim)) * kernel_shape(kind, dim, R) + R * kernel_shape_df(kind, dim, R))
 
 
 @wp.func

@@ -1,0 +1,90 @@
+"""The hydrodynamics scheme of a scene: every discrete choice of the force evaluation, frozen.
+
+:class:`HydroScheme` is built once from a validated scene (``HydroScheme.from_scene``) and is what
+the force model (physics.py) reads its options from; values come from the resolved scene, whose
+defaults the schema (scene.py) fills, so no default is repeated here. Continuous parameters
+(gamma, alpha, beta, eta, ...) are not part of the scheme: they are launch arguments.
+
+Smoothing kernels: the id is the kernels' (kernels/smoothing.py) number for the kernel, the
+support its radius in units of h.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: name -> (kernel id in kernels/smoothing.py, support radius / h)
+SMOOTHING_KERNELS = {"cubic_spline": (0, 2.0), "quintic_spline": (1, 3.0), "wendland_c2": (2, 2.0), "wendland_c4": (3, 2.0)}
+VISCOSITY_FORMS = {"monaghan": 0, "signal_velocity": 1}
+VISCOSITY_SWITCHES = {"none": 0, "morris_monaghan": 1, "cullen_dehnen": 2}
+CONDUCTIVITY_SIGNALS = {"pressure": 0, "velocity": 1}
+
+def support_radius_factor(kernel_name: str) -> float:
+    """Support radius of a smoothing kernel in units of h (3 for the quintic spline, else 2)."""
+    return SMOOTHING_KERNELS[kernel_name][1]
+
+
+@dataclass(frozen=True)
+class HydroScheme:
+    """Discrete options of one scene's force evaluation (see the module docstring)."""
+
+    dimension: int
+    kernel: int  # smoothing kernel id
+    support: float  # support radius / h
+    adaptive_h: bool  # h = eta (m/rho)^(1/d) with grad-h terms; else constant h
+    fast_h: bool  # adaptive h: a converged h keeps the rho, Omega of its own pass
+    viscosity_form: int  # VISCOSITY_FORMS
+    switch: int  # VISCOSITY_SWITCHES (0: constant alpha)
+    balsara: bool
+    conductivity: bool  # artificial conductivity (Price 2008)
+    conductivity_signal: int  # CONDUCTIVITY_SIGNALS
+    period: float  # length of the periodic x axis (0: open)
+    x_lo: float  # lower end of the periodic box
+    velocity_gradients: bool  # a gradient pass before the forces (Balsara, Cullen & Dehnen; 2-D/3-D)
+    reach: bool  # per-particle neighbour reach instead of h_max
+    levels: int  # h-level grids (2-D/3-D adaptive h; 0: none)
+    marks: bool  # the density pass marks the reach (2-D/3-D adaptive h)
+    zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h)
+
+    @classmethod
+    def from_scene(cls, scene, particle_count: int, dimension: int, reach: bool = True, levels: int = 5, levels_above: int = 500) -> "HydroScheme":
+        """The scheme of ``scene`` for ``particle_count`` particles in ``dimension`` dimensions
+        (the particles', which tests may choose apart from the scene's). ``reach``, ``levels`` and
+        ``levels_above`` are the force model's neighbour-search policy (physics.ForceModel):
+        with adaptive h the per-particle reach is used if ``reach`` (2-D/3-D: from
+        ``levels_above`` particles on, with ``levels`` h-level grids); they change the cost,
+        never the pairs summed."""
+        hydro, visc = scene["hydro"], scene["hydro"]["viscosity"]
+        kernel, support = SMOOTHING_KERNELS[hydro["kernel"]]
+        switch = VISCOSITY_SWITCHES[visc["switch"]]
+        cond = hydro["conductivity"]
+        smoothing = hydro["smoothing"]
+        adaptive = smoothing["mode"] == "adaptive"
+        init = scene["initial"]
+        period, x_lo = 0.0, 0.0
+        if init["kind"] == "riemann_tube" and init["boundary"] == "periodic":
+            lo, hi = init["x_range"]
+            x_lo, period = float(lo), 2.0 * (hi - lo)  # the tube and its mirror image
+        reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
+        return cls(
+            dimension=dimension,
+            kernel=kernel,
+            support=support,
+            adaptive_h=adaptive,
+            fast_h=adaptive and bool(smoothing["fast"]),
+            viscosity_form=VISCOSITY_FORMS[visc["form"]],
+            switch=switch,
+            balsara=bool(visc["balsara"]),
+            conductivity=cond is not None,
+            conductivity_signal=0 if cond is None else CONDUCTIVITY_SIGNALS[cond["signal"]],
+            period=period,
+            x_lo=x_lo,
+            # div v and v_signal come from the force loop; the Balsara factor and the Cullen &
+            # Dehnen limiter need a velocity-gradient pass before it, in 2-D and 3-D only (both
+            # are identically 1 in 1-D)
+            velocity_gradients=(bool(visc["balsara"]) or switch == 2) and dimension > 1,
+            reach=reach,
+            levels=levels if reach and dimension > 1 else 0,
+            marks=reach and dimension > 1,
+            zeta=scene["gravity"] is not None and adaptive,
+        )
