@@ -30,7 +30,6 @@ def main() -> int:
 
     wp.config.quiet = True
     import warpsph
-    from warpsph.kernels import hydro
     from warpsph.parallel import Launcher, available_threads
 
     threads = available_threads()
@@ -50,17 +49,13 @@ def main() -> int:
         sim = warpsph.Simulation(scene)
         model, st = sim.model, sim.state
         model.rhs(st.Y, st.F)
-        grid = model.grid
+        nb, (dens, _, _) = model.neighbour_struct(), model.pair_contexts(st.Y)
         times = {}
         for parts in (1, threads):
             split = Launcher("cpu", n, threads=parts)
 
             def launches(split=split):
-                split.split("density", lambda part, k, dim: wp.launch(
-                    hydro.density_fixed_h, dim=dim,
-                    inputs=[part, k, n, grid.sorted_id, st.points, grid.sorted_points, grid.order, st.mass, st.smoothing_length, 1, model.kernel, model.period],
-                    outputs=[st.density, st.omega],
-                ))
+                split.split("density", lambda part, k, dim: wp.launch(model.kernels.density, dim=dim, inputs=[part, k, n, nb, dens]))
 
             launches()
             launches()

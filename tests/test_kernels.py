@@ -25,7 +25,7 @@ from warpsph.kernels.smoothing import (
 @wp.func
 def density_pass_dw_dh(kind: int, r: wp.float64, h: wp.float64, dim: int):
     """dW/dh = -sigma_d / h^(d+1) (d f(R) + R f'(R)) (Price 2012, eq. 29), written from the shape
-    functions as the density pass (kernels/hydro.density_sums) sums it."""
+    functions as the density pass (kernels/pairs/density.py) sums it."""
     R = r / h
     return -kernel_norm(kind, dim, h) / h * (wp.float64(float(dim)) * kernel_shape(kind, dim, R) + R * kernel_shape_df(kind, dim, R))
 

@@ -179,6 +179,12 @@ class SelfGravity:
             device=st.device,
         ))
 
+    def end_of_step(self, Y, dt) -> None:
+        """Nothing once per step (a term of physics.ForceModel, see terms.py)."""
+
+    def checkpoint_state(self) -> dict:
+        return {}
+
     def energy(self) -> float:
         """E_grav = 1/2 sum_i m_i potential_i of the last evaluated state (host copy)."""
         return 0.5 * float(np.sum(self.state.mass.numpy().astype(np.float64) * self.potential.numpy()))

@@ -28,13 +28,29 @@ import math
 import numpy as np
 import warp as wp
 
-from .kernels import hydro
+from .kernels import hydro, pairs
 from .kernels import reduce as reduce_kernels
 from .neighbours import NeighbourGrid
 from .parallel import Launcher
 from .reduction import Reducer
 from .scheme import HydroScheme
+from .terms import PeriodicBox, ViscositySwitch
 from .state import ParticleState
+
+
+class SchemeKernels:
+    """The pair kernels of one scheme and precision (kernels/pairs: generated, cached per scheme)."""
+
+    def __init__(self, scheme: HydroScheme, scalar):
+        if scheme.adaptive_h:
+            self.density = pairs.density_adaptive_h_kernel(scheme, scalar)
+        else:
+            self.density = pairs.density_fixed_h_kernel(scheme, scalar)
+        self.gradients = pairs.velocity_gradients_kernel(scheme, scalar) if scheme.velocity_gradients else None
+        self.forces = pairs.forces_kernel(scheme, scalar)
+
+    def all(self) -> list:
+        return [k for k in (self.density, self.gradients, self.forces) if k is not None]
 
 
 class ForceModel:
@@ -74,27 +90,34 @@ class ForceModel:
         self.form = scheme.viscosity_form
         self.switch = scheme.switch
         self.balsara = scheme.balsara
-        self.alpha_min = s(visc["alpha_min"])
-        self.visc_decay = s(visc["decay"])
         cond = hydro_cfg["conductivity"]
         self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])
         self.cond_signal = scheme.conductivity_signal
         self.x_lo, self.period = s(scheme.x_lo), s(scheme.period)
         self.gradients = scheme.velocity_gradients
-        dummy = wp.zeros(1, dtype=s, device=self.device)
-        # per-particle viscosity state (a switch) and velocity-gradient quantities; one-element
-        # placeholders when the scene does not use them (the kernels do not index them then)
-        self.alpha_particle = wp.full(n, s(visc["alpha"]), dtype=s, device=self.device) if self.switch else dummy
-        self.div_v = state.zeros() if self.switch else dummy
-        self.v_signal = state.zeros() if self.switch else dummy
-        self.div_v_old = state.zeros() if self.switch or self.gradients else dummy
-        self.balsara_factor = state.zeros() if self.gradients else wp.ones(max(1, n if self.balsara else 1), dtype=s, device=self.device)
-        self.limiter = state.zeros() if self.gradients else wp.ones(max(1, n if self.switch else 1), dtype=s, device=self.device)
+        # velocity-gradient quantities where the scheme has them (None otherwise: no kernel of
+        # the scheme reads them); without the gradient pass (1-D) the Balsara factor and the
+        # limiter are identically 1
+        ones = lambda: wp.ones(n, dtype=s, device=self.device)  # noqa: E731
+        self.div_v_old = state.zeros() if self.switch or self.gradients else None
+        self.balsara_factor = state.zeros() if self.gradients else (ones() if self.balsara else None)
+        self.limiter = state.zeros() if self.gradients else (ones() if self.switch else None)
+        # the terms beyond the hydro pair loops, in the order of their end-of-step updates
+        self.terms = []
+        self.viscosity_switch = None
+        if self.switch:
+            self.viscosity_switch = ViscositySwitch(scheme, state, visc, self.div_v_old, self.limiter)
+            self.terms.append(self.viscosity_switch)
+            # the switch's arrays, read (alpha_i) and written (div v_i, v_signal_i) by the force loop
+            self.alpha_particle = self.viscosity_switch.alpha
+            self.div_v, self.v_signal = self.viscosity_switch.div_v, self.viscosity_switch.v_signal
+        if self.period > 0.0:
+            self.terms.append(PeriodicBox(state, scheme.x_lo, scheme.period))
         smoothing = hydro_cfg["smoothing"]
         self.adaptive_h = scheme.adaptive_h
         self.use_reach = scheme.reach
-        self.reach = state.zeros() if self.use_reach else dummy
-        self.bin_h, self.bin_count, self.bin_cell, self._bins_version = dummy, 1, 1.0, None
+        self.reach = state.zeros() if self.use_reach else None
+        self.bin_h, self.bin_count, self.bin_cell, self._bins_version = None, 1, 1.0, None
         if self.adaptive_h:
             self.eta = s(smoothing["eta"])
             self.h_tolerance = s(smoothing["tolerance"])
@@ -107,9 +130,8 @@ class ForceModel:
         self.launcher = Launcher(self.device, state.count)
         # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
         self.marks = scheme.marks
-        rows = self.launcher.parts if self.marks else 1
-        self.reach_parts = wp.zeros((rows, n if self.marks else 1), dtype=s, device=self.device)
-        self.reach_parts_flat = self.reach_parts.flatten()
+        self.reach_parts = wp.zeros((self.launcher.parts, n), dtype=s, device=self.device) if self.marks else None
+        self.reach_parts_flat = self.reach_parts.flatten() if self.marks else None
         self.reducer = Reducer(state.count, s, self.device)
         self.h_max_slot = Reducer.SLOTS.index("h_max")
         # 2-D/3-D adaptive h: grouped grids per h level, for the neighbours of larger h
@@ -117,8 +139,8 @@ class ForceModel:
         self.grid = NeighbourGrid(
             state.count, self.dim, self.device, s, levels=self.levels, support=self.support, points=state.points, h=state.smoothing_length
         )
-        self._no_levels = (wp.zeros(1, dtype=wp.uint64, device=self.device), dummy)
-        self._no_level_ids = wp.zeros(1, dtype=wp.int32, device=self.device)
+        self.kernels = SchemeKernels(scheme, s)
+        self._nb, self._nb_version, self._context_cache = None, None, {}
         self.gravity = None
         if scene["gravity"] is not None:
             from .gravity import SelfGravity  # imported (and compiled) only for scenes with gravity
@@ -127,9 +149,10 @@ class ForceModel:
             self.gravity = SelfGravity(
                 G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h
             )
+            self.terms.append(self.gravity)
         # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)
         self.want_zeta = scheme.zeta
-        self.zeta = self.gravity.zeta if self.want_zeta else dummy
+        self.zeta = self.gravity.zeta if self.want_zeta else None
         self.refit_grid()
 
     # ------------------------------------------------------------------ set-up and bookkeeping
@@ -196,35 +219,78 @@ class ForceModel:
 
     # ------------------------------------------------------------------ the right-hand side
 
+    def neighbour_struct(self):
+        """The neighbour-search struct of the current grid (rebuilt when the grid is reallocated:
+        the grid ids are fields of it)."""
+        if self._nb_version == self.grid.version:
+            return self._nb
+        g, s = self.grid, self.state.scalar
+        nb = pairs.neighbours(s)()
+        nb.grid = g.sorted_id
+        nb.plain_grid = g.id
+        nb.order = g.order
+        nb.sorted_points = g.sorted_points
+        nb.sorted_h = g.sorted_h
+        nb.periods = self.state.vector(float(self.period), 0.0, 0.0)
+        nb.reduced = self.reducer.slots
+        nb.h_max_slot = self.h_max_slot
+        if self.use_reach:
+            nb.reach = self.reach
+        if self.levels:
+            nb.level_grids, nb.level_cap, nb.level_of = g.levels.ids, g.levels.caps, g.levels.groups
+        self._nb, self._nb_version = nb, g.version
+        return nb
+
+    def pair_contexts(self, Y: wp.array):
+        """The pair kernels' structs for state rows Y (one set per Y buffer: the integrators
+        evaluate at a few fixed buffers)."""
+        key = Y.ptr
+        found = self._context_cache.get(key)
+        if found is not None:
+            return found
+        st, s = self.state, self.state.scalar
+        p = pairs.particles(s)()
+        p.points, p.Y, p.mass, p.h = st.points, Y, st.mass, st.smoothing_length
+        p.density, p.pressure, p.p_over_rho2, p.sound_speed, p.omega = st.density, st.pressure, st.p_over_rho2, st.sound_speed, st.omega
+        dens = pairs.density_context(s)()
+        dens.p = p
+        if self.adaptive_h:
+            dens.eta, dens.h_min, dens.h_max_allowed = self.eta, s(0.0), s(1.0e30)
+            dens.tolerance, dens.max_iterations, dens.iterations = self.h_tolerance, self.h_iterations, self.iterations
+        if self.marks:
+            dens.reach_parts = self.reach_parts
+        if self.want_zeta:
+            dens.zeta = self.zeta
+        force = pairs.force_context(s)()
+        force.p = p
+        force.alpha, force.beta, force.visc_eps, force.visc_c_factor, force.alpha_u = self.alpha, self.beta, self.visc_eps, self.visc_c_factor, self.alpha_u
+        force.viscous_phi_max = st.viscous_phi_max
+        if self.switch:
+            force.alpha_particle, force.div_v, force.v_signal = self.alpha_particle, self.div_v, self.v_signal
+        if self.balsara:
+            force.balsara = self.balsara_factor
+        grad = None
+        if self.gradients:
+            grad = pairs.gradient_context(s)()
+            grad.p = p
+            grad.div_old, grad.balsara, grad.limiter = self.div_v_old, self.balsara_factor, self.limiter
+        found = self._context_cache[key] = (dens, force, grad)
+        return found
+
     def rhs(self, Y: wp.array, F: wp.array) -> None:
         """F = dY/dt at state Y (device arrays; Y and F shaped (N, 7)). No host copies."""
         st, dev, n = self.state, self.device, self.state.count
+        kernels = self.kernels
         wp.launch(hydro.positions_from_state, dim=n, inputs=[Y, st.points], device=dev)
         self.grid.build(st.points)
+        nb = self.neighbour_struct()
+        dens, force, grad = self.pair_contexts(Y)
         split = self.launcher.split
         if self.marks:
             wp.launch(hydro.fill_values, dim=self.reach_parts_flat.shape[0], inputs=[self.reach_parts_flat, st.scalar(0.0)], device=dev)
+        split("density", lambda part, parts, dim: wp.launch(kernels.density, dim=dim, inputs=[part, parts, n, nb, dens], device=dev))
         if self.adaptive_h:
-            split("density", lambda part, parts, dim: wp.launch(
-                hydro.density_adaptive_h,
-                dim=dim,
-                inputs=[
-                    part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.order, st.mass, self.eta,
-                    st.scalar(0.0), st.scalar(1.0e30), self.h_tolerance, self.h_iterations, self.dim,
-                    self.kernel, self.period, int(self.fast_h), int(self.marks), self.reach_parts, int(self.want_zeta),
-                ],
-                outputs=[st.smoothing_length, st.density, st.omega, self.iterations, self.zeta],
-                device=dev,
-            ))
             self.reducer.max(st.smoothing_length, "h_max")
-        else:
-            split("density", lambda part, parts, dim: wp.launch(
-                hydro.density_fixed_h,
-                dim=dim,
-                inputs=[part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.order, st.mass, st.smoothing_length, self.dim, self.kernel, self.period],
-                outputs=[st.density, st.omega],
-                device=dev,
-            ))
         wp.launch(hydro.ideal_gas_eos, dim=n, inputs=[Y, st.density, self.gamma], outputs=[st.pressure, st.sound_speed, st.p_over_rho2], device=dev)
         if self.use_reach:
             self._reach_launches()
@@ -233,66 +299,33 @@ class ForceModel:
             lv = self.grid.levels
             wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.levels], outputs=[lv.groups], device=dev)
             lv.build(st.points)
-            level_args = [lv.ids, lv.caps, self.levels, lv.groups]
-        else:
-            level_args = [*self._no_levels, 0, self._no_level_ids]
         if self.gradients:
-            split("gradients", lambda part, parts, dim: wp.launch(
-                hydro.velocity_gradients,
-                dim=dim,
-                inputs=[
-                    part, parts, n, self.grid.id, st.points, Y, st.mass, st.smoothing_length, st.density, st.omega,
-                    st.sound_speed, self.div_v_old, self.kernel, self.period, self.dim,
-                ],
-                outputs=[self.balsara_factor, self.limiter],
-                device=dev,
-            ))
-        split("forces", lambda part, parts, dim: wp.launch(
-            hydro.hydro_forces,
-            dim=dim,
-            inputs=[
-                part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.sorted_h, self.grid.order,
-                Y, st.mass, st.smoothing_length, st.density, st.p_over_rho2,
-                st.sound_speed, st.omega, self.reducer.slots, self.h_max_slot,
-                self.alpha, self.beta, self.visc_eps, self.visc_c_factor, int(self.adaptive_h), self.dim,
-                self.kernel, self.period, self.form,
-                self.alpha_particle, int(self.switch != 0), self.balsara_factor, int(self.balsara),
-                st.pressure, self.alpha_u, self.cond_signal, self.reach, int(self.use_reach), *level_args, int(self.switch != 0),
-            ],
-            outputs=[F, st.viscous_phi_max, self.div_v, self.v_signal],
-            device=dev,
-        ))
-        if self.gravity is not None:
-            self.gravity.accumulate(F)
+            split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
+        split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force, F], device=dev))
+        for term in self.terms:
+            term.accumulate(F)
 
     # ------------------------------------------------------------------ once per step
 
     def end_of_step(self, Y: wp.array, dt: wp.array) -> None:
-        """After a step's last evaluation (at state Y, step dt[0] on the device): advance the
-        switch's alpha_i over the step, wrap positions into a periodic box. Device launches only."""
-        st = self.state
-        if self.switch:
-            wp.launch(
-                hydro.viscosity_switch_update,
-                dim=st.count,
-                inputs=[
-                    self.switch, dt, self.div_v, self.limiter, self.v_signal, st.sound_speed,
-                    st.smoothing_length, self.alpha_min, self.alpha, self.visc_decay, st.scalar(self.support),
-                ],
-                outputs=[self.alpha_particle, self.div_v_old],
-                device=self.device,
-            )
-        if self.period > 0.0:
-            wp.launch(hydro.wrap_positions, dim=st.count, inputs=[Y, self.x_lo, self.period], device=self.device)
+        """After a step's last evaluation (at state Y, step dt[0] on the device): every term's
+        once-per-step update (the switch's alpha_i, the periodic wrap). Device launches only."""
+        for term in self.terms:
+            term.end_of_step(Y, dt)
 
     def extra_state(self) -> dict:
-        """Per-particle arrays beyond Y, F and h that a resumed run needs (checkpoints)."""
+        """Per-particle arrays beyond Y, F and h that a resumed run needs (checkpoints): the
+        terms' state, and the previous div v of the gradient pass."""
         out = {}
-        if self.switch:
-            out["ViscosityAlpha"] = self.alpha_particle
-        if self.switch or self.gradients:
+        for term in self.terms:
+            out.update(term.checkpoint_state())
+        if self.gradients:
             out["VelocityDivergence"] = self.div_v_old
         return out
+
+    def term_energy(self) -> float:
+        """Sum of the terms' energies (internal units; self-gravity's potential energy)."""
+        return sum(e for e in (term.energy() for term in self.terms) if e is not None)
 
     # ------------------------------------------------------------------ step limits and checks
 

@@ -80,10 +80,8 @@ class Simulation:
         return p
 
     def diagnostics_now(self, particles: dict) -> dict:
-        grav = None
-        if self.model.gravity is not None:
-            grav = self.model.gravity.energy() * self.units.energy
-        out = diagnostics.conserved(particles, grav)
+        # the terms' energies: self-gravity's potential energy (0 without gravity)
+        out = diagnostics.conserved(particles, self.model.term_energy() * self.units.energy)
         out.update(diagnostics.body_radii(particles))
         return out
 

@@ -311,12 +311,3 @@ def kernel_grad_w_k(kind: int, dx: Any, r: Any, h: Any, dim: int):
     if kind == 0:
         return kernel_grad_w(dx, r, h, dim)
     return dx * (kernel_norm(kind, dim, h) * kernel_shape_df_over_R(kind, dim, r / h) / (h * h))
-
-
-@wp.func
-def min_image(dx: Any, period: Any):
-    """Minimum-image separation along x for a periodic box of length ``period`` (0: not periodic)."""
-    if period > type(period)(0.0):
-        if wp.abs(dx[0]) > type(period)(0.5) * period:
-            return type(dx)(dx[0] - period * wp.floor(dx[0] / period + type(period)(0.5)), dx[1], dx[2])
-    return dx

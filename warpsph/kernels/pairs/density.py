@@ -1,0 +1,236 @@
+"""Summation density (eq. 6) and, for adaptive h, the h_i = eta (m_i/rho_i)^(1/d) solve.
+
+Constant h: rho_i = sum_j m_j W(r_ij, h_i), self term included; Omega_i = 1.
+Adaptive h: Newton-Raphson for the root of f(h) = rho(h) - m_i (eta/h)^d (Price 2012, sec. 3.3),
+stepping on the monotonic neighbour number rho h^d / m_i (so a too-large start converges too),
+started from the previous h_i, each trial step limited to a factor 2, bisection inside the
+bracket of the root when Newton leaves it. On exit
+Omega_i = 1 + h_i/(d rho_i) sum_j m_j dW_ij/dh (the grad-h term, Price 2012 eq. 30).
+The query radius grows with the trial h, so the grid's cell size only affects speed.
+scheme.fast_h: a converged h_i keeps the rho, Omega of its own pass instead of one more pass.
+
+Each pass also, as the scheme asks:
+  marks (2-D/3-D reach): raises reach_parts[part, j] to h_i for every j inside the support
+      (see kernels/hydro.reach_combine): over all passes the row then holds, for each j, at
+      least the largest final h_i whose support contains x_j;
+  zeta (self-gravity, adaptive softening): sum_{j != i} m_j dphi(r_ij, h_i)/dh_i, the sum in
+      zeta_i (Price & Monaghan 2007; the cubic-spline softening, whose support 2 h_i lies inside
+      every kernel's support), from the same pairs.
+Candidates come in the grid's cell order (neighbour_loop.py), so the sums' order is fixed.
+"""
+
+import functools
+
+import warp as wp
+
+from ..smoothing import kernel_norm, kernel_shape, kernel_shape_df, softening_dh_shape, support_factor
+from ..split import split_index
+from .neighbour_loop import neighbour_loop
+from .structs import neighbours, particles, vector_type
+
+
+@functools.cache
+def density_context(scalar):
+    P = particles(scalar)
+
+    @wp.struct
+    class DensityContext:
+        p: P
+        eta: scalar  # h = eta (m/rho)^(1/d)
+        h_min: scalar
+        h_max_allowed: scalar
+        tolerance: scalar  # relative convergence of h
+        max_iterations: int
+        reach_parts: wp.array2d(dtype=scalar)  # marks (one row per thread part)
+        iterations: wp.array(dtype=int)  # out: Newton iterations per particle
+        zeta: wp.array(dtype=scalar)  # out (self-gravity): zeta_i
+
+    return DensityContext
+
+
+@functools.cache
+def _particle_i(scalar):
+    @wp.struct
+    class DensityParticle:
+        i: int
+        part: int
+        hi: scalar
+        support2: scalar  # (support h_i)^2: candidates are tested on r^2
+        soft2: scalar  # (2 h_i)^2, the gravitational softening's support
+        inv_h: scalar
+        d: scalar  # the dimension
+
+    return DensityParticle
+
+
+@functools.cache
+def _sums(scalar):
+    @wp.struct
+    class DensitySums:
+        rho: scalar  # sum_j m_j f(R)
+        dwdh: scalar  # sum_j m_j (d f + R f')
+        dphidh: scalar  # sum_{j != i} m_j s(R) (smoothing.softening_dh_shape)
+
+    return DensitySums
+
+
+def _pair(scalar, KIND, DIM, MARK, ZETA, with_dh: bool):
+    Particle, Sums = _particle_i(scalar), _sums(scalar)
+
+    @wp.func
+    def pair(c: density_context(scalar), me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
+        r2 = wp.dot(dx, dx)
+        if r2 < me.support2:
+            m_j = c.p.mass[j]
+            r = wp.sqrt(r2)
+            R = r * me.inv_h
+            f = kernel_shape(KIND, DIM, R)
+            acc.rho += m_j * f
+            if wp.static(with_dh):
+                acc.dwdh += m_j * (me.d * f + R * kernel_shape_df(KIND, DIM, R))
+            if wp.static(MARK):
+                wp.atomic_max(c.reach_parts, me.part, j, me.hi)
+            if wp.static(ZETA):
+                if r2 < me.soft2 and j != me.i:
+                    acc.dphidh += m_j * softening_dh_shape(r * me.inv_h)
+        return acc
+
+    return pair
+
+
+@functools.cache
+def density_fixed_h_kernel(scheme, scalar):
+    """rho_i at the particles' own (constant) h_i; Omega_i = 1."""
+    KIND, DIM = scheme.kernel, scheme.dimension
+    Particle, Sums = _particle_i(scalar), _sums(scalar)
+    loop = neighbour_loop(_pair(scalar, KIND, DIM, False, False, False), periodic=scheme.period > 0.0)
+
+    @wp.kernel(module="unique")
+    def density_fixed_h(part: int, parts: int, count: int, nb: neighbours(scalar), c: density_context(scalar)):
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        p = c.p
+        xi = p.points[i]
+        hi = p.h[i]
+        support = support_factor(KIND, hi) * hi
+        sigma = kernel_norm(KIND, DIM, hi)  # W = sigma f(r/h), eq. (1)
+        me = Particle()
+        me.i = i
+        me.hi = hi
+        me.support2 = support * support
+        me.inv_h = scalar(1.0) / hi
+        sums = Sums()
+        sums.rho = scalar(0.0)
+        sums = loop(p, nb, c, me, sums, i, xi, hi, support, hi, 0, scalar(0.0))
+        p.density[i] = sigma * sums.rho
+        p.omega[i] = scalar(1.0)
+
+    return density_fixed_h
+
+
+@functools.cache
+def density_adaptive_h_kernel(scheme, scalar):
+    """h_i, rho_i, Omega_i (and the marks, zeta_i) by the Newton solve of the module docstring."""
+    KIND, DIM, FAST, MARK, ZETA = scheme.kernel, scheme.dimension, scheme.fast_h, scheme.marks, scheme.zeta
+    Particle, Sums = _particle_i(scalar), _sums(scalar)
+    periodic = scheme.period > 0.0
+    # zeta is summed on the pass whose h is kept: the extra final pass, or with fast every pass
+    # (the converged one is the last)
+    trial_loop = neighbour_loop(_pair(scalar, KIND, DIM, MARK, ZETA and FAST, True), periodic=periodic)
+    final_loop = neighbour_loop(_pair(scalar, KIND, DIM, MARK, ZETA, True), periodic=periodic)
+
+    @wp.func
+    def sums_at(c: density_context(scalar), nb: neighbours(scalar), me: Particle, xi: vector_type(scalar), final: bool):
+        """rho_i, sum_j m_j dW_ij/dh_i and the zeta sum at the trial h_i (one pass), with
+        W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h are taken out of the sums."""
+        hi = me.hi
+        support = support_factor(KIND, hi) * hi
+        me.support2 = support * support
+        me.soft2 = scalar(4.0) * hi * hi
+        me.inv_h = scalar(1.0) / hi
+        acc = Sums()
+        acc.rho = scalar(0.0)
+        acc.dwdh = scalar(0.0)
+        acc.dphidh = scalar(0.0)
+        if final:
+            acc = final_loop(c.p, nb, c, me, acc, me.i, xi, hi, support, hi, 0, scalar(0.0))
+        else:
+            acc = trial_loop(c.p, nb, c, me, acc, me.i, xi, hi, support, hi, 0, scalar(0.0))
+        sigma = kernel_norm(KIND, DIM, hi)
+        # dphi/dh = -s(R)/h^2 (smoothing.softening_dh_shape)
+        return sigma * acc.rho, -sigma * me.inv_h * acc.dwdh, -me.inv_h * me.inv_h * acc.dphidh
+
+    @wp.kernel(module="unique")
+    def density_adaptive_h(part: int, parts: int, count: int, nb: neighbours(scalar), c: density_context(scalar)):
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        p = c.p
+        xi = p.points[i]
+        mi = p.mass[i]
+        hi = p.h[i]
+        d = scalar(float(DIM))
+        one = scalar(1.0)
+        me = Particle()
+        me.i = i
+        me.part = part
+        me.d = d
+        rho = scalar(0.0)
+        sum_dwdh = scalar(0.0)
+        sum_dphidh = scalar(0.0)
+        it = int(0)
+        converged = int(0)
+        bracket_lo = c.h_min
+        bracket_hi = c.h_max_allowed
+        while it < c.max_iterations and converged == 0:
+            me.hi = hi
+            rho, sum_dwdh, sum_dphidh = sums_at(c, nb, me, xi, False)
+            rho_h = mi * wp.pow(c.eta / hi, d)
+            f = rho - rho_h
+            # Newton on the neighbour number rho h^d / m - eta^d, which increases monotonically
+            # with h (its derivative is (h^d/m)(sum dW/dh + d rho/h) >= 0); on f itself a
+            # too-large start (f > 0, df/dh < 0) would step away from the root towards f -> 0
+            # at h -> infinity.
+            if f > scalar(0.0):
+                bracket_hi = wp.min(bracket_hi, hi)
+            else:
+                bracket_lo = wp.max(bracket_lo, hi)
+            df = sum_dwdh + d * rho / hi
+            h_new = scalar(2.0) * hi
+            if df > scalar(0.0):
+                h_new = hi - f / df
+            # keep each trial within a factor 2 of the last (Newton can overshoot at a surface)
+            h_new = wp.clamp(h_new, scalar(0.5) * hi, scalar(2.0) * hi)
+            h_new = wp.clamp(h_new, c.h_min, c.h_max_allowed)
+            if wp.abs(h_new - hi) < c.tolerance * hi:
+                converged = 1
+            elif h_new < bracket_lo or h_new > bracket_hi:
+                # Newton left the bracket of the root found so far: bisect
+                if bracket_hi < c.h_max_allowed and bracket_lo > c.h_min:
+                    h_new = scalar(0.5) * (bracket_lo + bracket_hi)
+            if wp.static(FAST):
+                if converged == 0:
+                    hi = h_new
+            else:
+                hi = h_new
+            it += 1
+        # density and Omega at the final h (one more pass so that they belong to the same h);
+        # with fast, a converged h_i is kept with the rho and Omega just computed at it
+        again = True
+        if wp.static(FAST):
+            again = converged == 0
+        if again:
+            me.hi = hi
+            rho, sum_dwdh, sum_dphidh = sums_at(c, nb, me, xi, True)
+        p.h[i] = hi
+        p.density[i] = rho
+        p.omega[i] = one + hi / (d * rho) * sum_dwdh
+        c.iterations[i] = it
+        if wp.static(ZETA):
+            # zeta_i = (dh_i/drho_i) sum_j m_j dphi(r_ij, h_i)/dh_i, dh/drho = -h/(3 rho)
+            c.zeta[i] = -hi / (scalar(3.0) * rho) * sum_dphidh
+
+    return density_adaptive_h

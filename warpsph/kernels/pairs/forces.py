@@ -1,0 +1,225 @@
+"""Pressure + viscosity (+ conductivity) forces and de/dt: the force kernel of a scheme.
+
+With P = p/rho^2 and h_ij = (h_i + h_j)/2, constant h (the report's scheme):
+    dv_i/dt = -sum_j m_j (P_i + P_j + Pi_ij) grad_i W_ij(h_ij)                        (9)
+    de_i/dt = 1/2 sum_j m_j (P_i + P_j + Pi_ij) v_ij . grad_i W_ij(h_ij)              (14)
+adaptive h with the grad-h terms (Springel & Hernquist 2002; Price 2012 eqs. 35, 39):
+    dv_i/dt = -sum_j m_j [P_i/Omega_i gW(h_i) + P_j/Omega_j gW(h_j) + Pi_ij gWbar]
+    de_i/dt = P_i/Omega_i sum_j m_j v_ij . gW(h_i) + 1/2 sum_j m_j Pi_ij v_ij . gWbar
+  with gWbar = (gW(h_i) + gW(h_j))/2. Pi_ij: viscosity.py; conductivity: conductivity.py.
+A viscosity switch also needs, from the same pairs,
+    div v_i = -1/(Omega_i rho_i) sum_j m_j v_ij . gW   (gW(h_i), or gW(h_ij) for constant h)
+    v_signal_i = max_j (c_i + c_j)/2 - min(0, v_ij . r_hat)   (adiabatic c; Cullen & Dehnen 2010)
+Pairs interact where r < support max(h_i, h_j); the query reaches support h_max (a device
+scalar), or support reach_i with the reach bound, or the h levels (neighbour_loop.py).
+Gather form: thread i writes only row F[i], so the result does not depend on thread order.
+"""
+
+import functools
+
+import warp as wp
+
+from ..smoothing import kernel_grad_w_k, kernel_norm, kernel_shape_df_over_R, support_factor
+from ..split import split_index
+from .conductivity import conductivity_term
+from .neighbour_loop import neighbour_loop
+from .structs import neighbours, particles, vector_type
+from .viscosity import viscosity_term
+
+
+@functools.cache
+def force_context(scalar):
+    """What the force pair function reads besides particle i: the particle fields, the
+    coefficients and the optional terms' arrays (unset when the scheme has no such term)."""
+    P = particles(scalar)
+
+    @wp.struct
+    class ForceContext:
+        p: P
+        alpha: scalar  # alpha_Pi (alpha_max with a switch)
+        beta: scalar
+        visc_eps: scalar  # eps of eq. (11)
+        visc_c_factor: scalar  # c in Pi = visc_c_factor x the adiabatic c
+        alpha_u: scalar  # conductivity coefficient
+        alpha_particle: wp.array(dtype=scalar)  # switch: alpha_i
+        balsara: wp.array(dtype=scalar)  # Balsara factor f_i
+        viscous_phi_max: wp.array(dtype=scalar)  # out: max_j -phi_ij (time-step limit)
+        div_v: wp.array(dtype=scalar)  # out (switch): div v_i
+        v_signal: wp.array(dtype=scalar)  # out (switch): v_signal_i
+
+    return ForceContext
+
+
+@functools.cache
+def _particle_i(scalar):
+    vec = vector_type(scalar)
+
+    @wp.struct
+    class ForceParticle:
+        i: int
+        vi: vec
+        hi: scalar
+        rhoi: scalar
+        P_i: scalar  # p_i / rho_i^2
+        P_i_omega: scalar  # P_i / Omega_i
+        grad_factor_i: scalar  # grad W(h_i) = dx grad_factor_i f'(R)/R, R = r/h_i (eq. 2)
+        inv_hi: scalar
+        norm_unit: scalar  # sigma_d (W = sigma_d f(R) / h^d)
+        ci: scalar  # sound speed inside Pi
+        c_adiabatic: scalar
+        alpha_i: scalar
+        balsara_i: scalar
+        ei: scalar
+        p_i: scalar
+        support_h: scalar  # support radius / h
+        s_i2: scalar  # (support h_i)^2
+
+    return ForceParticle
+
+
+@functools.cache
+def _sums(scalar):
+    vec = vector_type(scalar)
+
+    @wp.struct
+    class ForceSums:
+        acc: vec
+        dedt: scalar
+        max_phi: scalar
+        div_sum: scalar
+        vsig_i: scalar
+
+    return ForceSums
+
+
+@functools.cache
+def forces_kernel(scheme, scalar):
+    """The force kernel of ``scheme`` (scheme.HydroScheme) in precision ``scalar``."""
+    KIND, DIM = scheme.kernel, scheme.dimension
+    GRAD_H, SWITCH, BALSARA, COND = scheme.adaptive_h, scheme.switch != 0, scheme.balsara, scheme.conductivity
+    REACH, LEVELS = scheme.reach, scheme.levels
+    vec = vector_type(scalar)
+    Particle, Sums = _particle_i(scalar), _sums(scalar)
+    viscosity = viscosity_term(scheme.viscosity_form, SWITCH, BALSARA)
+    conductivity = conductivity_term(scheme.conductivity_signal)
+
+    @wp.func
+    def pair(c: force_context(scalar), me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
+        zero = scalar(0.0)
+        half = scalar(0.5)
+        r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
+        s_j2 = me.support_h * me.support_h * hj * hj
+        if j != me.i and r2 < wp.max(me.s_i2, s_j2):
+            p = c.p
+            r = wp.sqrt(r2)
+            vj = vec(p.Y[j, 3], p.Y[j, 4], p.Y[j, 5])
+            vij = me.vi - vj
+            hij = half * (me.hi + hj)
+            rhoj = p.density[j]
+            P_j = p.p_over_rho2[j]
+            visc = zero
+            vdotx = wp.dot(vij, dx)
+            if vdotx < zero:
+                visc, signal = viscosity(c, me, j, vdotx, r, hij, rhoj)
+                acc.max_phi = wp.max(acc.max_phi, signal)
+            mj = p.mass[j]
+            gw = dx
+            if wp.static(not GRAD_H):
+                if hj == me.hi:
+                    gw = dx * (me.grad_factor_i * kernel_shape_df_over_R(KIND, DIM, r * me.inv_hi))
+                else:
+                    gw = kernel_grad_w_k(KIND, dx, r, hij, DIM)
+                coef = me.P_i + P_j + visc
+                acc.acc -= (mj * coef) * gw
+                acc.dedt += half * mj * coef * wp.dot(vij, gw)
+                if wp.static(SWITCH):
+                    acc.div_sum += mj * wp.dot(vij, gw)
+            else:
+                # grad W(h_i), grad W(h_j) (eq. 2) with the constants of h_i per thread and
+                # one division for h_j
+                gwi = dx * (me.grad_factor_i * kernel_shape_df_over_R(KIND, DIM, r * me.inv_hi))
+                inv_hj = scalar(1.0) / hj
+                gf_j = me.norm_unit * inv_hj * inv_hj * inv_hj
+                if wp.static(DIM >= 2):
+                    gf_j = gf_j * inv_hj
+                if wp.static(DIM == 3):
+                    gf_j = gf_j * inv_hj
+                gwj = dx * (gf_j * kernel_shape_df_over_R(KIND, DIM, r * inv_hj))
+                gw = half * (gwi + gwj)
+                acc.acc -= mj * (me.P_i_omega * gwi + (P_j / p.omega[j]) * gwj + visc * gw)
+                acc.dedt += mj * (me.P_i_omega * wp.dot(vij, gwi) + half * visc * wp.dot(vij, gw))
+                if wp.static(SWITCH):
+                    acc.div_sum += mj * wp.dot(vij, gwi)
+            if wp.static(SWITCH):
+                if r > zero:
+                    acc.vsig_i = wp.max(acc.vsig_i, half * (me.c_adiabatic + p.sound_speed[j]) - wp.min(zero, vdotx / r))
+            if wp.static(COND):
+                if r > zero:
+                    acc.dedt += conductivity(c, me, j, vdotx, r, gw, dx, rhoj, mj)
+        return acc
+
+    loop = neighbour_loop(pair, cell_ordered=True, levels=LEVELS, periodic=scheme.period > 0.0, with_h=True)
+
+    @wp.kernel(module="unique")
+    def hydro_forces(part: int, parts: int, count: int, nb: neighbours(scalar), c: force_context(scalar), F: wp.array2d(dtype=scalar)):
+        """Acceleration and de/dt of particle i (module docstring): row F[i]; viscous_phi_max[i]
+        and, with a switch, div_v[i] and v_signal[i]."""
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        p = c.p
+        xi = p.points[i]
+        zero = scalar(0.0)
+        me = Particle()
+        me.i = i
+        me.support_h = support_factor(KIND, c.alpha)
+        me.vi = vec(p.Y[i, 3], p.Y[i, 4], p.Y[i, 5])
+        hi = p.h[i]
+        me.hi = hi
+        me.rhoi = p.density[i]
+        me.P_i = p.p_over_rho2[i]
+        me.P_i_omega = me.P_i / p.omega[i]
+        me.grad_factor_i = kernel_norm(KIND, DIM, hi) / (hi * hi)
+        me.inv_hi = scalar(1.0) / hi
+        me.norm_unit = kernel_norm(KIND, DIM, scalar(1.0))
+        me.ci = p.sound_speed[i] * c.visc_c_factor
+        me.c_adiabatic = p.sound_speed[i]
+        me.alpha_i = c.alpha
+        if wp.static(SWITCH):
+            me.alpha_i = c.alpha_particle[i]
+        me.balsara_i = scalar(1.0)
+        if wp.static(BALSARA):
+            me.balsara_i = c.balsara[i]
+        me.ei = p.Y[i, 6]
+        me.p_i = p.pressure[i]
+        me.s_i2 = me.support_h * me.support_h * hi * hi
+        sums = Sums()
+        sums.acc = vec(zero, zero, zero)
+        sums.dedt = zero
+        sums.max_phi = zero
+        sums.div_sum = zero
+        sums.vsig_i = p.sound_speed[i]
+        reach_i = hi
+        radius = me.support_h * wp.max(hi, nb.reduced[nb.h_max_slot])
+        if wp.static(REACH):
+            reach_i = nb.reach[i]
+            radius = me.support_h * reach_i
+        level_i = int(0)
+        if wp.static(LEVELS > 0):
+            level_i = nb.level_of[i]
+            radius = me.support_h * wp.min(reach_i, nb.level_cap[level_i])
+        sums = loop(p, nb, c, me, sums, i, xi, hi, radius, reach_i, level_i, me.support_h)
+        F[i, 0] = me.vi[0]
+        F[i, 1] = me.vi[1]
+        F[i, 2] = me.vi[2]
+        F[i, 3] = sums.acc[0]
+        F[i, 4] = sums.acc[1]
+        F[i, 5] = sums.acc[2]
+        F[i, 6] = sums.dedt
+        c.viscous_phi_max[i] = sums.max_phi
+        if wp.static(SWITCH):
+            c.div_v[i] = -sums.div_sum / (p.omega[i] * me.rhoi)
+            c.v_signal[i] = sums.vsig_i
+
+    return hydro_forces

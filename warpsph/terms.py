@@ -1,0 +1,89 @@
+"""Physics terms beyond the hydro pair loops, as a list the force model walks.
+
+A term owns its per-particle arrays and says what it does at each point of a step:
+
+    accumulate(F)          add its contribution to F = dY/dt (after the hydro forces)
+    end_of_step(Y, dt)     once per step, after the step's last evaluation (device launches only;
+                           dt is the one-element device array of the step just taken)
+    checkpoint_state()     name -> device array that a resumed run needs (io/checkpoint.py)
+    energy()               its energy in internal units (host copy), or None
+
+``ForceModel.rhs`` is grid -> density -> EOS -> [gradient pass] -> hydro forces -> for each term:
+accumulate; ``ForceModel.end_of_step`` calls every term's end_of_step in list order; checkpoints
+and diagnostics collect checkpoint_state() and energy() from the list. Terms that act inside the
+pair loop (the viscosity form, artificial conductivity) are pair functions instead, in
+kernels/pairs/ (docs/design.md: "How to add a term").
+
+The terms here: the viscosity switch (per-particle alpha_i), the periodic box (wrap), and
+self-gravity (warpsph.gravity.SelfGravity, which has the same four methods).
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+from .kernels import hydro
+
+
+class Term:
+    """A term that does nothing at any point; subclasses override what they need."""
+
+    def accumulate(self, F: wp.array) -> None:
+        pass
+
+    def end_of_step(self, Y: wp.array, dt: wp.array) -> None:
+        pass
+
+    def checkpoint_state(self) -> dict:
+        return {}
+
+    def energy(self) -> float | None:
+        return None
+
+
+class ViscositySwitch(Term):
+    """Per-particle viscosity coefficients alpha_i advanced once per step (Morris & Monaghan
+    1997 or Cullen & Dehnen 2010; kernels/hydro.viscosity_switch_update). The force loop reads
+    alpha_i and writes div v_i and v_signal_i into this term's arrays."""
+
+    def __init__(self, scheme, state, viscosity: dict, div_v_old: wp.array, limiter: wp.array):
+        s, n = state.scalar, state.count
+        self.state = state
+        self.mode = scheme.switch
+        self.support = s(scheme.support)
+        self.alpha_max = s(viscosity["alpha"])
+        self.alpha_min = s(viscosity["alpha_min"])
+        self.decay = s(viscosity["decay"])
+        self.alpha = wp.full(n, self.alpha_max, dtype=s, device=state.device)
+        self.div_v = state.zeros()
+        self.v_signal = state.zeros()
+        self.div_v_old = div_v_old  # div v of the previous step (shared with the gradient pass)
+        self.limiter = limiter  # Cullen & Dehnen limiter (1 without the gradient pass)
+
+    def end_of_step(self, Y, dt):
+        st = self.state
+        wp.launch(
+            hydro.viscosity_switch_update,
+            dim=st.count,
+            inputs=[
+                self.mode, dt, self.div_v, self.limiter, self.v_signal, st.sound_speed,
+                st.smoothing_length, self.alpha_min, self.alpha_max, self.decay, self.support,
+            ],
+            outputs=[self.alpha, self.div_v_old],
+            device=st.device,
+        )
+
+    def checkpoint_state(self):
+        return {"ViscosityAlpha": self.alpha, "VelocityDivergence": self.div_v_old}
+
+
+class PeriodicBox(Term):
+    """Positions wrapped back into the periodic box after every step (the tube and its mirror
+    image: x in [x_lo, x_lo + period))."""
+
+    def __init__(self, state, x_lo: float, period: float):
+        self.state = state
+        self.x_lo, self.period = state.scalar(x_lo), state.scalar(period)
+
+    def end_of_step(self, Y, dt):
+        wp.launch(hydro.wrap_positions, dim=self.state.count, inputs=[Y, self.x_lo, self.period], device=self.state.device)
