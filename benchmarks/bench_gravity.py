@@ -167,9 +167,9 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         x, m, h = _planet_clump(n)
         model, state = _gravity_model(x, m, h, device, method="direct")
         direct = model.gravity
-        model.gravity = None
-        model.rhs(state.Y, state.F)  # density, h, Omega of the clump
-        model.gravity = direct
+        model.terms.remove(direct)
+        model.rhs(state.Y, state.F)  # density, h, Omega of the clump (hydro alone)
+        model.terms.append(direct)
         k = min(n, sample)
         F = wp.zeros_like(state.F)
 

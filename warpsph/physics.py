@@ -6,19 +6,19 @@
               -> density (and h, if adaptive; with it the neighbour-reach marks and, for
                  self-gravity, the adaptive-softening zeta) -> equation of state
               -> [reach and h-level grids, if adaptive h in 2-D/3-D]
-              -> [velocity gradients, if a viscosity switch or the Balsara factor is on]
-              -> pressure + viscosity (+ conductivity) forces, de/dt -> [self-gravity, if the scene has it]
+              -> [velocity gradients, if the Cullen & Dehnen switch or the Balsara factor is on, 2-D/3-D]
+              -> pressure + viscosity (+ conductivity) forces, de/dt
+              -> for each term (terms.py): its contribution to F (self-gravity)
 
-The pair loops (density, gradients, forces, gravity) are split over host threads on a CPU
-(parallel.py); everything else is one launch.
+The pair kernels are generated for the scene's HydroScheme (kernels/pairs, SchemeKernels below)
+and split over host threads on a CPU (parallel.py); everything else is one launch.
 
-Once per step, after the step's last evaluation, ``end_of_step`` advances the per-particle
-viscosity coefficients of a switch and wraps positions into a periodic box (both device launches
-inside the captured step).
+Once per step, after the step's last evaluation, ``end_of_step`` runs each term's update (the
+switch's alpha_i, the periodic wrap; device launches inside the captured step).
 
 Gravity code is neither compiled nor launched for a scene without a ``gravity`` section: the
-gravity kernel modules are imported only when that section is present (the density pass's zeta
-sum is behind a flag that is off without it).
+gravity kernel modules are imported only when that section is present, and the density kernel
+sums zeta only when the scheme has self-gravity with adaptive h.
 """
 
 from __future__ import annotations
@@ -85,15 +85,12 @@ class ForceModel:
         self.visc_eps = s(visc["epsilon"])
         # The report's sound speed sqrt((gamma-1)e) is the adiabatic one divided by sqrt(gamma).
         self.visc_c_factor = s(1.0 / math.sqrt(gas["gamma"]) if visc["sound_speed"] == "report" else 1.0)
-        self.kernel = scheme.kernel
         self.support = scheme.support  # support radius / h
-        self.form = scheme.viscosity_form
         self.switch = scheme.switch
         self.balsara = scheme.balsara
         cond = hydro_cfg["conductivity"]
         self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])
-        self.cond_signal = scheme.conductivity_signal
-        self.x_lo, self.period = s(scheme.x_lo), s(scheme.period)
+        self.period = s(scheme.period)
         self.gradients = scheme.velocity_gradients
         # velocity-gradient quantities where the scheme has them (None otherwise: no kernel of
         # the scheme reads them); without the gradient pass (1-D) the Balsara factor and the
@@ -122,7 +119,6 @@ class ForceModel:
             self.eta = s(smoothing["eta"])
             self.h_tolerance = s(smoothing["tolerance"])
             self.h_iterations = int(smoothing["max_iterations"])
-            self.fast_h = scheme.fast_h
             self.iterations = wp.zeros(state.count, dtype=int, device=self.device)
         integ = scene["integrator"]
         self.c_courant = s(integ["courant"])

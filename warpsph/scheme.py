@@ -3,7 +3,9 @@
 :class:`HydroScheme` is built once from a validated scene (``HydroScheme.from_scene``) and is what
 the force model (physics.py) reads its options from; values come from the resolved scene, whose
 defaults the schema (scene.py) fills, so no default is repeated here. Continuous parameters
-(gamma, alpha, beta, eta, ...) are not part of the scheme: they are launch arguments.
+(gamma, alpha, beta, eta, ...) are not part of the scheme: they are launch arguments. The box
+(period, x_lo) is recorded here too; the kernels generated for a scheme depend only on whether
+the box is periodic, so boxes of every size share them.
 
 Smoothing kernels: the id is the kernels' (kernels/smoothing.py) number for the kernel, the
 support its radius in units of h.

@@ -26,7 +26,7 @@ import warp as wp
 from ..smoothing import kernel_norm, kernel_shape, kernel_shape_df, softening_dh_shape, support_factor
 from ..split import split_index
 from .neighbour_loop import neighbour_loop
-from .structs import neighbours, particles, vector_type
+from .structs import NO_ADJOINT, neighbours, particles, vector_type
 
 
 @functools.cache
@@ -105,7 +105,7 @@ def density_fixed_h_kernel(scheme, scalar):
     Particle, Sums = _particle_i(scalar), _sums(scalar)
     loop = neighbour_loop(_pair(scalar, KIND, DIM, False, False, False), periodic=scheme.period > 0.0)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def density_fixed_h(part: int, parts: int, count: int, nb: neighbours(scalar), c: density_context(scalar)):
         i = split_index(wp.tid(), part, parts)
         if i >= count:
@@ -141,28 +141,30 @@ def density_adaptive_h_kernel(scheme, scalar):
     trial_loop = neighbour_loop(_pair(scalar, KIND, DIM, MARK, ZETA and FAST, True), periodic=periodic)
     final_loop = neighbour_loop(_pair(scalar, KIND, DIM, MARK, ZETA, True), periodic=periodic)
 
-    @wp.func
-    def sums_at(c: density_context(scalar), nb: neighbours(scalar), me: Particle, xi: vector_type(scalar), final: bool):
-        """rho_i, sum_j m_j dW_ij/dh_i and the zeta sum at the trial h_i (one pass), with
-        W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h are taken out of the sums."""
-        hi = me.hi
-        support = support_factor(KIND, hi) * hi
-        me.support2 = support * support
-        me.soft2 = scalar(4.0) * hi * hi
-        me.inv_h = scalar(1.0) / hi
-        acc = Sums()
-        acc.rho = scalar(0.0)
-        acc.dwdh = scalar(0.0)
-        acc.dphidh = scalar(0.0)
-        if final:
-            acc = final_loop(c.p, nb, c, me, acc, me.i, xi, hi, support, hi, 0, scalar(0.0))
-        else:
-            acc = trial_loop(c.p, nb, c, me, acc, me.i, xi, hi, support, hi, 0, scalar(0.0))
-        sigma = kernel_norm(KIND, DIM, hi)
-        # dphi/dh = -s(R)/h^2 (smoothing.softening_dh_shape)
-        return sigma * acc.rho, -sigma * me.inv_h * acc.dwdh, -me.inv_h * me.inv_h * acc.dphidh
+    def sums_at(loop):
+        @wp.func
+        def sums(c: density_context(scalar), nb: neighbours(scalar), me: Particle, xi: vector_type(scalar)):
+            """rho_i, sum_j m_j dW_ij/dh_i and the zeta sum at the trial h_i (one pass), with
+            W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h are taken out of the sums."""
+            hi = me.hi
+            support = support_factor(KIND, hi) * hi
+            me.support2 = support * support
+            me.soft2 = scalar(4.0) * hi * hi
+            me.inv_h = scalar(1.0) / hi
+            acc = Sums()
+            acc.rho = scalar(0.0)
+            acc.dwdh = scalar(0.0)
+            acc.dphidh = scalar(0.0)
+            acc = loop(c.p, nb, c, me, acc, me.i, xi, hi, support, hi, 0, scalar(0.0))
+            sigma = kernel_norm(KIND, DIM, hi)
+            # dphi/dh = -s(R)/h^2 (smoothing.softening_dh_shape)
+            return sigma * acc.rho, -sigma * me.inv_h * acc.dwdh, -me.inv_h * me.inv_h * acc.dphidh
 
-    @wp.kernel(module="unique")
+        return sums
+
+    trial_sums, final_sums = sums_at(trial_loop), sums_at(final_loop)
+
+    @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def density_adaptive_h(part: int, parts: int, count: int, nb: neighbours(scalar), c: density_context(scalar)):
         i = split_index(wp.tid(), part, parts)
         if i >= count:
@@ -187,7 +189,7 @@ def density_adaptive_h_kernel(scheme, scalar):
         bracket_hi = c.h_max_allowed
         while it < c.max_iterations and converged == 0:
             me.hi = hi
-            rho, sum_dwdh, sum_dphidh = sums_at(c, nb, me, xi, False)
+            rho, sum_dwdh, sum_dphidh = trial_sums(c, nb, me, xi)
             rho_h = mi * wp.pow(c.eta / hi, d)
             f = rho - rho_h
             # Newton on the neighbour number rho h^d / m - eta^d, which increases monotonically
@@ -224,7 +226,7 @@ def density_adaptive_h_kernel(scheme, scalar):
             again = converged == 0
         if again:
             me.hi = hi
-            rho, sum_dwdh, sum_dphidh = sums_at(c, nb, me, xi, True)
+            rho, sum_dwdh, sum_dphidh = final_sums(c, nb, me, xi)
         p.h[i] = hi
         p.density[i] = rho
         p.omega[i] = one + hi / (d * rho) * sum_dwdh

@@ -23,7 +23,7 @@ from ..smoothing import kernel_grad_w_k, kernel_norm, kernel_shape_df_over_R, su
 from ..split import split_index
 from .conductivity import conductivity_term
 from .neighbour_loop import neighbour_loop
-from .structs import neighbours, particles, vector_type
+from .structs import NO_ADJOINT, neighbours, particles, vector_type
 from .viscosity import viscosity_term
 
 
@@ -160,7 +160,7 @@ def forces_kernel(scheme, scalar):
 
     loop = neighbour_loop(pair, cell_ordered=True, levels=LEVELS, periodic=scheme.period > 0.0, with_h=True)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def hydro_forces(part: int, parts: int, count: int, nb: neighbours(scalar), c: force_context(scalar), F: wp.array2d(dtype=scalar)):
         """Acceleration and de/dt of particle i (module docstring): row F[i]; viscous_phi_max[i]
         and, with a switch, div_v[i] and v_signal[i]."""

@@ -19,7 +19,7 @@ import warp as wp
 from ..smoothing import kernel_grad_w_k, kernel_w_k, support_factor
 from ..split import split_index
 from .neighbour_loop import neighbour_loop
-from .structs import neighbours, particles, vector_type
+from .structs import NO_ADJOINT, neighbours, particles, vector_type
 
 
 @functools.cache
@@ -83,7 +83,7 @@ def velocity_gradients_kernel(scheme, scalar):
 
     loop = neighbour_loop(pair, cell_ordered=False, periodic=scheme.period > 0.0)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def velocity_gradients(part: int, parts: int, count: int, nb: neighbours(scalar), c: gradient_context(scalar)):
         i = split_index(wp.tid(), part, parts)
         if i >= count:

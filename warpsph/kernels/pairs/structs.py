@@ -57,3 +57,7 @@ def neighbours(scalar):
         level_of: wp.array(dtype=wp.int32)  # level of each particle
 
     return Neighbours
+
+#: module options of the generated kernels: no adjoint (backward) code, which nothing
+#: differentiates and which would double the compile time
+NO_ADJOINT = {"enable_backward": False}
