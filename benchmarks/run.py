@@ -107,7 +107,7 @@ def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     ones = wp.array(np.ones(n), dtype=wp.float64)
     F = wp.zeros((n, 7), dtype=wp.float64)
     pot = wp.zeros(n, dtype=wp.float64)
-    args = [x, m, h, ones, ones, wp.float64(1.0), n, 0]
+    args = [x, m, h, ones, ones, wp.float64(1.0), n, 0, ones]
     launcher = Launcher("cpu", n, threads=available_threads())
 
     def launch():

@@ -112,11 +112,12 @@ class GravityTree:
         """zeta/Omega in the tree's (sorted) order, for the correction terms of the walk."""
         wp.launch(self.tk.sorted_zeta_over_omega, dim=self.n, inputs=[self.order, zeta, omega], outputs=[self.zeta_over_omega], device=self.device)
 
-    def gravity(self, G, correction: bool, F, potential) -> None:
+    def gravity(self, G, correction: bool, active, F, potential) -> None:
+        """Walk the groups with an active member (state.active) and add their members' gravity to F."""
         tk, n = self.tk, self.n
         self.launcher.split("tree_gravity", lambda part, parts, dim: wp.launch(
             tk.tree_gravity, dim=dim,
-            inputs=[part, parts, n, self.points, self.mass, self.h, self.zeta_over_omega, self.order, self.group_node, *self._tree_args(), G, int(correction)],
+            inputs=[part, parts, n, self.points, self.mass, self.h, self.zeta_over_omega, self.order, self.group_node, *self._tree_args(), G, int(correction), active],
             outputs=[self.acc, self.pot, F, potential], device=self.device,
         ))
 
@@ -169,12 +170,12 @@ class SelfGravity:
             self.tree.build(st.points, st.mass, st.smoothing_length)
             if self.correction:
                 self.tree.sort_zeta(self.zeta, st.omega)
-            self.tree.gravity(self.G, self.correction, F, self.potential)
+            self.tree.gravity(self.G, self.correction, st.active, F, self.potential)
             return
         self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
             gk.gravity_direct,
             dim=dim,
-            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, st.count, int(self.correction)],
+            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, st.count, int(self.correction), st.active],
             outputs=[F, self.potential],
             device=st.device,
         ))

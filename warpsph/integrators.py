@@ -40,6 +40,10 @@ class Integrator:
         self.dt_device = wp.zeros(1, dtype=self.scalar, device=self.device)
         self.graphs = StepGraphs(model.launcher, lambda: self.model.grid.version)
 
+    def checkpoint_state(self) -> dict:
+        """Per-particle arrays of the integrator itself that a resumed run needs (none here)."""
+        return {}
+
     def _zeros(self):
         return wp.zeros(self.shape, dtype=self.scalar, device=self.device)
 
@@ -299,4 +303,8 @@ INTEGRATORS = {"leapfrog": Leapfrog, "rk4": RK4, "rk45": RK45}
 
 
 def make_integrator(model, scene) -> Integrator:
+    if scene["integrator"]["timesteps"] == "individual":
+        from .timesteps import IndividualLeapfrog
+
+        return IndividualLeapfrog(model, scene)
     return INTEGRATORS[scene["integrator"]["method"]](model, scene)

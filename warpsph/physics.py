@@ -248,6 +248,7 @@ class ForceModel:
         p = pairs.particles(s)()
         p.points, p.Y, p.mass, p.h = st.points, Y, st.mass, st.smoothing_length
         p.density, p.pressure, p.p_over_rho2, p.sound_speed, p.omega = st.density, st.pressure, st.p_over_rho2, st.sound_speed, st.omega
+        p.active = st.active
         dens = pairs.density_context(s)()
         dens.p = p
         if self.adaptive_h:

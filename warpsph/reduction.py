@@ -14,7 +14,7 @@ _CHUNK = 1024
 class Reducer:
     """min / max / sum of device arrays of one scalar type into ``self.slots``."""
 
-    SLOTS = ("dt", "error", "bad", "h_max")
+    SLOTS = ("dt", "error", "bad", "h_max", "dt_max", "next_tick", "active", "unfit")
 
     def __init__(self, length: int, scalar_type, device):
         self.length = length

@@ -240,6 +240,9 @@ def run(
         summary["resumed_from"] = str(resume_from.path)
     if hasattr(integ, "rejected_steps"):
         summary["rejected_steps"] = integ.rejected_steps
+    if hasattr(integ, "particle_evaluations"):  # individual time steps (since this process started)
+        summary["substeps"] = integ.substeps
+        summary["force_evaluations_per_particle"] = integ.particle_evaluations / n
     if scene["verification"] is not None:
         from .verification import riemann_errors
 

@@ -212,6 +212,11 @@ SCHEMA = Section(
                 "atol": Key("float", 1.0e-6, "rk45 absolute tolerance (scipy's default)", gt=0.0),
                 "allow_unstable_dt": Key("bool", False, "run a fixed dt above the CFL limit anyway"),
                 "max_steps": Key("int", 10_000_000, "stop with an error after this many steps", ge=1),
+                "timesteps": Key(
+                    "choice", "global", "global: one dt for all particles; individual: power-of-two time bins per particle (leapfrog; docs/timesteps.md)",
+                    choices=("global", "individual"),
+                ),
+                "time_bins": Key("int", 12, "individual time steps: bins dt_block/2^k, k = 0 .. time_bins (the finest step is dt_block/2^time_bins)", ge=2, le=24),
             }
         ),
         "time": Section(
@@ -426,6 +431,13 @@ def _check_scene(data: dict) -> None:
     integ = data["integrator"]
     if integ["method"] == "rk45" and integ["dt"] != "adaptive":
         _fail("integrator.dt", "rk45 chooses its own step by error control (set rtol/atol); a fixed dt needs leapfrog or rk4")
+    if integ["timesteps"] == "individual":
+        if integ["method"] != "leapfrog":
+            _fail("integrator.timesteps", f"individual time steps need method leapfrog (kick-drift-kick per time bin), got {integ['method']}")
+        if integ["dt"] != "adaptive":
+            _fail("integrator.timesteps", "individual time steps choose each particle's step from its own limit; remove integrator.dt or use timesteps: global")
+        if hydro["viscosity"]["switch"] != "none":
+            _fail("integrator.timesteps", f"individual time steps do not support a viscosity switch yet (hydro.viscosity.switch: {hydro['viscosity']['switch']}); use switch: none or timesteps: global")
     if data["verification"] is not None and init["kind"] != "riemann_tube":
         _fail("verification", "the exact Riemann solution applies to initial.kind riemann_tube only")
     if init["kind"] == "planets":

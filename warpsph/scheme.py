@@ -47,6 +47,7 @@ class HydroScheme:
     levels: int  # h-level grids (2-D/3-D adaptive h; 0: none)
     marks: bool  # the density pass marks the reach (2-D/3-D adaptive h)
     zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h)
+    individual: bool  # individual time steps: the pair kernels evaluate only the active particles
 
     @classmethod
     def from_scene(cls, scene, particle_count: int, dimension: int, reach: bool = True, levels: int = 5, levels_above: int = 500) -> "HydroScheme":
@@ -67,7 +68,10 @@ class HydroScheme:
         if init["kind"] == "riemann_tube" and init["boundary"] == "periodic":
             lo, hi = init["x_range"]
             x_lo, period = float(lo), 2.0 * (hi - lo)  # the tube and its mirror image
-        reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
+        individual = scene["integrator"]["timesteps"] == "individual"
+        # the reach marks come from every particle's density pass; with individual time steps
+        # only the active particles run it, so their queries reach out to h_max instead
+        reach = bool(reach and adaptive and not individual and (dimension == 1 or particle_count >= levels_above))
         return cls(
             dimension=dimension,
             kernel=kernel,
@@ -89,4 +93,5 @@ class HydroScheme:
             levels=levels if reach and dimension > 1 else 0,
             marks=reach and dimension > 1,
             zeta=scene["gravity"] is not None and adaptive,
+            individual=individual,
         )

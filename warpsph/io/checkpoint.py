@@ -175,7 +175,7 @@ def make_checkpoint(sim, t: float, step: int, next_output: int, output_index: in
         masses=st.mass.numpy(),
         particle_id=st.particle_id,
         body=st.body,
-        extra={name: values.numpy() for name, values in model.extra_state().items()},
+        extra={name: values.numpy() for name, values in {**model.extra_state(), **integ.checkpoint_state()}.items()},
     )
 
 
@@ -188,7 +188,7 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
     st.F.assign(ckpt.F.astype(st.numpy_type))
     st.smoothing_length.assign(ckpt.smoothing_length.astype(st.numpy_type))
     st.mass.assign(ckpt.masses.astype(st.numpy_type))
-    for name, values in model.extra_state().items():
+    for name, values in {**model.extra_state(), **integ.checkpoint_state()}.items():
         if name not in (ckpt.extra or {}):
             raise SceneError(f"{ckpt.path}: does not match the scene (no {name} in the checkpoint)")
         values.assign(ckpt.extra[name].astype(st.numpy_type))

@@ -114,6 +114,7 @@ def gravity_direct(
     G: Any,
     n: int,
     correction: int,
+    active: wp.array(dtype=Any),
     F: wp.array2d(dtype=Any),
     potential: wp.array(dtype=Any),
 ):
@@ -128,6 +129,8 @@ def gravity_direct(
     i = split_index(wp.tid(), part, parts)
     if i >= count:
         return
+    if active[i] == type(G)(0.0):
+        return  # individual time steps: only the active particles are targets
     xi = points[i]
     hi = h[i]
     zero = type(G)(0.0)

@@ -487,6 +487,7 @@ def tree_gravity(
     leaf_size: int,
     G: Any,
     correction: int,
+    active: wp.array(dtype=Any),
     acc: wp.array(dtype=Any),
     pot: wp.array(dtype=Any),
     F: wp.array2d(dtype=Any),
@@ -507,7 +508,9 @@ def tree_gravity(
     (Newtonian when x_i is beyond 2 max(h_i, h_max node) of its box, else the direct sum's exact
     pair functions, softening and correction included). So every member sees what a walk of its
     own with the test (*) would give, apart from the nodes its group opened for its neighbours,
-    which it sees at finer resolution. ``acc``/``pot`` are the scratch sums (sorted order)."""
+    which it sees at finer resolution. ``acc``/``pot`` are the scratch sums (sorted order).
+    Only members with active[i] = 1 are written (all of them, except with individual time
+    steps), and a group without an active member is not walked."""
     k = split_index(wp.tid(), part, parts)
     if k >= count:
         return
@@ -515,6 +518,12 @@ def tree_gravity(
     if g < 0:
         return
     gf, gl = node_range(first, last, n, g)
+    awake = int(0)
+    for p in range(gf, gl + 1):
+        if active[order[p]] != type(G)(0.0):
+            awake = 1
+    if awake == 0:
+        return
     glo, ghi, ghmax = group_box(node, points, h, n, g)
     zero = type(G)(0.0)
     two = type(G)(2.0)
@@ -620,6 +629,8 @@ def tree_gravity(
             current = next_node(right_of_split, n, l)
     for p in range(gf, gl + 1):
         i = order[p]
+        if active[i] == type(G)(0.0):
+            continue
         a = acc[p]
         F[i, 3] = F[i, 3] + G * a[0]
         F[i, 4] = F[i, 4] + G * a[1]

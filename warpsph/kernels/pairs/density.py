@@ -111,6 +111,9 @@ def density_fixed_h_kernel(scheme, scalar):
         if i >= count:
             return
         i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        if wp.static(scheme.individual):
+            if c.p.active[i] == scalar(0.0):
+                return  # individual time steps: an inactive particle keeps its last evaluation
         p = c.p
         xi = p.points[i]
         hi = p.h[i]
@@ -170,6 +173,9 @@ def density_adaptive_h_kernel(scheme, scalar):
         if i >= count:
             return
         i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        if wp.static(scheme.individual):
+            if c.p.active[i] == scalar(0.0):
+                return  # individual time steps: an inactive particle keeps its last evaluation
         p = c.p
         xi = p.points[i]
         mi = p.mass[i]

@@ -168,6 +168,9 @@ def forces_kernel(scheme, scalar):
         if i >= count:
             return
         i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        if wp.static(scheme.individual):
+            if c.p.active[i] == scalar(0.0):
+                return  # individual time steps: an inactive particle keeps its last evaluation
         p = c.p
         xi = p.points[i]
         zero = scalar(0.0)

@@ -89,6 +89,9 @@ def velocity_gradients_kernel(scheme, scalar):
         if i >= count:
             return
         i = wp.hash_grid_point_id(nb.plain_grid, i)  # cell order: neighbouring threads share neighbours in cache
+        if wp.static(scheme.individual):
+            if c.p.active[i] == scalar(0.0):
+                return  # individual time steps: an inactive particle keeps its last evaluation
         p = c.p
         xi = p.points[i]
         hi = p.h[i]

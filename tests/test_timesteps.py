@@ -1,0 +1,149 @@
+"""Individual time steps (warpsph/timesteps.py): the one-bin limit is the global leapfrog bit for
+bit, a resumed run equals an uninterrupted one, momentum and energy behave as the integrator's
+order says, and scenes the scheme cannot run are refused."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import warpsph
+from warpsph.errors import Interrupted
+from warpsph.io.snapshot import read_snapshot
+from warpsph.results import load_results
+
+from conftest import ROOT, SCENES
+
+QUIET = {"output.vtk": False, "render.movie": False, "render.stills": False}
+M_BODY, V_ESC = 1.7507e27, 5.78e4  # kg, m/s: the lab planet's mass and sqrt(2 G M / R)
+
+
+def planet(**extra):
+    return warpsph.load_scene(SCENES / "planet.yaml", {"time.t_end": 1000.0, "time.output_interval": 500.0, "output.vtk": False, **extra})
+
+
+def collision(**extra):
+    return warpsph.load_scene(SCENES / "collision.yaml", {"time.t_end": 1500.0, "time.output_interval": 750.0, **QUIET, **extra})
+
+
+def final_arrays(out):
+    final = load_results(out)["final"]
+    return {k: np.asarray(v) for k, v in final.items() if isinstance(v, np.ndarray)}
+
+
+def test_one_bin_is_the_global_leapfrog(tmp_path):
+    """time_bins 2 leaves no bin below the block (SPARE_BINS = 2): the block is the smallest limit,
+    every particle is in bin 0, and the step must be the global leapfrog's operation for operation."""
+    outs = {}
+    for mode, bins in (("global", 12), ("individual", 2)):
+        outs[mode] = tmp_path / mode
+        warpsph.run(planet(**{"integrator.timesteps": mode, "integrator.time_bins": bins}), out_dir=outs[mode])
+    a, b = final_arrays(outs["global"]), final_arrays(outs["individual"])
+    assert a.keys() == b.keys() and len(a) >= 4
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    sa, sb = (load_results(outs[m])["summary"] for m in ("global", "individual"))
+    assert sa["steps"] == sb["steps"] and sb["substeps"] == sb["steps"]
+
+
+@pytest.fixture(scope="module")
+def collision_runs(tmp_path_factory):
+    """The first 1500 s of the shipped 2 x 300 collision (bodies approaching, not yet touching):
+    global and individual steps at the scene's Courant factor, individual also at half of it."""
+    runs = {}
+    for mode, c in (("global", 0.3), ("individual", 0.3), ("individual", 0.15)):
+        out = tmp_path_factory.mktemp(f"{mode}_{c}") / "run"
+        warpsph.run(collision(**{"integrator.timesteps": mode, "integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3}), out_dir=out)
+        runs[mode, c] = load_results(out)
+    return runs
+
+
+def _drifts(results):
+    rows = results["diagnostics"]
+    P = np.array([[r[f"momentum_{a}"] for a in "xyz"] for r in rows])
+    E = np.array([r["total_energy"] for r in rows])
+    return np.abs(P[-1] - P[0]).max() / (2 * M_BODY * V_ESC), abs(E[-1] - E[0]) / abs(rows[0]["gravitational_energy"])
+
+
+def test_individual_steps_use_several_bins(collision_runs):
+    s = collision_runs["individual", 0.3]["summary"]
+    assert s["substeps"] > s["steps"]  # blocks with more than one substep
+    assert s["force_evaluations_per_particle"] < s["substeps"]  # not every particle every substep
+
+
+def test_momentum_at_synchronisation(collision_runs):
+    """Gather forms are antisymmetric pair by pair only when i and j are evaluated at the same
+    tick with the same step. Over a block, the impulse pair (i, j) exchanges is
+    m_i sum_n a_ij(t_n) dt_i on i's timeline and m_j sum_m a_ji(t_m) dt_j on j's: two
+    leapfrog quadratures of the same integral, which differ by O(dt^2 d^2(m a_ij)/dt^2) per unit
+    time. So total momentum is exact (round-off) only where the pair forces do not change within
+    a step; here the two bodies are each in equilibrium and accelerate as wholes in each other's
+    slowly varying field, the quadratures agree to round-off, and a kick with a wrong step or a
+    missing half kick would show at the 1e-6 level (the bodies' own momenta are 0.3 M v_esc)."""
+    for key, results in collision_runs.items():
+        dP, _ = _drifts(results)
+        assert dP < 1e-13, (key, dP)
+
+
+def test_energy_error_against_the_global_run(collision_runs):
+    """Second order: halving the Courant and force factors cuts the energy error by about 4
+    (at least 2.5 asserted, first order would give 2); at the scene's factors the individual
+    steps' error stays within the same order as the global run's (measured 5x, bound 20x)."""
+    _, e_global = _drifts(collision_runs["global", 0.3])
+    _, e_coarse = _drifts(collision_runs["individual", 0.3])
+    _, e_fine = _drifts(collision_runs["individual", 0.15])
+    assert e_fine < e_coarse / 2.5, (e_coarse, e_fine)
+    assert e_coarse < 20 * e_global, (e_coarse, e_global)
+    assert e_coarse < 1e-4
+
+
+def stop_at(step_wanted):
+    count = {"n": 0}
+
+    def should_stop():
+        count["n"] += 1
+        return "SIGINT" if count["n"] == step_wanted else None
+
+    return should_stop
+
+
+def test_resume_is_bitwise_identical(tmp_path):
+    """Stopped between outputs (after a checkpoint, which is taken at a block end where every
+    particle is synchronised) and resumed: the snapshots and diagnostics are the uninterrupted
+    run's, so the bins and the inactive particles' last evaluations came back from the checkpoint."""
+    scene = collision(**{"integrator.timesteps": "individual", "checkpoints.interval": 200.0})
+    ref = tmp_path / "ref"
+    warpsph.run(scene, out_dir=ref)
+    out = tmp_path / "run"
+    with pytest.raises(Interrupted):
+        warpsph.run(scene, out_dir=out, should_stop=stop_at(13))
+    warpsph.resume(out)
+    assert (out / "diagnostics.csv").read_bytes() == (ref / "diagnostics.csv").read_bytes()
+    paths = sorted((ref / "snapshots").glob("*.hdf5"))
+    assert len(paths) == 3
+    for path in paths:
+        a, b = read_snapshot(path), read_snapshot(out / "snapshots" / path.name)
+        for name, values in a.items():
+            if isinstance(values, np.ndarray):
+                assert np.array_equal(values, b[name]), (path.name, name)
+
+
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("integrator.method=rk4", "need method leapfrog"),
+        ("integrator.dt=10.0", "remove integrator.dt"),
+        ("hydro.viscosity.switch=morris_monaghan", "viscosity switch"),
+        ("integrator.time_bins=1", "integrator.time_bins"),
+    ],
+)
+def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "warpsph", str(SCENES / "planet.yaml"), "--quiet", "--out", str(tmp_path / "o"),
+         "--set", "integrator.timesteps=individual", "--set", override],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert words in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()

@@ -1,0 +1,156 @@
+"""Row updates of individual time steps (integrators.IndividualLeapfrog); one thread per particle.
+
+A block of length T (device dt[0]) is divided into 2^B ticks (B = time bins, tick = T / 2^B).
+Particle i sits in bin k_i: its step is dt_i = T / 2^k_i = 2^(B - k_i) ticks, from tick_begin_i
+to tick_end_i. Kick-drift-kick per bin (Springel 2005, sec. 4; SWIFT's time bins):
+
+    at tick_begin_i:  v_i += dt_i/2 a_i,  e_i += dt_i/2 (de/dt)_i          (opening half kick)
+    every substep:    x_i += (t_next - t_now) v_i  for all particles       (drift)
+    at tick_end_i:    a_i, (de/dt)_i evaluated at the predicted state;
+                      v_i += dt_i/2 a_i, e_i += dt_i/2 (de/dt)_i           (closing half kick)
+
+so between its kicks a particle moves with its half-step velocity, as in the global leapfrog.
+The force evaluation reads every particle at the current tick t: positions are drifted, and
+velocity and energy are predicted from the half-step values,
+    v_i(t) = v_i,1/2 + (t - t_mid,i) a_i,   t_mid,i = (tick_begin_i + tick_end_i) / 2,
+which for an active particle (t = tick_end_i) is v_i,1/2 + dt_i/2 a_i, the global leapfrog's
+predicted velocity. Columns of Y and F: 0-2 position, 3-5 velocity, 6 internal energy.
+"""
+
+from typing import Any
+
+import warp as wp
+
+from . import instantiate
+
+
+@wp.func
+def bin_step(T: Any, limit: Any, t: int, bins: int):
+    """The largest step T / 2^k (k = 0 .. bins) not above ``limit`` that may start at tick t (t a
+    multiple of its 2^(bins - k) ticks). Returns (k, step); k = bins + 1 if none fits."""
+    k = int(0)
+    step = T
+    while k <= bins:
+        if step <= limit and t % (1 << (bins - k)) == 0:
+            return k, step
+        step = step * type(T)(0.5)
+        k += 1
+    return k, step
+
+
+@wp.kernel
+def open_block(
+    Y: wp.array2d(dtype=Any),
+    F: wp.array2d(dtype=Any),
+    dt_limit: wp.array(dtype=Any),
+    dt: wp.array(dtype=Any),
+    bins: int,
+    tick_begin: wp.array(dtype=wp.int32),
+    tick_end: wp.array(dtype=wp.int32),
+    tick_end_value: wp.array(dtype=Any),
+    time_bin: wp.array(dtype=wp.int32),
+    unfit: wp.array(dtype=Any),
+):
+    """Start of a block (all particles synchronised at tick 0): each particle's bin from its
+    limit, then its opening half kick."""
+    i = wp.tid()
+    T = dt[0]
+    k, step = bin_step(T, dt_limit[i], 0, bins)
+    unfit[i] = type(T)(0.0)
+    if k > bins:
+        unfit[i] = type(T)(1.0)
+        k = bins
+        step = T / type(T)(float(1 << bins))
+    ticks = 1 << (bins - k)
+    time_bin[i] = k
+    tick_begin[i] = 0
+    tick_end[i] = ticks
+    tick_end_value[i] = type(T)(float(ticks))
+    half = type(T)(0.5) * step
+    for c in range(3, 7):
+        Y[i, c] = Y[i, c] + half * F[i, c]
+
+
+@wp.kernel
+def drift_all(Y: wp.array2d(dtype=Any), ticks: wp.array(dtype=wp.int32), tick_dt: wp.array(dtype=Any)):
+    """x_i += (t_next - t_now) v_i for every particle (ticks = [t_now, t_next])."""
+    i = wp.tid()
+    span = type(tick_dt[0])(float(ticks[1] - ticks[0])) * tick_dt[0]
+    for c in range(3):
+        Y[i, c] = Y[i, c] + span * Y[i, c + 3]
+
+
+@wp.kernel
+def predict(
+    Y: wp.array2d(dtype=Any),
+    F: wp.array2d(dtype=Any),
+    ticks: wp.array(dtype=wp.int32),
+    tick_dt: wp.array(dtype=Any),
+    tick_begin: wp.array(dtype=wp.int32),
+    tick_end: wp.array(dtype=wp.int32),
+    Y_pred: wp.array2d(dtype=Any),
+    active: wp.array(dtype=Any),
+):
+    """The state every particle has at t_next = ticks[1] (module docstring), and active_i = 1
+    for the particles whose step ends there."""
+    i = wp.tid()
+    t = ticks[1]
+    zero = type(tick_dt[0])(0.0)
+    active[i] = zero
+    if tick_end[i] == t:
+        active[i] = type(zero)(1.0)
+    # t - t_mid in time: (2 t - tick_begin - tick_end) ticks / 2
+    lag = type(zero)(float(2 * t - tick_begin[i] - tick_end[i])) * (type(zero)(0.5) * tick_dt[0])
+    for c in range(3):
+        Y_pred[i, c] = Y[i, c]
+    for c in range(3, 7):
+        Y_pred[i, c] = Y[i, c] + lag * F[i, c]
+
+
+@wp.kernel
+def close_and_reopen(
+    Y: wp.array2d(dtype=Any),
+    F: wp.array2d(dtype=Any),
+    dt_limit: wp.array(dtype=Any),
+    dt: wp.array(dtype=Any),
+    ticks: wp.array(dtype=wp.int32),
+    tick_dt: wp.array(dtype=Any),
+    bins: int,
+    active: wp.array(dtype=Any),
+    tick_begin: wp.array(dtype=wp.int32),
+    tick_end: wp.array(dtype=wp.int32),
+    tick_end_value: wp.array(dtype=Any),
+    time_bin: wp.array(dtype=wp.int32),
+    unfit: wp.array(dtype=Any),
+):
+    """For each active particle: the closing half kick with its new derivative; then, unless
+    the block ends (all particles synchronised), its next bin from its new limit (a step may
+    grow only where it is synchronised with the coarser bin) and the opening half kick."""
+    i = wp.tid()
+    T = dt[0]
+    zero = type(T)(0.0)
+    if active[i] == zero:
+        return
+    t = ticks[1]
+    step = type(T)(float(tick_end[i] - tick_begin[i])) * tick_dt[0]
+    half = type(T)(0.5) * step
+    for c in range(3, 7):
+        Y[i, c] = Y[i, c] + half * F[i, c]
+    tick_begin[i] = t
+    if t == (1 << bins):
+        return
+    k, step = bin_step(T, dt_limit[i], t, bins)
+    if k > bins:
+        unfit[i] = type(T)(1.0)
+        k = bins
+        step = tick_dt[0]
+    span = 1 << (bins - k)
+    time_bin[i] = k
+    tick_end[i] = t + span
+    tick_end_value[i] = type(T)(float(t + span))
+    half = type(T)(0.5) * step
+    for c in range(3, 7):
+        Y[i, c] = Y[i, c] + half * F[i, c]
+
+
+instantiate(globals())

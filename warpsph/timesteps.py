@@ -1,0 +1,177 @@
+"""Individual time steps: kick-drift-kick leapfrog on hierarchical power-of-two time bins.
+
+``integrator.timesteps: individual`` (scene key). One call of :meth:`IndividualLeapfrog.step`
+advances every particle through one *block* of length T (the time loop's step, stepper.py) and
+ends with all of them synchronised, so outputs, checkpoints and t_end, which the loop reaches only
+at step ends, always see a synchronised state: positions, velocities and energies at the same
+time and derivatives evaluated there, the invariant of the global leapfrog (integrators.py).
+
+Inside a block (kernels/timebins.py): particle i takes steps dt_i = T / 2^k_i, k_i in 0 .. B
+(B = ``integrator.time_bins``), the largest that is not above its own limit (the CFL and force
+limits of reduce.courant_time_step) and that starts on a tick where its bin is synchronised
+(Springel 2005, sec. 4; SWIFT). A substep goes from one tick to the next tick at which some step
+ends: every particle is drifted and predicted to it, and only the particles whose step ends
+there (``state.active``) get a new density, h, force and gravity (the pair kernels and gravity
+skip the others); their closing half kick follows, then their next bin and opening half kick.
+Inactive particles enter their neighbours' sums with their drifted positions, predicted
+velocities and energies (the pressure from the predicted energy) and the density, Omega and h of
+their last evaluation.
+
+The block length T is the smallest limit times the largest power of two 2^m that keeps
+T <= the largest limit and m <= B - 2: the particles with the smallest limit start in bin m and
+two finer bins are left for limits that fall within the block. A particle whose limit falls
+below T / 2^B stops the run (NumericalError naming the key to raise).
+
+With every limit within a factor 2 of the smallest, T is the global leapfrog's dt and every
+particle sits in bin 0: the step is then the global leapfrog's, operation for operation (the
+tests compare the two bitwise).
+
+The host reads the reducer's slots once per substep (the tick of the next step end, the count
+of active particles, the bad-state and unfit flags); everything else stays on the device, and a
+substep is one captured graph whose tick values are device arrays written before each replay.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .errors import NumericalError
+from .integrators import Integrator
+from .kernels import timebins as tb
+
+
+class IndividualLeapfrog(Integrator):
+    """Leapfrog (KDK) with individual, hierarchical power-of-two time steps (module docstring)."""
+
+    name = "leapfrog-individual"
+    #: the block may be 2^(B - SPARE_BINS) times the smallest limit: SPARE_BINS finer bins are
+    #: left for particles whose limit falls within the block (a shock arriving)
+    SPARE_BINS = 2
+
+    def __init__(self, model, scene):
+        super().__init__(model, scene)
+        self.bins = int(scene["integrator"]["time_bins"])
+        st, dev, n = self.state, self.device, self.state.count
+        self.Y_pred = self._zeros()
+        self.tick_begin = wp.zeros(n, dtype=wp.int32, device=dev)
+        self.tick_end = wp.zeros(n, dtype=wp.int32, device=dev)
+        self.time_bin = wp.zeros(n, dtype=wp.int32, device=dev)
+        self.tick_end_value = st.zeros()  # tick_end as a scalar, for the reducer's min
+        self.unfit = st.zeros()  # 1 where a limit is below the finest bin's step
+        self.ticks = wp.zeros(2, dtype=wp.int32, device=dev)  # [t_now, t_next] of a substep
+        self.tick_dt = wp.zeros(1, dtype=self.scalar, device=dev)
+        self.substeps = 0
+        #: single-particle force evaluations (sum of the active counts; N per global step)
+        self.particle_evaluations = 0.0
+
+    # ------------------------------------------------------------------ block length
+
+    def block_length(self, dt_min: float, dt_max: float) -> float:
+        """dt_min 2^m, m the largest with dt_min 2^m <= dt_max and m <= bins - SPARE_BINS."""
+        m = 0
+        while m < self.bins - self.SPARE_BINS and dt_min * 2.0 ** (m + 1) <= dt_max:
+            m += 1
+        return dt_min * 2.0**m
+
+    def _finish_launches(self):
+        super()._finish_launches()
+        self.model.reducer.max(self.state.dt_limit, "dt_max")
+
+    def _read(self) -> dict:
+        scalars = self.model.reducer.read()
+        self.dt_next = self.block_length(scalars["dt"], scalars["dt_max"])
+        return scalars
+
+    def start(self) -> dict:
+        self.state.active.fill_(1.0)
+        scalars = super().start()
+        self.particle_evaluations += self.state.count
+        return scalars
+
+    # ------------------------------------------------------------------ one block
+
+    def _open_launches(self):
+        st, dev, r = self.state, self.device, self.model.reducer
+        wp.launch(
+            tb.open_block,
+            dim=st.count,
+            inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.bins],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit],
+            device=dev,
+        )
+        r.min(self.tick_end_value, "next_tick")
+        r.sum(self.unfit, "unfit")
+
+    def _substep_launches(self):
+        st, dev, model, r = self.state, self.device, self.model, self.model.reducer
+        wp.launch(tb.drift_all, dim=st.count, inputs=[st.Y, self.ticks, self.tick_dt], device=dev)
+        wp.launch(
+            tb.predict,
+            dim=st.count,
+            inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end],
+            outputs=[self.Y_pred, st.active],
+            device=dev,
+        )
+        model.rhs(self.Y_pred, st.F)
+        model.stable_time_step(st.F)
+        wp.launch(
+            tb.close_and_reopen,
+            dim=st.count,
+            inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit],
+            device=dev,
+        )
+        model.end_of_step(st.Y, self.dt_device)
+        r.max(st.dt_limit, "dt_max")
+        r.min(self.tick_end_value, "next_tick")
+        r.sum(st.active, "active")
+        r.sum(self.unfit, "unfit")
+        model.flag_bad_state(st.Y)
+
+    def _check_fit(self, scalars: dict, T: float) -> None:
+        if scalars["unfit"] > 0.0:
+            raise NumericalError(
+                f"{int(scalars['unfit'])} particle(s) need a step below the finest time bin "
+                f"(block {T:.4g} / 2^{self.bins} internal time units); raise integrator.time_bins"
+            )
+
+    def step(self, dt: float) -> tuple[float, dict]:
+        """Advance every particle through one block of length dt (module docstring)."""
+        end = 1 << self.bins
+        self._set_dt(dt)
+        self.tick_dt.fill_(self.scalar(dt / end))
+        self.graphs.run("open_block", self._open_launches)
+        scalars = self.model.reducer.read()
+        self._check_fit(scalars, dt)
+        tick = 0
+        host_ticks = np.zeros(2, dtype=np.int32)
+        while tick < end:
+            next_tick = int(scalars["next_tick"])
+            host_ticks[:] = (tick, next_tick)
+            self.ticks.assign(host_ticks)
+            self.graphs.run("substep", self._substep_launches)
+            scalars = self.model.reducer.read()
+            self._check_fit(scalars, dt)
+            self.substeps += 1
+            self.evaluations += 1
+            self.particle_evaluations += scalars["active"]
+            if scalars["bad"] > 0.0:
+                break  # the time loop names the bad quantity
+            tick = next_tick
+        self.dt_next = self.block_length(scalars["dt"], scalars["dt_max"])
+        return dt, scalars
+
+    # ------------------------------------------------------------------ resumed runs
+
+    def checkpoint_state(self) -> dict:
+        """What the first block of a resumed run reads beyond Y, F and h: every particle's limit
+        (its bin) and what inactive neighbours contribute from their last evaluation."""
+        st, model = self.state, self.model
+        out = {"TimeStepLimit": st.dt_limit, "Density": st.density, "Omega": st.omega}
+        if model.want_zeta:
+            out["Zeta"] = model.zeta
+        if model.gradients:
+            out["BalsaraFactor"] = model.balsara_factor
+            out["VelocityGradientLimiter"] = model.limiter
+        return out
