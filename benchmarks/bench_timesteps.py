@@ -1,0 +1,76 @@
+"""Individual against global time steps on the same collision, side by side in one process.
+
+    python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12]
+
+Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) to ``--t-end``
+seconds (3000 s: first contact of the shipped impact) twice, ``integrator.timesteps: global``
+then ``individual``, without frames, movie or stills, and prints for each: blocks (time-loop
+steps), substeps, force evaluations per particle per unit simulated time, the energy error
+|dE|/|E_grav|, and the stepping and whole-run wall times; then the global / individual ratios.
+The relaxation runs before both (its cache is shared), so the runs differ only in their steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import warpsph  # noqa: E402
+from warpsph.results import load_results  # noqa: E402
+
+
+def scene(particles: int, t_end: float, mode: str, bins: int):
+    body = {"particles": particles}
+    return warpsph.load_scene(
+        ROOT / "scenes" / "collision.yaml",
+        {
+            "initial.bodies": [body, body],
+            "time.t_end": t_end,
+            "time.output_interval": t_end / 2,
+            "output.vtk": False,
+            "render.movie": False,
+            "render.stills": False,
+            "integrator.timesteps": mode,
+            "integrator.time_bins": bins,
+        },
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--particles", type=int, default=3000, help="particles per body")
+    ap.add_argument("--t-end", type=float, default=3000.0, help="simulated seconds (3000: first contact)")
+    ap.add_argument("--time-bins", type=int, default=12)
+    args = ap.parse_args()
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for mode in ("global", "individual"):
+            wall = time.perf_counter()
+            warpsph.run(scene(args.particles, args.t_end, mode, args.time_bins), out_dir=Path(tmp) / mode)
+            wall = time.perf_counter() - wall
+            res = load_results(Path(tmp) / mode)
+            s, d = res["summary"], res["diagnostics"]
+            per_particle = s.get("force_evaluations_per_particle", s["rhs_evaluations"])
+            dE = abs(d[-1]["total_energy"] - d[0]["total_energy"]) / abs(d[0]["gravitational_energy"])
+            rows[mode] = dict(
+                blocks=s["steps"], substeps=s.get("substeps", s["steps"]), evals=per_particle / args.t_end,
+                dE=dE, stepping=s["wall_time_s"]["stepping"], total=wall,
+            )
+            print(f"{mode}: {rows[mode]}", flush=True)
+    print(f"\n2 x {args.particles} collision to t = {args.t_end:g} s, time_bins {args.time_bins}")
+    print("| timesteps | steps (blocks) | substeps | force evaluations / particle / s | abs(dE)/abs(E_grav) | stepping s | run s |")
+    print("|---|---|---|---|---|---|---|")
+    for mode, r in rows.items():
+        print(f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['dE']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |")
+    g, i = rows["global"], rows["individual"]
+    print(f"\nglobal / individual: force evaluations {g['evals'] / i['evals']:.2f}x, stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
