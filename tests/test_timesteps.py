@@ -147,3 +147,57 @@ def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_pat
     assert proc.returncode == 2, proc.stderr
     assert words in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_limiter_wakes_the_cold_neighbours_of_a_blast():
+    """A planet at rest whose central particles get a 30x hotter energy (a blast): their limits
+    drop by about 5x, so without the limiter they would sit 2-3 bins below the cold gas around
+    them (measured by their own limits alone). After every substep, for every particle active at
+    it and each neighbour j (r < support max(h_i, h_j)), i never sits more than 2 bins coarser
+    than j (Saitoh & Makino 2009), and an inactive j is updated within 4 of i's new steps (woken,
+    its step cut short, where it would wait longer: Durier & Dalla Vecchia 2012). Some cold particle must have been
+    woken (its step cut short) for the test to mean anything."""
+    from scipy.spatial import cKDTree
+
+    from warpsph.kernels.pairs.limiter import LIMITER_BINS
+    from warpsph.run import Simulation
+
+    sim = Simulation(planet(**{"integrator.timesteps": "individual"}))
+    st, integ = sim.state, sim.integrator
+    Y = st.Y.numpy()
+    r = np.linalg.norm(Y[:, :3] - np.average(Y[:, :3], axis=0, weights=st.mass.numpy()), axis=1)
+    hot = r < np.quantile(r, 0.05)
+    Y[hot, 6] *= 30.0
+    st.Y.assign(Y)
+    integ.start()
+    support = sim.model.support
+    seen = {"substeps": 0, "woken": 0}
+    replay = integ.graphs.run
+
+    def checked(name, launches):
+        ends_before = integ.tick_end.numpy().copy()
+        replay(name, launches)
+        if name != "substep":
+            return
+        seen["substeps"] += 1
+        active = st.active.numpy() > 0
+        t, ends = int(integ.ticks.numpy()[1]), integ.tick_end.numpy()
+        if t == 1 << integ.bins:
+            return  # the block's end: every particle is synchronised, new bins come with the next block
+        k = integ.time_bin.numpy()
+        seen["woken"] += int(np.sum(~active & (ends < ends_before)))
+        x, h = integ.Y_pred.numpy()[:, :3], st.smoothing_length.numpy()
+        tree = cKDTree(x)
+        for i in np.flatnonzero(active):
+            for j in tree.query_ball_point(x[i], support * h.max()):
+                if j == i or np.linalg.norm(x[i] - x[j]) >= support * max(h[i], h[j]):
+                    continue
+                assert k[j] - k[i] <= LIMITER_BINS, (i, j, k[i], k[j])
+                if not active[j]:
+                    # j is updated within 2^LIMITER_BINS of i's new steps
+                    assert ends[j] - t <= (1 << LIMITER_BINS) * (1 << (integ.bins - k[i])), (i, j, k[i], k[j], t, ends[j])
+
+    integ.graphs.run = checked
+    for _ in range(3):
+        integ.step(integ.dt_next)
+    assert seen["substeps"] > 3 and seen["woken"] > 0, seen

@@ -12,7 +12,11 @@ limits of reduce.courant_time_step) and that starts on a tick where its bin is s
 (Springel 2005, sec. 4; SWIFT). A substep goes from one tick to the next tick at which some step
 ends: every particle is drifted and predicted to it, and only the particles whose step ends
 there (``state.active``) get a new density, h, force and gravity (the pair kernels and gravity
-skip the others); their closing half kick follows, then their next bin and opening half kick.
+skip the others); their closing half kick follows, then their next bin: the largest step their
+own limit allows, made finer where a neighbour's bin is more than 2 finer (Saitoh & Makino 2009),
+and their opening half kick; an inactive neighbour more than 2 bins coarser than an active
+particle's new bin is woken, its step cut short (Durier & Dalla Vecchia 2012; the limiter pass,
+kernels/pairs/limiter.py).
 Inactive particles enter their neighbours' sums with their drifted positions, predicted
 velocities and energies (the pressure from the predicted energy) and the density, Omega and h of
 their last evaluation.
@@ -39,6 +43,7 @@ import warp as wp
 from .errors import NumericalError
 from .integrators import Integrator
 from .kernels import timebins as tb
+from .kernels.pairs.limiter import limiter_context, limiter_kernel
 
 
 class IndividualLeapfrog(Integrator):
@@ -61,6 +66,10 @@ class IndividualLeapfrog(Integrator):
         self.unfit = st.zeros()  # 1 where a limit is below the finest bin's step
         self.ticks = wp.zeros(2, dtype=wp.int32, device=dev)  # [t_now, t_next] of a substep
         self.tick_dt = wp.zeros(1, dtype=self.scalar, device=dev)
+        self.bin_floor = wp.zeros(n, dtype=wp.int32, device=dev)  # limiter: the finest bin of i's neighbours - 2
+        self.wake = wp.full(n, -1, dtype=wp.int32, device=dev)  # limiter: the bin an inactive particle is woken into
+        self.limiter = limiter_kernel(model.scheme, self.scalar)
+        self._limiter_ctx = None
         self.substeps = 0
         #: single-particle force evaluations (sum of the active counts; N per global step)
         self.particle_evaluations = 0.0
@@ -110,16 +119,25 @@ class IndividualLeapfrog(Integrator):
             tb.predict,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end],
-            outputs=[self.Y_pred, st.active],
+            outputs=[self.Y_pred, st.active, self.wake],
             device=dev,
         )
         model.rhs(self.Y_pred, st.F)
         model.stable_time_step(st.F)
         wp.launch(
-            tb.close_and_reopen,
+            tb.close,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit],
+            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit],
+            device=dev,
+        )
+        nb, ctx, n = model.neighbour_struct(), self._limiter_context(), st.count
+        model.launcher.split("time_step_limiter", lambda part, parts, dim: wp.launch(self.limiter, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
+        wp.launch(
+            tb.reopen,
+            dim=st.count,
+            inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.bins, st.active, self.bin_floor, self.wake],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin],
             device=dev,
         )
         model.end_of_step(st.Y, self.dt_device)
@@ -128,6 +146,15 @@ class IndividualLeapfrog(Integrator):
         r.sum(st.active, "active")
         r.sum(self.unfit, "unfit")
         model.flag_bad_state(st.Y)
+
+    def _limiter_context(self):
+        """The limiter's struct: the particle fields of the evaluation at Y_pred, bins, outputs."""
+        if self._limiter_ctx is None:
+            ctx = limiter_context(self.scalar)()
+            ctx.p = self.model.pair_contexts(self.Y_pred)[0].p
+            ctx.time_bin, ctx.bin_floor, ctx.wake = self.time_bin, self.bin_floor, self.wake
+            self._limiter_ctx = ctx
+        return self._limiter_ctx
 
     def _check_fit(self, scalars: dict, T: float) -> None:
         if scalars["unfit"] > 0.0:

@@ -8,6 +8,7 @@ to tick_end_i. Kick-drift-kick per bin (Springel 2005, sec. 4; SWIFT's time bins
     every substep:    x_i += (t_next - t_now) v_i  for all particles       (drift)
     at tick_end_i:    a_i, (de/dt)_i evaluated at the predicted state;
                       v_i += dt_i/2 a_i, e_i += dt_i/2 (de/dt)_i           (closing half kick)
+                      next bin: own limit, then the limiter (kernels/pairs/limiter.py)
 
 so between its kicks a particle moves with its half-step velocity, as in the global leapfrog.
 The force evaluation reads every particle at the current tick t: positions are drifted, and
@@ -90,10 +91,12 @@ def predict(
     tick_end: wp.array(dtype=wp.int32),
     Y_pred: wp.array2d(dtype=Any),
     active: wp.array(dtype=Any),
+    wake: wp.array(dtype=wp.int32),
 ):
-    """The state every particle has at t_next = ticks[1] (module docstring), and active_i = 1
-    for the particles whose step ends there."""
+    """The state every particle has at t_next = ticks[1] (module docstring), active_i = 1 for
+    the particles whose step ends there, and no wake-up request yet (wake_i = -1)."""
     i = wp.tid()
+    wake[i] = -1
     t = ticks[1]
     zero = type(tick_dt[0])(0.0)
     active[i] = zero
@@ -108,7 +111,7 @@ def predict(
 
 
 @wp.kernel
-def close_and_reopen(
+def close(
     Y: wp.array2d(dtype=Any),
     F: wp.array2d(dtype=Any),
     dt_limit: wp.array(dtype=Any),
@@ -119,17 +122,15 @@ def close_and_reopen(
     active: wp.array(dtype=Any),
     tick_begin: wp.array(dtype=wp.int32),
     tick_end: wp.array(dtype=wp.int32),
-    tick_end_value: wp.array(dtype=Any),
     time_bin: wp.array(dtype=wp.int32),
     unfit: wp.array(dtype=Any),
 ):
-    """For each active particle: the closing half kick with its new derivative; then, unless
-    the block ends (all particles synchronised), its next bin from its new limit (a step may
-    grow only where it is synchronised with the coarser bin) and the opening half kick."""
+    """For each active particle: the closing half kick with its new derivative, then (unless the
+    block ends here) its tentative next bin, the largest step its new limit allows that is
+    synchronised at this tick (a step grows only where the coarser bin starts)."""
     i = wp.tid()
     T = dt[0]
-    zero = type(T)(0.0)
-    if active[i] == zero:
+    if active[i] == type(T)(0.0):
         return
     t = ticks[1]
     step = type(T)(float(tick_end[i] - tick_begin[i])) * tick_dt[0]
@@ -143,14 +144,66 @@ def close_and_reopen(
     if k > bins:
         unfit[i] = type(T)(1.0)
         k = bins
-        step = tick_dt[0]
-    span = 1 << (bins - k)
     time_bin[i] = k
-    tick_end[i] = t + span
-    tick_end_value[i] = type(T)(float(t + span))
-    half = type(T)(0.5) * step
-    for c in range(3, 7):
-        Y[i, c] = Y[i, c] + half * F[i, c]
+
+
+@wp.kernel
+def reopen(
+    Y: wp.array2d(dtype=Any),
+    F: wp.array2d(dtype=Any),
+    ticks: wp.array(dtype=wp.int32),
+    tick_dt: wp.array(dtype=Any),
+    bins: int,
+    active: wp.array(dtype=Any),
+    bin_floor: wp.array(dtype=wp.int32),
+    wake: wp.array(dtype=wp.int32),
+    tick_begin: wp.array(dtype=wp.int32),
+    tick_end: wp.array(dtype=wp.int32),
+    tick_end_value: wp.array(dtype=Any),
+    time_bin: wp.array(dtype=wp.int32),
+):
+    """After the limiter pass (kernels/pairs/limiter.py), unless the block ends here:
+
+    active i: final bin max(tentative, floor_i) (finer bins are synchronised wherever coarser
+        ones are), its step's end tick and its opening half kick;
+    inactive j woken into bin w > k_j: its step is cut to end at the next tick of bin w, and the
+        half kick and the drift it had are corrected to the shorter step (Durier & Dalla Vecchia
+        2012): with a = its derivative at tick_begin, dt_old and dt_new its step before and after,
+            dv = (dt_new - dt_old)/2 a,   v += dv,   x += dv (t - tick_begin),
+        which is the state it would have had with dt_new from the start."""
+    i = wp.tid()
+    t = ticks[1]
+    if t == (1 << bins):
+        return
+    dt0 = tick_dt[0]
+    zero = type(dt0)(0.0)
+    if active[i] != zero:
+        k = wp.max(time_bin[i], bin_floor[i])
+        span = 1 << (bins - k)
+        time_bin[i] = k
+        tick_end[i] = t + span
+        tick_end_value[i] = type(dt0)(float(t + span))
+        half = type(dt0)(0.5) * (type(dt0)(float(span)) * dt0)
+        for c in range(3, 7):
+            Y[i, c] = Y[i, c] + half * F[i, c]
+        return
+    w = wake[i]
+    if w <= time_bin[i]:
+        return
+    span = 1 << (bins - w)
+    new_end = (t // span + 1) * span
+    if new_end >= tick_end[i]:
+        return
+    change = type(dt0)(0.5) * (type(dt0)(float(new_end - tick_end[i])) * dt0)
+    elapsed = type(dt0)(float(t - tick_begin[i])) * dt0
+    for c in range(3):
+        dv = change * F[i, c + 3]
+        Y[i, c + 3] = Y[i, c + 3] + dv
+        Y[i, c] = Y[i, c] + dv * elapsed
+    Y[i, 6] = Y[i, 6] + change * F[i, 6]
+    time_bin[i] = w
+    tick_end[i] = new_end
+    tick_end_value[i] = type(dt0)(float(new_end))
 
 
 instantiate(globals())

@@ -1,0 +1,106 @@
+"""The time-step limiter of individual time steps (Saitoh & Makino 2009) with wake-up (Durier &
+Dalla Vecchia 2012): neighbours' time bins differ by at most LIMITER_BINS.
+
+After the active particles' closing kicks, each active particle i holds a tentative bin k_i (the
+largest step its own limit allows, warpsph/kernels/timebins.py). One pass over the pairs
+r < support max(h_i, h_j) of each active i:
+
+    floor_i = max_j k_j - LIMITER_BINS        i's final bin is max(k_i, floor_i) (a finer step)
+    wake_j  = max(wake_j, k_final_i - LIMITER_BINS)   for inactive j with k_j < k_final_i - LIMITER_BINS
+
+so an active particle never takes a step more than 2^LIMITER_BINS times its neighbours', and an
+inactive neighbour whose step is that much longer than i's new one (a cold particle reached by a
+shock) is woken: its current step is cut to end at the next tick of bin wake_j
+(timebins.wake_up). wake_j is an atomic max over the i that reach j, so the result does not
+depend on thread order.
+"""
+
+import functools
+
+import warp as wp
+
+from ..smoothing import support_factor
+from ..split import split_index
+from .neighbour_loop import neighbour_loop
+from .structs import NO_ADJOINT, neighbours, particles
+
+#: the largest bin difference between neighbours (a factor 4 in step, Saitoh & Makino 2009)
+LIMITER_BINS = 2
+
+
+@functools.cache
+def limiter_context(scalar):
+    P = particles(scalar)
+
+    @wp.struct
+    class LimiterContext:
+        p: P
+        time_bin: wp.array(dtype=wp.int32)  # k_j (active: the tentative new bin)
+        bin_floor: wp.array(dtype=wp.int32)  # out: floor_i of the active particles
+        wake: wp.array(dtype=wp.int32)  # out: the bin an inactive j is woken into (-1: none)
+
+    return LimiterContext
+
+
+@functools.cache
+def _particle_i(scalar):
+    @wp.struct
+    class LimiterParticle:
+        i: int
+        k: int  # final bin of i (second loop)
+        support_h: scalar
+        s_i2: scalar  # (support h_i)^2
+
+    return LimiterParticle
+
+
+@functools.cache
+def limiter_kernel(scheme, scalar):
+    """The limiter pass (module docstring) of ``scheme`` in precision ``scalar``."""
+    KIND = scheme.kernel
+    Particle = _particle_i(scalar)
+    Context = limiter_context(scalar)
+    periodic = scheme.period > 0.0
+
+    @wp.func
+    def finest(c: Context, me: Particle, acc: int, j: int, dx: wp.types.vector(3, scalar), hj: scalar):
+        r2 = wp.dot(dx, dx)
+        if j != me.i and r2 < wp.max(me.s_i2, me.support_h * me.support_h * hj * hj):
+            acc = wp.max(acc, c.time_bin[j])
+        return acc
+
+    @wp.func
+    def wake(c: Context, me: Particle, acc: int, j: int, dx: wp.types.vector(3, scalar), hj: scalar):
+        r2 = wp.dot(dx, dx)
+        if j != me.i and r2 < wp.max(me.s_i2, me.support_h * me.support_h * hj * hj):
+            if c.p.active[j] == scalar(0.0) and c.time_bin[j] < me.k - LIMITER_BINS:
+                wp.atomic_max(c.wake, j, me.k - LIMITER_BINS)
+                acc += 1
+        return acc
+
+    finest_loop = neighbour_loop(finest, periodic=periodic, with_h=True)
+    wake_loop = neighbour_loop(wake, periodic=periodic, with_h=True)
+
+    @wp.kernel(module="unique", module_options=NO_ADJOINT)
+    def time_step_limiter(part: int, parts: int, count: int, nb: neighbours(scalar), c: Context):
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        p = c.p
+        if p.active[i] == scalar(0.0):
+            return
+        hi = p.h[i]
+        me = Particle()
+        me.i = i
+        me.support_h = support_factor(KIND, hi)
+        me.s_i2 = me.support_h * me.support_h * hi * hi
+        radius = me.support_h * wp.max(hi, nb.reduced[nb.h_max_slot])
+        xi = p.points[i]
+        k_nb = finest_loop(p, nb, c, me, int(0), i, xi, hi, radius, hi, 0, me.support_h)
+        floor = k_nb - LIMITER_BINS
+        c.bin_floor[i] = floor
+        me.k = wp.max(c.time_bin[i], floor)
+        wake_loop(p, nb, c, me, int(0), i, xi, hi, radius, hi, 0, me.support_h)
+
+    return time_step_limiter
