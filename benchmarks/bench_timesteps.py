@@ -48,6 +48,9 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=3000.0, help="simulated seconds (3000: first contact)")
     ap.add_argument("--time-bins", type=int, default=12)
     args = ap.parse_args()
+    from warpsph.initial.planets import planets_setup
+
+    planets_setup(scene(args.particles, args.t_end, "global", args.time_bins))  # relaxed (or read) once, before either run
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         for mode in ("global", "individual"):

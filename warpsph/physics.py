@@ -108,6 +108,9 @@ class ForceModel:
             # the switch's arrays, read (alpha_i) and written (div v_i, v_signal_i) by the force loop
             self.alpha_particle = self.viscosity_switch.alpha
             self.div_v, self.v_signal = self.viscosity_switch.div_v, self.viscosity_switch.v_signal
+        if scheme.individual:
+            # div v_i of each particle's last evaluation: individual time steps predict h from it
+            self.div_v = state.zeros()
         if self.period > 0.0:
             self.terms.append(PeriodicBox(state, scheme.x_lo, scheme.period))
         smoothing = hydro_cfg["smoothing"]
@@ -199,6 +202,10 @@ class ForceModel:
         """reach_i >= max h_j over the particles j that can interact with i (adaptive h): the
         force loop then queries support reach_i instead of support h_max."""
         st, dev, n, s = self.state, self.device, self.state.count, self.state.scalar
+        if self.dim > 1 and not self.marks:
+            # individual time steps: only the active particles' density passes ran (no marks)
+            wp.launch(hydro.fill_from_slot, dim=n, inputs=[self.reach, self.reducer.slots, self.h_max_slot], device=dev)
+            return
         if self.dim > 1:
             # the density passes marked every particle with the h of each support containing it
             wp.launch(hydro.reach_combine, dim=n, inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]], outputs=[self.reach], device=dev)
@@ -264,6 +271,8 @@ class ForceModel:
         force.viscous_phi_max = st.viscous_phi_max
         if self.switch:
             force.alpha_particle, force.div_v, force.v_signal = self.alpha_particle, self.div_v, self.v_signal
+        if self.scheme.individual:
+            force.div_v = self.div_v
         if self.balsara:
             force.balsara = self.balsara_factor
         grad = None

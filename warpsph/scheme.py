@@ -69,9 +69,7 @@ class HydroScheme:
             lo, hi = init["x_range"]
             x_lo, period = float(lo), 2.0 * (hi - lo)  # the tube and its mirror image
         individual = scene["integrator"]["timesteps"] == "individual"
-        # the reach marks come from every particle's density pass; with individual time steps
-        # only the active particles run it, so their queries reach out to h_max instead
-        reach = bool(reach and adaptive and not individual and (dimension == 1 or particle_count >= levels_above))
+        reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
         return cls(
             dimension=dimension,
             kernel=kernel,
@@ -91,7 +89,10 @@ class HydroScheme:
             velocity_gradients=(bool(visc["balsara"]) or switch == 2) and dimension > 1,
             reach=reach,
             levels=levels if reach and dimension > 1 else 0,
-            marks=reach and dimension > 1,
+            # the reach marks come from every particle's density pass; with individual time steps
+            # only the active particles run it, and the reach is h_max (the h levels still keep
+            # the queries of small-h particles small)
+            marks=reach and dimension > 1 and not individual,
             zeta=scene["gravity"] is not None and adaptive,
             individual=individual,
         )

@@ -18,8 +18,9 @@ and their opening half kick; an inactive neighbour more than 2 bins coarser than
 particle's new bin is woken, its step cut short (Durier & Dalla Vecchia 2012; the limiter pass,
 kernels/pairs/limiter.py).
 Inactive particles enter their neighbours' sums with their drifted positions, predicted
-velocities and energies (the pressure from the predicted energy) and the density, Omega and h of
-their last evaluation.
+velocities and energies, with adaptive h also predicted h and density (from the div v of their
+last evaluation; the pressure from the predicted density and energy), and the Omega of their
+last evaluation.
 
 The block length T is the smallest limit times the largest power of two 2^m that keeps
 T <= the largest limit and m <= B - 2: the particles with the smallest limit start in bin m and
@@ -69,6 +70,8 @@ class IndividualLeapfrog(Integrator):
         self.bin_floor = wp.zeros(n, dtype=wp.int32, device=dev)  # limiter: the finest bin of i's neighbours - 2
         self.wake = wp.full(n, -1, dtype=wp.int32, device=dev)  # limiter: the bin an inactive particle is woken into
         self.limiter = limiter_kernel(model.scheme, self.scalar)
+        # adaptive h: h and density of each particle's last evaluation, and its div v
+        self.h_eval, self.density_eval, self.div_v = st.zeros(), st.zeros(), model.div_v
         self._limiter_ctx = None
         self.substeps = 0
         #: single-particle force evaluations (sum of the active counts; N per global step)
@@ -106,7 +109,7 @@ class IndividualLeapfrog(Integrator):
             tb.open_block,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.bins],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval],
             device=dev,
         )
         r.min(self.tick_end_value, "next_tick")
@@ -118,8 +121,8 @@ class IndividualLeapfrog(Integrator):
         wp.launch(
             tb.predict,
             dim=st.count,
-            inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end],
-            outputs=[self.Y_pred, st.active, self.wake],
+            inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end, int(model.adaptive_h), st.dimension, self.div_v],
+            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake],
             device=dev,
         )
         model.rhs(self.Y_pred, st.F)
@@ -128,7 +131,7 @@ class IndividualLeapfrog(Integrator):
             tb.close,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
-            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit],
+            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval],
             device=dev,
         )
         nb, ctx, n = model.neighbour_struct(), self._limiter_context(), st.count
@@ -195,7 +198,7 @@ class IndividualLeapfrog(Integrator):
         """What the first block of a resumed run reads beyond Y, F and h: every particle's limit
         (its bin) and what inactive neighbours contribute from their last evaluation."""
         st, model = self.state, self.model
-        out = {"TimeStepLimit": st.dt_limit, "Density": st.density, "Omega": st.omega}
+        out = {"TimeStepLimit": st.dt_limit, "Density": st.density, "Omega": st.omega, "LastVelocityDivergence": self.div_v}
         if model.want_zeta:
             out["Zeta"] = model.zeta
         if model.gradients:

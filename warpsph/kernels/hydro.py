@@ -204,6 +204,13 @@ def fill_values(dst: wp.array(dtype=Any), value: Any):
 
 
 @wp.kernel
+def fill_from_slot(dst: wp.array(dtype=Any), slots: wp.array(dtype=Any), slot: int):
+    """dst_i = slots[slot] (a reduced value, e.g. h_max, without a host copy)."""
+    i = wp.tid()
+    dst[i] = slots[slot]
+
+
+@wp.kernel
 def wrap_positions(Y: wp.array2d(dtype=Any), x_lo: Any, period: Any):
     """Put x back into the periodic box [x_lo, x_lo + period) (after a drift)."""
     i = wp.tid()

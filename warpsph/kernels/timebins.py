@@ -51,10 +51,16 @@ def open_block(
     tick_end_value: wp.array(dtype=Any),
     time_bin: wp.array(dtype=wp.int32),
     unfit: wp.array(dtype=Any),
+    h: wp.array(dtype=Any),
+    density: wp.array(dtype=Any),
+    h_eval: wp.array(dtype=Any),
+    density_eval: wp.array(dtype=Any),
 ):
-    """Start of a block (all particles synchronised at tick 0): each particle's bin from its
-    limit, then its opening half kick."""
+    """Start of a block (all particles synchronised at tick 0, just evaluated): each particle's
+    bin from its limit, its h and density as the base of their prediction, its opening half kick."""
     i = wp.tid()
+    h_eval[i] = h[i]
+    density_eval[i] = density[i]
     T = dt[0]
     k, step = bin_step(T, dt_limit[i], 0, bins)
     unfit[i] = type(T)(0.0)
@@ -89,12 +95,25 @@ def predict(
     tick_dt: wp.array(dtype=Any),
     tick_begin: wp.array(dtype=wp.int32),
     tick_end: wp.array(dtype=wp.int32),
+    predict_h: int,
+    dimension: int,
+    div_v: wp.array(dtype=Any),
+    h_eval: wp.array(dtype=Any),
+    density_eval: wp.array(dtype=Any),
+    h: wp.array(dtype=Any),
+    density: wp.array(dtype=Any),
     Y_pred: wp.array2d(dtype=Any),
     active: wp.array(dtype=Any),
     wake: wp.array(dtype=wp.int32),
 ):
     """The state every particle has at t_next = ticks[1] (module docstring), active_i = 1 for
-    the particles whose step ends there, and no wake-up request yet (wake_i = -1)."""
+    the particles whose step ends there, and no wake-up request yet (wake_i = -1).
+
+    With adaptive h (``predict_h``), an inactive particle's h and density follow its last
+    evaluation's div v (dh/dt = h div v / d, drho/dt = -rho div v; Springel 2005, sec. 4):
+        h_i = h_i,eval exp(div v_i (t - t_eval) / d),  rho_i = rho_i,eval exp(-div v_i (t - t_eval))
+    with t_eval = tick_begin_i, so its neighbours see its support and density where it is now;
+    an active particle starts its Newton solve for h from its last prediction."""
     i = wp.tid()
     wake[i] = -1
     t = ticks[1]
@@ -102,6 +121,10 @@ def predict(
     active[i] = zero
     if tick_end[i] == t:
         active[i] = type(zero)(1.0)
+    elif predict_h != 0:
+        growth = div_v[i] * (type(zero)(float(t - tick_begin[i])) * tick_dt[0])
+        h[i] = h_eval[i] * wp.exp(growth / type(zero)(float(dimension)))
+        density[i] = density_eval[i] * wp.exp(-growth)
     # t - t_mid in time: (2 t - tick_begin - tick_end) ticks / 2
     lag = type(zero)(float(2 * t - tick_begin[i] - tick_end[i])) * (type(zero)(0.5) * tick_dt[0])
     for c in range(3):
@@ -124,14 +147,21 @@ def close(
     tick_end: wp.array(dtype=wp.int32),
     time_bin: wp.array(dtype=wp.int32),
     unfit: wp.array(dtype=Any),
+    h: wp.array(dtype=Any),
+    density: wp.array(dtype=Any),
+    h_eval: wp.array(dtype=Any),
+    density_eval: wp.array(dtype=Any),
 ):
-    """For each active particle: the closing half kick with its new derivative, then (unless the
+    """For each active particle: its new h and density as the base of their prediction, the
+    closing half kick with its new derivative, then (unless the
     block ends here) its tentative next bin, the largest step its new limit allows that is
     synchronised at this tick (a step grows only where the coarser bin starts)."""
     i = wp.tid()
     T = dt[0]
     if active[i] == type(T)(0.0):
         return
+    h_eval[i] = h[i]
+    density_eval[i] = density[i]
     t = ticks[1]
     step = type(T)(float(tick_end[i] - tick_begin[i])) * tick_dt[0]
     half = type(T)(0.5) * step

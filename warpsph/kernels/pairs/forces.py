@@ -7,7 +7,7 @@ adaptive h with the grad-h terms (Springel & Hernquist 2002; Price 2012 eqs. 35,
     dv_i/dt = -sum_j m_j [P_i/Omega_i gW(h_i) + P_j/Omega_j gW(h_j) + Pi_ij gWbar]
     de_i/dt = P_i/Omega_i sum_j m_j v_ij . gW(h_i) + 1/2 sum_j m_j Pi_ij v_ij . gWbar
   with gWbar = (gW(h_i) + gW(h_j))/2. Pi_ij: viscosity.py; conductivity: conductivity.py.
-A viscosity switch also needs, from the same pairs,
+A viscosity switch (and individual time steps, for the prediction of h) also needs, from the same pairs,
     div v_i = -1/(Omega_i rho_i) sum_j m_j v_ij . gW   (gW(h_i), or gW(h_ij) for constant h)
     v_signal_i = max_j (c_i + c_j)/2 - min(0, v_ij . r_hat)   (adiabatic c; Cullen & Dehnen 2010)
 Pairs interact where r < support max(h_i, h_j); the query reaches support h_max (a device
@@ -97,6 +97,7 @@ def forces_kernel(scheme, scalar):
     """The force kernel of ``scheme`` (scheme.HydroScheme) in precision ``scalar``."""
     KIND, DIM = scheme.kernel, scheme.dimension
     GRAD_H, SWITCH, BALSARA, COND = scheme.adaptive_h, scheme.switch != 0, scheme.balsara, scheme.conductivity
+    DIV_V = SWITCH or scheme.individual  # individual time steps: div v_i predicts h of inactive particles
     REACH, LEVELS = scheme.reach, scheme.levels
     vec = vector_type(scalar)
     Particle, Sums = _particle_i(scalar), _sums(scalar)
@@ -132,7 +133,7 @@ def forces_kernel(scheme, scalar):
                 coef = me.P_i + P_j + visc
                 acc.acc -= (mj * coef) * gw
                 acc.dedt += half * mj * coef * wp.dot(vij, gw)
-                if wp.static(SWITCH):
+                if wp.static(DIV_V):
                     acc.div_sum += mj * wp.dot(vij, gw)
             else:
                 # grad W(h_i), grad W(h_j) (eq. 2) with the constants of h_i per thread and
@@ -148,7 +149,7 @@ def forces_kernel(scheme, scalar):
                 gw = half * (gwi + gwj)
                 acc.acc -= mj * (me.P_i_omega * gwi + (P_j / p.omega[j]) * gwj + visc * gw)
                 acc.dedt += mj * (me.P_i_omega * wp.dot(vij, gwi) + half * visc * wp.dot(vij, gw))
-                if wp.static(SWITCH):
+                if wp.static(DIV_V):
                     acc.div_sum += mj * wp.dot(vij, gwi)
             if wp.static(SWITCH):
                 if r > zero:
@@ -221,8 +222,9 @@ def forces_kernel(scheme, scalar):
         F[i, 5] = sums.acc[2]
         F[i, 6] = sums.dedt
         c.viscous_phi_max[i] = sums.max_phi
-        if wp.static(SWITCH):
+        if wp.static(DIV_V):
             c.div_v[i] = -sums.div_sum / (p.omega[i] * me.rhoi)
+        if wp.static(SWITCH):
             c.v_signal[i] = sums.vsig_i
 
     return hydro_forces

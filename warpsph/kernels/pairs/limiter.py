@@ -57,7 +57,7 @@ def _particle_i(scalar):
 @functools.cache
 def limiter_kernel(scheme, scalar):
     """The limiter pass (module docstring) of ``scheme`` in precision ``scalar``."""
-    KIND = scheme.kernel
+    KIND, REACH, LEVELS = scheme.kernel, scheme.reach, scheme.levels
     Particle = _particle_i(scalar)
     Context = limiter_context(scalar)
     periodic = scheme.period > 0.0
@@ -78,8 +78,8 @@ def limiter_kernel(scheme, scalar):
                 acc += 1
         return acc
 
-    finest_loop = neighbour_loop(finest, periodic=periodic, with_h=True)
-    wake_loop = neighbour_loop(wake, periodic=periodic, with_h=True)
+    finest_loop = neighbour_loop(finest, levels=LEVELS, periodic=periodic, with_h=True)
+    wake_loop = neighbour_loop(wake, levels=LEVELS, periodic=periodic, with_h=True)
 
     @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def time_step_limiter(part: int, parts: int, count: int, nb: neighbours(scalar), c: Context):
@@ -95,12 +95,21 @@ def limiter_kernel(scheme, scalar):
         me.i = i
         me.support_h = support_factor(KIND, hi)
         me.s_i2 = me.support_h * me.support_h * hi * hi
+        # the query of the force kernel (forces.py): reach and h levels where the scheme has them
+        reach_i = hi
         radius = me.support_h * wp.max(hi, nb.reduced[nb.h_max_slot])
+        if wp.static(REACH):
+            reach_i = nb.reach[i]
+            radius = me.support_h * reach_i
+        level_i = int(0)
+        if wp.static(LEVELS > 0):
+            level_i = nb.level_of[i]
+            radius = me.support_h * wp.min(reach_i, nb.level_cap[level_i])
         xi = p.points[i]
-        k_nb = finest_loop(p, nb, c, me, int(0), i, xi, hi, radius, hi, 0, me.support_h)
+        k_nb = finest_loop(p, nb, c, me, int(0), i, xi, hi, radius, reach_i, level_i, me.support_h)
         floor = k_nb - LIMITER_BINS
         c.bin_floor[i] = floor
         me.k = wp.max(c.time_bin[i], floor)
-        wake_loop(p, nb, c, me, int(0), i, xi, hi, radius, hi, 0, me.support_h)
+        wake_loop(p, nb, c, me, int(0), i, xi, hi, radius, reach_i, level_i, me.support_h)
 
     return time_step_limiter
