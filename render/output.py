@@ -88,6 +88,7 @@ class RunOutput:
         import pyvista as pv
 
         time, path = self.require_frames()[index]
+        _check_complete(path, index)  # VTK reads a cut-off file with a screenful of errors
         try:
             mesh = pv.read(path)
         except Exception as exc:  # VTK raises various types for a bad file
@@ -164,3 +165,17 @@ class RunOutput:
         if dim is None:
             raise RenderError(f"{self.dir}: no frames and no snapshots to render")
         return int(dim)
+
+
+def _check_complete(path: Path, index: int) -> None:
+    """A frame file must exist and end with its closing tag (a run cut off mid-write, or a copy
+    cut short, leaves a file without it)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, 2)
+            f.seek(max(0, f.tell() - 64))
+            tail = f.read()
+    except OSError as exc:
+        raise RenderError(f"{path}: frame {index} cannot be read ({exc.strerror or exc})") from None
+    if b"</VTKFile>" not in tail:
+        raise RenderError(f"{path}: frame {index} is truncated (no closing </VTKFile>); resume or rerun the run to rewrite it")

@@ -1,13 +1,14 @@
 """Command line: parse arguments, call the library, map errors to exit codes.
 
     python -m warpsph SCENE.yaml [--out DIR] [--device cpu|cuda:0] [--set section.key=value ...]
-    python -m warpsph --resume DIR
+    python -m warpsph --resume DIR [--set time.t_end=VALUE ...]   (resumable keys: docs/robustness.md)
     python -m warpsph keys
     python -m warpsph study STUDY.yaml [--out DIR] [--workers N] [--overwrite] [--list]
 
 Exit codes: 0 success, 2 bad input (one line, nothing written), 3 numerical failure (last good
-snapshot kept), 4 an output could not be written, 130 / 143 stopped by SIGINT / SIGTERM after
-writing a checkpoint (a second signal stops at once).
+snapshot kept), 4 an output could not be written (including an output folder that cannot be
+created), 130 / 143 stopped by SIGINT / SIGTERM after writing a checkpoint (a second signal stops
+at once). docs/robustness.md gives the rules.
 """
 
 from __future__ import annotations
@@ -100,8 +101,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if (args.scene is None) == (args.resume is None):
         parser.error("give a scene file, or --resume DIR (not both)")
-    if args.resume and (args.overrides or args.out or args.overwrite):
-        parser.error("--resume continues a run as it was: --set, --out and --overwrite do not apply")
+    if args.resume and (args.out or args.overwrite):
+        parser.error("--resume continues a run in its own folder: --out and --overwrite do not apply")
     from .parallel import available_threads
     from .scene import load_scene, parse_override
 
@@ -117,11 +118,11 @@ def main(argv=None) -> int:
         with warnings.catch_warnings(), stop:
             warnings.simplefilter("always", UnstableTimeStepWarning)
             warnings.showwarning = lambda message, category, *a, **k: print(f"warpsph: warning: {message}", file=sys.stderr)
+            overrides = dict(parse_override(text) for text in args.overrides)
             if args.resume:
-                result = resume(args.resume, device=args.device, progress=not args.quiet, should_stop=stop.reason)
+                result = resume(args.resume, device=args.device, progress=not args.quiet, should_stop=stop.reason, overrides=overrides)
                 scene = None
             else:
-                overrides = dict(parse_override(text) for text in args.overrides)
                 scene = load_scene(args.scene, overrides)
                 out_dir = Path(args.out) if args.out else Path("out") / scene["scene"]["name"]
                 result = run(scene, out_dir=out_dir, device=args.device, progress=not args.quiet, overwrite=args.overwrite, should_stop=stop.reason)
@@ -150,11 +151,10 @@ def main(argv=None) -> int:
 
 
 def _scene_of(out_dir):
-    import yaml
-
     from .scene import Scene, resolve
+    from .yaml_safe import load_file
 
-    return Scene(resolve(yaml.safe_load((Path(out_dir) / "scene.yaml").read_text())))
+    return Scene(resolve(load_file(Path(out_dir) / "scene.yaml", "resolved scene")))
 
 
 class _SignalStop:

@@ -33,6 +33,7 @@ from .errors import NumericalError
 from .integrators import Leapfrog
 from .kernels import instantiate
 from .physics import ForceModel
+from .preflight import check_steps
 from .state import InitialParticles, ParticleState
 
 
@@ -110,8 +111,12 @@ def relax_body(
     t_end = dynamical_times * t_dyn
     t_damp = damping_time * t_dyn
     refit_every = 0.1 * t_dyn
+    max_steps = scene["integrator"]["max_steps"]
+    check_steps("relaxation (initial.relax.dynamical_times)", t_end, integ.dt_next, max_steps)
     t, steps, t_refit = 0.0, 0, 0.0
     while t < t_end * (1.0 - 1e-12):
+        if steps >= max_steps:
+            raise NumericalError(f"relaxation step {steps}, t = {t / t_dyn:.3g} t_dyn: reached integrator.max_steps ({max_steps}) before {dynamical_times:g} t_dyn")
         dt = min(integ.dt_next, t_end - t)
         if not (dt > 0.0 and math.isfinite(dt)):
             raise NumericalError(f"relaxation step {steps}: the time step is {dt!r}")

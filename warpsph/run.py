@@ -147,6 +147,9 @@ def run(
     OutputError (a file could not be written) or Interrupted.
     """
     t_wall0 = clock.perf_counter()
+    from .preflight import check_scene, check_steps
+
+    check_scene(scene.data, out_dir)  # memory, disk, outputs and steps, before any set-up
     if out_dir is not None and resume_from is None:
         from .io.outputs import check_output_dir
 
@@ -159,7 +162,11 @@ def run(
         scalars = integ.start()
         if fixed_dt is not None:
             _check_fixed_dt(cfg, integ, fixed_dt, scalars["dt"], units)
+        else:
+            check_steps("the Courant and force limits at t = 0", sim.t_end, scalars["dt"], cfg["max_steps"])
     else:
+        if not resume_from.time < sim.t_end:
+            raise SceneError(f"time.t_end: {scene['time']['t_end']:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})")
         restore_checkpoint(sim, resume_from)
     wp.synchronize_device(sim.device)
     t_startup = clock.perf_counter() - t_wall0
@@ -171,7 +178,7 @@ def run(
         try:
             writer = OutputWriter(out_dir, scene, units, sim.dimension, overwrite=overwrite, resume=resume_from)
         except OSError as exc:
-            raise SceneError(f"{out_dir}: cannot write the output folder ({exc.strerror})") from None
+            raise OutputError(f"cannot write {exc.filename or out_dir}: {exc.strerror or exc}") from None
 
     t_end = sim.t_end
     interval = scene["time"]["output_interval"] / units.time
@@ -184,10 +191,13 @@ def run(
     records = [] if resume_from is None else list(resume_from.records)
     timers = {"output": 0.0, "first_step": 0.0, "stepping_before": 0.0 if resume_from is None else resume_from.elapsed_stepping_s}
 
-    def output(t):
+    def output(t, step):
         t1 = clock.perf_counter()
         particles = sim.host_particles()
         diag = sim.diagnostics_now(particles)
+        bad = [name for name, value in diag.items() if isinstance(value, float) and not math.isfinite(value)]
+        if bad:  # e.g. a kinetic energy beyond the float range: the run cannot be trusted
+            raise NumericalError(f"step {step}, t = {t * units.time:.6g}: {bad[0]} is {diag[bad[0]]!r} (diagnostics non-finite: {', '.join(bad)})")
         records.append({"time": t * units.time, **diag})
         if writer is not None:
             _guard_io(writer, lambda: writer.write(particles, t * units.time, diag))
@@ -195,10 +205,8 @@ def run(
 
     if resume_from is None:
         t, step, k_out = 0.0, 0, 0
-        output(0.0)
     else:
         t, step, k_out = resume_from.time, resume_from.step, resume_from.next_output
-    timers["output_before_loop"] = timers["output"]
 
     bar = None
     if progress:
@@ -216,8 +224,11 @@ def run(
     steps_this_session = 0
     last_ck_wall = clock.perf_counter()
     next_ck = None if ck_interval is None else (math.floor(t / ck_interval + 1e-9) + 1) * ck_interval
-    t_step0 = clock.perf_counter()
     try:
+        if resume_from is None:
+            output(0.0, 0)
+        timers["output_before_loop"] = timers["output"]
+        t_step0 = clock.perf_counter()
         while k_out < len(output_times):
             target = output_times[k_out]
             dt = fixed_dt if fixed_dt is not None else integ.dt_next
@@ -247,7 +258,7 @@ def run(
                 bar.update(min(t * units.time, bar.total) - bar.n)  # redraws at most every 0.1 s
             if t >= target:
                 k_out += 1
-                output(t)
+                output(t, step)
                 sim.model.refit_grid()
             due = next_ck is not None and t >= next_ck * (1 - 1e-12)
             if ck_cfg["wall_interval"] is not None and clock.perf_counter() - last_ck_wall >= ck_cfg["wall_interval"]:
@@ -350,7 +361,8 @@ def _guard_io(writer, action):
     except OSError as exc:
         where = exc.filename or writer.out_dir
         ckpts = sorted((writer.out_dir / "checkpoints").glob("checkpoint_*.hdf5"))
-        kept = f"; last complete checkpoint: {ckpts[-1]}" if ckpts else ""
+        kept = f"; last complete snapshot: {writer.last_snapshot}" if writer.last_snapshot else ""
+        kept += f"; last complete checkpoint: {ckpts[-1]}" if ckpts else "; no checkpoint"
         raise OutputError(f"cannot write {where}: {exc.strerror or exc}{kept}") from None
 
 
@@ -405,14 +417,21 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
         integ.rejected_steps = ckpt.rejected_steps
 
 
-def resume(out_dir, device: str | None = None, progress: bool = False, should_stop=None) -> RunResult:
-    """Continue the run in ``out_dir`` from its newest valid checkpoint."""
-    from .scene import resolve
+def resume(out_dir, device: str | None = None, progress: bool = False, should_stop=None, overrides: dict | None = None) -> RunResult:
+    """Continue the run in ``out_dir`` from its newest valid checkpoint.
+
+    The folder is locked first (a second resume of it is refused). ``overrides`` may change only
+    the keys of :data:`warpsph.resume_rules.RESUME_KEYS` (e.g. a later ``time.t_end``)."""
+    from .io.lock import FolderLock
+    from .resume_rules import resumable_scene
 
     out_dir = Path(out_dir)
-    ckpt = latest_valid(out_dir / "checkpoints")
-    import yaml
-
-    scene_path = out_dir / "scene.yaml"
-    scene = Scene(resolve(yaml.safe_load(ckpt.scene_yaml)), scene_path if scene_path.exists() else None)
-    return run(scene, out_dir=out_dir, device=device, progress=progress, should_stop=should_stop, resume_from=ckpt)
+    if not out_dir.is_dir():
+        raise SceneError(f"{out_dir}: no such run folder to resume")
+    lock = FolderLock(out_dir)
+    try:
+        ckpt = latest_valid(out_dir / "checkpoints")
+        scene = resumable_scene(out_dir, ckpt, overrides or {})
+        return run(scene, out_dir=out_dir, device=device, progress=progress, should_stop=should_stop, resume_from=ckpt)
+    finally:
+        lock.release()

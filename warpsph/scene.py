@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from .errors import SceneError
+from .yaml_safe import dumps, load_file, loads, short
 
 REQUIRED = object()  # marker: the key has no default
 
@@ -153,7 +153,7 @@ SCHEMA = Section(
                         "length": Key("float", None, "constant smoothing length h [scene units]", nullable=True, gt=0.0),
                         "eta": Key("float", 1.2, "adaptive: h = eta (m/rho)^(1/d)", gt=0.0),
                         "tolerance": Key("float", 1.0e-4, "adaptive: relative h convergence", gt=0.0),
-                        "max_iterations": Key("int", 50, "adaptive: Newton iterations at most", ge=1),
+                        "max_iterations": Key("int", 50, "adaptive: Newton iterations at most (each a neighbour pass; the kernel stops there)", ge=1, le=1000),
                         "fast": Key(
                             "bool", False,
                             "adaptive: a converged h keeps the rho and Omega of its own pass (no extra pass at the new h, which "
@@ -210,7 +210,7 @@ SCHEMA = Section(
                 "rtol": Key("float", 1.0e-3, "rk45 relative tolerance (scipy's default)", gt=0.0),
                 "atol": Key("float", 1.0e-6, "rk45 absolute tolerance (scipy's default)", gt=0.0),
                 "allow_unstable_dt": Key("bool", False, "run a fixed dt above the CFL limit anyway"),
-                "max_steps": Key("int", 10_000_000, "stop with an error after this many steps", ge=1),
+                "max_steps": Key("int", 10_000_000, "stop with an error after this many steps (also refused before the run when the step limit cannot reach t_end within them)", ge=1, le=10**12),
             }
         ),
         "time": Section(
@@ -260,7 +260,7 @@ SCHEMA = Section(
                 "movie": Key("bool", True, "make a movie at the end of the run"),
                 "stills": Key("bool", True, "make stills"),
                 "color_by": Key("choice", "density", "colour quantity", choices=("density", "internal_energy", "pressure", "body")),
-                "size": Key("str", "1280x720", "image size WIDTHxHEIGHT"),
+                "size": Key("str", "1280x720", "image size WIDTHxHEIGHT [pixels], each 16 to 8192"),
                 "fps": Key("int", 24, "frames per second", ge=1),
             },
             optional=True,
@@ -284,8 +284,11 @@ def _check_number(path: str, key: Key, value: Any) -> float:
     if isinstance(value, str) and _SCIENTIFIC.match(value.strip()):
         value = float(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        _fail(path, f"expected a number, got {value!r}")
-    value = float(value)
+        _fail(path, f"expected a number, got {short(value)}")
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the largest float
+        _fail(path, f"expected a finite number, got an integer of {len(str(abs(value)))} digits")
     if not math.isfinite(value):
         _fail(path, f"expected a finite number, got {value!r}")
     if key.gt is not None and not value > key.gt:
@@ -295,6 +298,32 @@ def _check_number(path: str, key: Key, value: Any) -> float:
     if key.le is not None and not value <= key.le:
         _fail(path, f"must be <= {key.le:g}, got {value:g}")
     return value
+
+
+#: Longest text value [characters]: names and paths; the free-text description may be longer.
+_MAX_TEXT = 256
+_MAX_DESCRIPTION = 4096
+
+
+def _check_text(path: str, key: Key, value: str) -> None:
+    """Names, devices and paths: printable characters only (no NUL, newline or escape codes)."""
+    free_text = path == "scene.description"
+    limit = _MAX_DESCRIPTION if free_text else _MAX_TEXT
+    if len(value) > limit:
+        _fail(path, f"at most {limit} characters, got {len(value)}")
+    bad = [ch for ch in value if not (ch.isprintable() or (free_text and ch in "\n\t"))]
+    if bad:
+        _fail(path, f"printable characters only, got {short(bad[0])} in {short(value)}")
+
+
+_IMAGE_SIZE = re.compile(r"^(\d{1,5})x(\d{1,5})$")
+
+
+def _check_image_size(path: str, text: str) -> None:
+    """render.size: WIDTHxHEIGHT, each 16 to 8192 pixels (the renderer's limits)."""
+    match = _IMAGE_SIZE.match(text.strip().lower())
+    if match is None or not all(16 <= int(v) <= 8192 for v in match.groups()):
+        _fail(path, f"expected WIDTHxHEIGHT in pixels, each 16 to 8192 (e.g. 1280x720), got {short(text)}")
 
 
 def _check_value(path: str, key: Key, value: Any) -> Any:
@@ -310,47 +339,49 @@ def _check_value(path: str, key: Key, value: Any) -> Any:
             if isinstance(value, float) and value.is_integer():
                 value = int(value)
             else:
-                _fail(path, f"expected an integer, got {value!r}")
+                _fail(path, f"expected an integer, got {short(value)}")
         _check_number(path, key, value)
         return int(value)
     if kind == "bool":
         if not isinstance(value, bool):
-            _fail(path, f"expected true or false, got {value!r}")
+            _fail(path, f"expected true or false, got {short(value)}")
         return value
     if kind == "str":
         if not isinstance(value, str):
-            _fail(path, f"expected a string, got {value!r}")
+            _fail(path, f"expected a string, got {short(value)}")
+        _check_text(path, key, value)
         return value
     if kind == "choice":
         if value not in key.choices:
-            _fail(path, f"expected one of {', '.join(key.choices)}, got {value!r}")
+            _fail(path, f"expected one of {', '.join(key.choices)}, got {short(value)}")
         return value
     if kind == "float_or_adaptive":
         if value == "adaptive":
             return value
-        if isinstance(value, str):
-            _fail(path, f"expected 'adaptive' or a number, got {value!r}")
+        if isinstance(value, str) and not _SCIENTIFIC.match(value.strip()):
+            _fail(path, f"expected 'adaptive' or a number, got {short(value)}")
         return _check_number(path, key, value)
     if kind == "pair":
         if not isinstance(value, (list, tuple)) or len(value) != 2:
-            _fail(path, f"expected a list of two numbers, got {value!r}")
+            _fail(path, f"expected a list of two numbers, got {short(value)}")
         plain = Key("float", None, key.doc)
         a, b = (_check_number(f"{path}[{k}]", plain, v) for k, v in enumerate(value))
         if not a < b:
-            _fail(path, f"expected [low, high] with low < high, got {value!r}")
+            _fail(path, f"expected [low, high] with low < high, got {short(value)}")
         return [a, b]
     if kind == "list":
         if not isinstance(value, list):
-            _fail(path, f"expected a list, got {value!r}")
+            _fail(path, f"expected a list, got {short(value)}")
         return value
     raise AssertionError(kind)
 
 
 def _unknown(path: str, name: str, allowed) -> None:
     allowed = sorted(allowed)
-    near = difflib.get_close_matches(str(name), allowed, n=1)
+    near = difflib.get_close_matches(str(name)[:200], allowed, n=1)
     hint = f" (did you mean '{near[0]}'?)" if near else ""
-    where = f"{path}.{name}" if path else str(name)
+    shown = str(name) if isinstance(name, str) and name.isprintable() and len(name) <= 40 else short(name, 40)
+    where = f"{path}.{shown}" if path else shown
     _fail(where, f"unknown key{hint}; allowed: {', '.join(allowed)}")
 
 
@@ -362,10 +393,10 @@ def _resolve(path: str, spec, value: Any) -> Any:
     if isinstance(spec, Union):
         value = {} if value is None else value
         if not isinstance(value, dict):
-            _fail(path, f"expected a section (mapping), got {value!r}")
+            _fail(path, f"expected a section (mapping), got {short(value)}")
         kind = value.get("kind", spec.default_kind)
         if kind not in spec.variants:
-            _fail(f"{path}.kind", f"expected one of {', '.join(spec.variants)}, got {kind!r}")
+            _fail(f"{path}.kind", f"expected one of {', '.join(spec.variants)}, got {short(kind)}")
         rest = {k: v for k, v in value.items() if k != "kind"}
         resolved = _resolve(path, spec.variants[kind], rest)
         return {"kind": kind, **resolved}
@@ -373,7 +404,7 @@ def _resolve(path: str, spec, value: Any) -> Any:
     if value is None:
         value = {}
     if not isinstance(value, dict):
-        _fail(path or "scene", f"expected a section (mapping), got {value!r}")
+        _fail(path or "scene", f"expected a section (mapping), got {short(value)}")
     for name in value:
         if name not in spec.keys:
             _unknown(path, name, spec.keys)
@@ -409,6 +440,9 @@ def _check_scene(data: dict) -> None:
             _fail("hydro.smoothing.length", "required when hydro.smoothing.mode is constant (a length > 0)")
         if data["gravity"] is not None:
             _fail("gravity", "self-gravity is for 3-D planet scenes, not for initial.kind riemann_tube")
+        masses = [init[side]["density"] * width for side, width in (("left", init["interface"] - lo), ("right", hi - init["interface"]))]
+        if not math.isfinite(sum(masses)):
+            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(masses)}")
         n_left, n_right = tube_counts(init)
         if n_left < 2 or n_right < 2:
             _fail("initial.particles", f"too few to resolve both sides (left {n_left}, right {n_right}); use at least 10")
@@ -426,6 +460,8 @@ def _check_scene(data: dict) -> None:
     integ = data["integrator"]
     if integ["method"] == "rk45" and integ["dt"] != "adaptive":
         _fail("integrator.dt", "rk45 chooses its own step by error control (set rtol/atol); a fixed dt needs leapfrog or rk4")
+    if data["render"] is not None:
+        _check_image_size("render.size", data["render"]["size"])
     if data["verification"] is not None and init["kind"] != "riemann_tube":
         _fail("verification", "the exact Riemann solution applies to initial.kind riemann_tube only")
     if init["kind"] == "planets":
@@ -438,7 +474,7 @@ def _check_scene(data: dict) -> None:
             for name in ("position", "velocity", "spin"):
                 vec = body[name]
                 if len(vec) != 3:
-                    _fail(f"initial.bodies[{k}].{name}", f"expected three numbers, got {vec!r}")
+                    _fail(f"initial.bodies[{k}].{name}", f"expected three numbers, got {short(vec)}")
                 body[name] = [_check_number(f"initial.bodies[{k}].{name}[{i}]", Key("float", 0.0, ""), v) for i, v in enumerate(vec)]
             if body["source"] != "polytrope" and not body["file"]:
                 _fail(f"initial.bodies[{k}].file", f"required for source {body['source']}")
@@ -466,7 +502,7 @@ def tube_counts(init: dict) -> tuple[int, int]:
     mass_left = init["left"]["density"] * (x0 - lo)
     mass_right = init["right"]["density"] * (hi - x0)
     n = init["particles"]
-    n_left = int(round(n * mass_left / (mass_left + mass_right)))
+    n_left = int(round(n * (mass_left / (mass_left + mass_right))))
     return n_left, n - n_left
 
 
@@ -510,7 +546,7 @@ class Scene:
 
     def to_yaml(self) -> str:
         header = f"# resolved scene '{self.data['scene']['name']}' (every key, defaults filled)\n"
-        return header + yaml.safe_dump(self.data, sort_keys=False)
+        return header + dumps(self.data, sort_keys=False)
 
 
 def resolve(raw: Any) -> dict:
@@ -542,29 +578,14 @@ def parse_override(text: str) -> tuple[str, Any]:
     if "=" not in text:
         raise SceneError(f"--set {text}: expected section.key=value")
     key, value = text.split("=", 1)
-    try:
-        parsed = yaml.safe_load(value) if value.strip() else None
-    except yaml.YAMLError:
-        raise SceneError(f"--set {text}: the value is not valid YAML") from None
+    parsed = loads(value, f"--set {short(key.strip(), 40)}") if value.strip() else None
     return key.strip(), parsed
 
 
 def load_scene(path: str | Path, overrides: dict[str, Any] | None = None) -> Scene:
     """Read, validate and resolve a scene file (YAML, safe loader). Raises SceneError."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: cannot read the scene file ({exc.__class__.__name__})") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "malformed YAML"
-        raise SceneError(f"{path}: malformed YAML{where}: {problem}") from None
+    raw = load_file(path, "scene file")
     if raw is None:
         raise SceneError(f"{path}: the scene file is empty")
     if not isinstance(raw, dict):

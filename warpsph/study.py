@@ -47,6 +47,7 @@ import copy
 import difflib
 import itertools
 import json
+import math
 import os
 import re
 import shutil
@@ -61,8 +62,10 @@ from typing import Any
 import yaml
 
 from . import arith
-from .errors import SceneError
+from .errors import OutputError, SceneError
 from .io.atomic import atomic_write_text
+from .preflight import check_study_size
+from .yaml_safe import load_file
 
 STUDY_KEYS = {
     "name": "short name (default: the file name)",
@@ -163,16 +166,7 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
     def fail(key, message):
         raise SceneError(f"{where}: {key}: {message}" if key else f"{where}: {message}")
 
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise SceneError(f"{where}: no such study file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{where}: cannot read the study file ({exc.__class__.__name__})") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise SceneError(f"{where}: malformed YAML{at}: {getattr(exc, 'problem', None) or 'malformed YAML'}") from None
+    raw = load_file(path, "study file")
     if not isinstance(raw, dict):
         fail(None, "expected a mapping (scene, sweep, points, ...) at the top level")
     for key in raw:
@@ -251,6 +245,7 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
             check_param_keys(key, grid)
             grids.append(grid)
     explicit = raw.get("points")
+    check_study_size("sweep", sum(math.prod(len(v) for v in grid.values()) for grid in grids) + (len(explicit) if isinstance(explicit, list) else 0))
     point_maps = []
     for grid in grids:
         keys = list(grid)
@@ -452,8 +447,8 @@ def prepare_out(study: Study, overwrite: bool) -> None:
                 target.unlink()
     try:
         out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise SceneError(f"{out}: cannot create the study folder ({exc.strerror})") from None
+    except OSError as exc:  # an output that cannot be written: exit 4 (docs/robustness.md)
+        raise OutputError(f"cannot create the study folder {out}: {exc.strerror or exc}") from None
 
 
 def expanded_yaml(study: Study, machine: dict | None = None, started: float | None = None) -> str:
@@ -538,7 +533,7 @@ def rewrite_reports(study: Study) -> list[dict]:
     if not any(r["status"] != "not run" for r in rows):
         raise SceneError(f"{study.out}: no finished point to report (run the study first)")
     expanded = study.out / "study.yaml"
-    doc = yaml.safe_load(expanded.read_text()) if expanded.exists() else {}
+    doc = load_file(expanded, "expanded study") if expanded.exists() else {}
     machine = doc.get("machine") or {**_machine(), "load_at_start": None}
     started = doc.get("started") or (expanded.stat().st_mtime if expanded.exists() else time.time())
     write_reports(study, rows, machine, started)
@@ -622,6 +617,12 @@ def main(argv) -> int:
     except SceneError as exc:
         print(f"warpsph: error: {exc}", file=sys.stderr)
         return 2
+    except OutputError as exc:
+        print(f"warpsph: error: {exc}", file=sys.stderr)
+        return 4
+    except OSError as exc:  # a study file (study.yaml, points/, reports) that cannot be written
+        print(f"warpsph: error: cannot write {exc.filename or args.out or 'the study folder'}: {exc.strerror or exc}", file=sys.stderr)
+        return 4
     except KeyboardInterrupt:
         print("warpsph study: interrupted (the points done so far are in the study folder)", file=sys.stderr)
         return 130

@@ -191,11 +191,50 @@ def load_body(scene, k: int) -> Body:
     """Body k of the scene in SI units, before relaxation."""
     body = scene["initial"]["bodies"][k]
     source = body["source"]
-    if source == "polytrope":
-        return _polytrope_body(scene, k, body)
-    if source == "lab_file":
-        return _lab_body(scene, k, body)
-    return _snapshot_body(scene, k, body)
+    try:
+        with np.errstate(all="ignore"):  # overflow is reported by _check_body, not as a warning
+            if source == "polytrope":
+                loaded = _polytrope_body(scene, k, body)
+            elif source == "lab_file":
+                loaded = _lab_body(scene, k, body)
+            else:
+                loaded = _snapshot_body(scene, k, body)
+    except (ArithmeticError, FloatingPointError) as exc:  # e.g. a mass of 1e-300 kg
+        raise SceneError(f"initial.bodies[{k}]: the body's values are out of floating-point range ({exc.__class__.__name__})") from None
+    _check_body(scene, k, loaded)
+    return loaded
+
+
+#: Fewest particles of a body (as for the polytrope source's particles key).
+MIN_BODY_PARTICLES = 10
+
+
+def _check_body(scene, k: int, body: Body) -> None:
+    """Refuse a body that cannot be simulated: too few particles, particles at one point, or
+    values that leave floating-point range in the body's own units (length R, mass M, G = 1)."""
+    where = f"initial.bodies[{k}]" + ("" if body.key.get("source") == "polytrope" else ".file")
+    n = len(body.masses)
+    if n < MIN_BODY_PARTICLES:
+        raise SceneError(f"{where}: {n} particle(s); a body needs at least {MIN_BODY_PARTICLES}")
+    with np.errstate(all="ignore"):
+        arrays = {"position": body.positions, "velocity": body.velocities, "mass": body.masses, "smoothing length": body.smoothing_length}
+        for name, values in arrays.items():
+            if not np.all(np.isfinite(values)):
+                raise SceneError(f"{where}: a particle {name} is not finite in the centre-of-mass frame (values beyond floating-point range)")
+        distinct = len(np.unique(body.positions, axis=0))
+        if distinct < n:
+            raise SceneError(f"{where}: {n - distinct + 1} particles share one position; every particle needs its own")
+        radius, mass = body.radius, body.mass
+        u = _body_units(body, scene["gravity"]["G"]) if radius > 0 and mass > 0 and math.isfinite(radius * mass) else None
+        scales = (u.length, u.mass, u.time, u.velocity, u.specific_energy, u.density, u.pressure, u.energy) if u else (0.0,)
+        if not all(math.isfinite(f) and f > 0 and math.isfinite(1.0 / f) for f in scales):
+            raise SceneError(
+                f"{where}: radius {radius:.3g} m and mass {mass:.3g} kg put the body's units out of floating-point range "
+                "(its dynamical time, energy or pressure scale is 0 or infinite)"
+            )
+        internal = (body.positions / u.length, body.masses / u.mass, body.smoothing_length / u.length)
+        if not all(np.all(np.isfinite(a)) and np.all(np.abs(a) < 1e100) for a in internal):
+            raise SceneError(f"{where}: particle values are out of floating-point range in the body's own units (length {radius:.3g} m, mass {mass:.3g} kg)")
 
 
 # --------------------------------------------------------------------------- relaxation + cache
@@ -280,7 +319,8 @@ def _read_cached(path: Path, body: Body) -> Body | None:
     )
 
 
-def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> None:
+def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> bool:
+    """Save a relaxed body in the cache; False (with a notice) if it cannot be written."""
     from ..io.snapshot import write_snapshot
 
     particles = {
@@ -310,6 +350,8 @@ def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: U
         write_snapshot(path, particles, 0.0, 3, u, meta, None)
     except OSError as exc:
         _notice(f"could not cache the relaxed planet in {path.parent} ({exc.strerror or exc}); continuing without")
+        return False
+    return True
 
 
 def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = None) -> Body:
@@ -349,8 +391,10 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
         body.entropy, body.gamma_poly, body.radius, False, body.key,
     )
     if relax["cache"] and n_dyn > 0:
-        _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "density": report.density, "pressure": report.pressure})
-        _notice(f"relaxed body {k} in {report.steps} steps; cached as {path}")
+        if _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "density": report.density, "pressure": report.pressure}):
+            _notice(f"relaxed body {k} in {report.steps} steps; cached as {path}")
+        else:
+            _notice(f"relaxed body {k} in {report.steps} steps")
     return out
 
 

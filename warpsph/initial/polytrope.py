@@ -44,8 +44,10 @@ __all__ = [
     "place_particles",
 ]
 
-#: Largest ξ the integrator walks to before giving up (n very close to 5).
-_XI_MAX = 1.0e5
+#: Largest ξ the integrator walks to before giving up (n very close to 5): the surface ξ₁ grows
+#: without bound as n -> 5 (ξ₁ = 31.8 at n = 4.5, 171 at n = 4.9, about 5 s of RK4 steps at
+#: dxi = 1e-4); beyond this the solution is refused rather than integrated for minutes.
+_XI_MAX = 200.0
 
 
 def _check_index(n: float) -> float:
@@ -132,8 +134,8 @@ def _lane_emden_cached(n: float, dxi: float):
         x_node = (k + 1) * dxi  # ξ_k = k·dxi exactly (no accumulated drift)
         if x_node > _XI_MAX:
             raise ValueError(
-                f"Lane–Emden solution for n = {n!r} has no zero below xi = {_XI_MAX:g}; "
-                "use a smaller n"
+                f"the Lane–Emden solution for n = {n!r} has no surface below xi = {_XI_MAX:g} "
+                "(it moves out without bound as n -> 5); use n <= 4.9"
             )
         h = x_node - x
         if _GRADE * t_est < h:

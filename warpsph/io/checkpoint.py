@@ -24,7 +24,7 @@ import h5py
 import numpy as np
 
 from ..errors import SceneError
-from .atomic import atomic_path
+from .atomic import atomic_hdf5
 
 FORMAT = "warpsph-checkpoint-1"
 PATTERN = "checkpoint_*.hdf5"
@@ -59,30 +59,29 @@ def write_checkpoint(folder, ckpt: Checkpoint, keep: int) -> Path:
     """Write ``ckpt`` atomically into ``folder``; keep only the newest ``keep`` checkpoints."""
     folder = Path(folder)
     path = folder / f"checkpoint_{ckpt.step:09d}.hdf5"
-    with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w", track_order=True) as f:
-            run = f.create_group("Run")
-            run.attrs["format"] = FORMAT
-            run.attrs["scene"] = ckpt.scene_yaml
-            for key in ("time", "dt_next", "grid_cell", "elapsed_stepping_s"):
-                run.attrs[key] = float(getattr(ckpt, key))
-            for key in ("step", "next_output", "output_index", "evaluations", "rejected_steps"):
-                run.attrs[key] = int(getattr(ckpt, key))
-            run.attrs["integrator"] = ckpt.integrator
-            run.attrs["grid_dims"] = np.asarray(ckpt.grid_dims, dtype=np.int64)
-            run.attrs["records"] = json.dumps(ckpt.records)
-            state = f.create_group("State")
-            _dataset(state, "Y", ckpt.Y)
-            _dataset(state, "F", ckpt.F)
-            _dataset(state, "SmoothingLengths", ckpt.smoothing_length)
-            _dataset(state, "Masses", ckpt.masses)
-            _dataset(state, "ParticleIDs", ckpt.particle_id)
-            if ckpt.body is not None:
-                _dataset(state, "BodyIDs", ckpt.body)
-            if ckpt.extra:
-                extra = state.create_group("Extra")
-                for name, values in ckpt.extra.items():
-                    _dataset(extra, name, values)
+    with atomic_hdf5(path, track_order=True) as f:
+        run = f.create_group("Run")
+        run.attrs["format"] = FORMAT
+        run.attrs["scene"] = ckpt.scene_yaml
+        for key in ("time", "dt_next", "grid_cell", "elapsed_stepping_s"):
+            run.attrs[key] = float(getattr(ckpt, key))
+        for key in ("step", "next_output", "output_index", "evaluations", "rejected_steps"):
+            run.attrs[key] = int(getattr(ckpt, key))
+        run.attrs["integrator"] = ckpt.integrator
+        run.attrs["grid_dims"] = np.asarray(ckpt.grid_dims, dtype=np.int64)
+        run.attrs["records"] = json.dumps(ckpt.records)
+        state = f.create_group("State")
+        _dataset(state, "Y", ckpt.Y)
+        _dataset(state, "F", ckpt.F)
+        _dataset(state, "SmoothingLengths", ckpt.smoothing_length)
+        _dataset(state, "Masses", ckpt.masses)
+        _dataset(state, "ParticleIDs", ckpt.particle_id)
+        if ckpt.body is not None:
+            _dataset(state, "BodyIDs", ckpt.body)
+        if ckpt.extra:
+            extra = state.create_group("Extra")
+            for name, values in ckpt.extra.items():
+                _dataset(extra, name, values)
     existing = sorted(folder.glob(PATTERN))
     for old in existing[: max(0, len(existing) - keep)]:
         old.unlink(missing_ok=True)

@@ -10,13 +10,15 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import shutil
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import SceneError
-from .atomic import atomic_write_text
+from ..errors import OutputError, SceneError
+from .atomic import atomic_write_text, remove_stale_temporaries
+from .lock import FolderLock
 from .snapshot import write_snapshot
 
 
@@ -46,15 +48,16 @@ class OutputWriter:
             self._reopen(resume)
             return
         check_output_dir(self.out_dir, overwrite)
-        if overwrite and self.out_dir.is_dir():
+        try:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:  # read-only file system, no permission: an output that cannot be written
+            raise OutputError(f"cannot create the output folder {self.out_dir}: {exc.strerror or exc}") from None
+        self.lock = FolderLock(self.out_dir)
+        if overwrite:
             for child in ("frames", "snapshots", "checkpoints", "stills"):
                 shutil.rmtree(self.out_dir / child, ignore_errors=True)
             for child in ("frames.pvd", "summary.json", "diagnostics.csv", "diagnostics.png", "scene.yaml"):
                 (self.out_dir / child).unlink(missing_ok=True)
-        try:
-            self.out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise SceneError(f"{self.out_dir}: cannot create the output folder ({exc.strerror})") from None
         if self.write_vtk:
             from .vtk import PvdWriter
 
@@ -62,7 +65,10 @@ class OutputWriter:
         atomic_write_text(self.out_dir / "scene.yaml", scene.to_yaml())
 
     def _reopen(self, ckpt) -> None:
-        """Continue an interrupted run's folder from checkpoint ``ckpt``."""
+        """Continue an interrupted run's folder from checkpoint ``ckpt`` (the caller holds its lock)."""
+        remove_stale_temporaries(self.out_dir)
+        if (self.out_dir / "scene.yaml").read_text() != self.scene.to_yaml():  # resumed with --set
+            atomic_write_text(self.out_dir / "scene.yaml", self.scene.to_yaml())
         self.index = ckpt.output_index
         self.rows = list(ckpt.records)
         t_ck = ckpt.time * self.units.time
@@ -119,7 +125,7 @@ class OutputWriter:
         atomic_write_text(self.out_dir / "diagnostics.csv", buffer.getvalue())
 
     def write_summary(self, summary: dict) -> None:
-        atomic_write_text(self.out_dir / "summary.json", json.dumps(_plain(summary), indent=2) + "\n")
+        atomic_write_text(self.out_dir / "summary.json", json.dumps(_plain(summary), indent=2, allow_nan=False) + "\n")
 
 
 def _plain(value):
@@ -128,5 +134,7 @@ def _plain(value):
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     if isinstance(value, (np.floating, np.integer)):
-        return value.item()
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None  # JSON has no inf or NaN: null (the run's status and error say why)
     return value

@@ -18,7 +18,7 @@ import h5py
 import numpy as np
 
 from ..errors import SceneError
-from .atomic import atomic_path
+from .atomic import atomic_hdf5
 
 DATASETS = {
     "Coordinates": "positions",
@@ -45,34 +45,33 @@ def write_snapshot(path, particles: dict, time: float, dimension: int, units, sc
     n = len(particles["masses"])
     positions = particles["positions"]
     box = (positions.max(axis=0) - positions.min(axis=0)) if n else np.zeros(3)
-    with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as f:
-            header = f.create_group("Header")
-            header.attrs["Time"] = float(time)
-            header.attrs["Dimension"] = int(dimension)
-            header.attrs["NumPart_Total"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint64)
-            header.attrs["NumPart_ThisFile"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint64)
-            header.attrs["NumFilesPerSnapshot"] = 1
-            header.attrs["BoxSize"] = box.astype(np.float64)
-            header.attrs["Code"] = "warpsph"
-            header.attrs["Scene"] = scene_data["scene"]["name"]
-            units_group = f.create_group("Units")
-            for key, value in units.cgs_attributes().items():
-                units_group.attrs[key] = value
-            params = f.create_group("Parameters")
-            flat: dict = {}
-            _flatten("", scene_data, flat)
-            for key, value in flat.items():
-                params.attrs[key] = value
-            part = f.create_group("PartType0")
-            for name, key in DATASETS.items():
-                part.create_dataset(name, data=np.asarray(particles[key]), track_times=False)
-            if particles.get("body") is not None:
-                part.create_dataset("BodyIDs", data=np.asarray(particles["body"], dtype=np.int32), track_times=False)
-            if diagnostics:
-                diag = f.create_group("Diagnostics")
-                for key, value in diagnostics.items():
-                    diag.attrs[key] = value
+    with atomic_hdf5(path) as f:
+        header = f.create_group("Header")
+        header.attrs["Time"] = float(time)
+        header.attrs["Dimension"] = int(dimension)
+        header.attrs["NumPart_Total"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint64)
+        header.attrs["NumPart_ThisFile"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint64)
+        header.attrs["NumFilesPerSnapshot"] = 1
+        header.attrs["BoxSize"] = box.astype(np.float64)
+        header.attrs["Code"] = "warpsph"
+        header.attrs["Scene"] = scene_data["scene"]["name"]
+        units_group = f.create_group("Units")
+        for key, value in units.cgs_attributes().items():
+            units_group.attrs[key] = value
+        params = f.create_group("Parameters")
+        flat: dict = {}
+        _flatten("", scene_data, flat)
+        for key, value in flat.items():
+            params.attrs[key] = value
+        part = f.create_group("PartType0")
+        for name, key in DATASETS.items():
+            part.create_dataset(name, data=np.asarray(particles[key]), track_times=False)
+        if particles.get("body") is not None:
+            part.create_dataset("BodyIDs", data=np.asarray(particles["body"], dtype=np.int32), track_times=False)
+        if diagnostics:
+            diag = f.create_group("Diagnostics")
+            for key, value in diagnostics.items():
+                diag.attrs[key] = value
 
 
 def read_snapshot(path) -> dict:

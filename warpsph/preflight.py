@@ -1,0 +1,161 @@
+"""Resource bounds checked before a run allocates or writes anything.
+
+A scene can be valid key by key and still ask for more than the machine has, or for a run that
+cannot finish: 10^12 particles, an output every 1e-12 of a t_end of 1e300, a fixed step of
+1e-300. Each check here raises a SceneError (exit 2) that names the key, the estimate and the
+limit; the figures are in docs/robustness.md.
+
+Estimates (per particle, float64; float32 halves the arrays but not the bookkeeping):
+
+* memory: ``BYTES_PER_PARTICLE`` covers the state, derivative and integrator stage rows (rk45
+  keeps seven derivative rows of 7 values), neighbour-grid, gravity-tree and host-copy arrays;
+* disk: ``OUTPUT_BYTES_PER_PARTICLE`` per output (an HDF5 snapshot and a VTK frame with about a
+  dozen values each) plus ``checkpoints.keep`` checkpoints of ``CHECKPOINT_BYTES_PER_PARTICLE``;
+* steps: t_end over the largest step any explicit scheme here survives, ``STEP_STABILITY_LIMIT``
+  times h / c (c the largest sound speed plus flow speed of the initial state).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from pathlib import Path
+
+from .errors import SceneError
+
+#: Host and device memory one particle needs during a run, generously [bytes].
+BYTES_PER_PARTICLE = 4096
+#: Disk one particle takes in one output (snapshot + frame) [bytes].
+OUTPUT_BYTES_PER_PARTICLE = 200
+#: Disk one particle takes in one checkpoint [bytes].
+CHECKPOINT_BYTES_PER_PARTICLE = 160
+#: Most outputs (frames/snapshots) of one run.
+MAX_OUTPUTS = 100_000
+#: Most points of one study.
+MAX_STUDY_POINTS = 10_000
+#: Largest stable step of the explicit integrators in units of h / c (rk4's limit is 2.8).
+STEP_STABILITY_LIMIT = 4.0
+#: The step size at t = 0 may grow this much during a run (rk45 starts with a small step).
+DT_GROWTH = 100.0
+
+
+def _gib(n_bytes: float) -> str:
+    return f"{n_bytes / 2**30:.3g} GiB"
+
+
+def available_memory_bytes() -> int | None:
+    """MemAvailable of /proc/meminfo, else physical memory (sysconf); None if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def free_disk_bytes(folder: Path) -> int | None:
+    """Free bytes of the file system that would hold ``folder`` (its nearest existing parent)."""
+    folder = Path(folder).absolute()
+    for candidate in (folder, *folder.parents):
+        if candidate.exists():
+            try:
+                return shutil.disk_usage(candidate).free
+            except OSError:
+                return None
+    return None
+
+
+def particle_count(data: dict) -> tuple[int, str]:
+    """Particles a scene asks for (files counted as 0: their size bounds them) and the key."""
+    init = data["initial"]
+    if init["kind"] == "riemann_tube":
+        factor = 2 if init.get("boundary") == "periodic" else 1
+        return factor * int(init["particles"]), "initial.particles"
+    if init["kind"] == "planets":
+        counts = [int(b["particles"]) for b in init["bodies"] if b["source"] == "polytrope"]
+        return sum(counts), "initial.bodies[k].particles"
+    return int(init.get("particles", 0) or 0), "initial.particles"
+
+
+def output_count(data: dict) -> float:
+    """Outputs of a run: one at t = 0, one per output_interval, and one at t_end (a float: it
+    may exceed any integer worth storing)."""
+    return data["time"]["t_end"] / data["time"]["output_interval"] + 2.0
+
+
+def check_scene(data: dict, out_dir=None) -> None:
+    """Refuse a scene whose particles, outputs or steps exceed what can be done (SceneError)."""
+    n, key = particle_count(data)
+    memory = available_memory_bytes()
+    need = n * BYTES_PER_PARTICLE
+    if memory is not None and need > memory:
+        raise SceneError(f"{key}: {n} particles need about {_gib(need)} of memory ({BYTES_PER_PARTICLE} bytes each); {_gib(memory)} is available")
+    outputs = output_count(data)
+    if outputs > MAX_OUTPUTS:
+        raise SceneError(
+            f"time.output_interval: {data['time']['output_interval']:g} gives about {outputs:.3g} outputs to time.t_end "
+            f"{data['time']['t_end']:g}; at most {MAX_OUTPUTS}"
+        )
+    if out_dir is not None:
+        per_output = OUTPUT_BYTES_PER_PARTICLE * (bool(data["output"]["vtk"]) + bool(data["output"]["snapshots"])) / 2
+        disk = n * (outputs * per_output + data["checkpoints"]["keep"] * CHECKPOINT_BYTES_PER_PARTICLE)
+        free = free_disk_bytes(out_dir)
+        if free is not None and disk > free:
+            raise SceneError(
+                f"time.output_interval: {outputs:.0f} outputs of {n} particles need about {_gib(disk)} of disk; "
+                f"{_gib(free)} is free under {out_dir}"
+            )
+    _check_static_steps(data)
+
+
+def _signal_speed(data: dict) -> float | None:
+    """Largest sound speed plus flow speed of a tube's initial states (scene units); else None."""
+    init = data["initial"]
+    if init["kind"] != "riemann_tube":
+        return None
+    gamma = data["gas"]["gamma"]
+    return max(math.sqrt(gamma * s["pressure"] / s["density"]) + abs(s["velocity"]) for s in (init["left"], init["right"]))
+
+
+def _check_static_steps(data: dict) -> None:
+    """Steps to t_end from the scene alone: a fixed dt, or a constant h in a tube."""
+    t_end, max_steps = data["time"]["t_end"], data["integrator"]["max_steps"]
+    dt = data["integrator"]["dt"]
+    if dt != "adaptive" and t_end / dt > max_steps:
+        raise SceneError(f"integrator.dt: {dt:g} needs {t_end / dt:.3g} steps to time.t_end {t_end:g}; integrator.max_steps is {max_steps}")
+    smoothing = data["hydro"]["smoothing"]
+    c = _signal_speed(data)
+    if smoothing["mode"] == "constant" and smoothing["length"] is not None and c:
+        dt_max = STEP_STABILITY_LIMIT * smoothing["length"] / c
+        steps = t_end / dt_max
+        if steps > max_steps:
+            raise SceneError(
+                f"hydro.smoothing.length: h = {smoothing['length']:g} allows steps of at most about {dt_max:.3g} "
+                f"({STEP_STABILITY_LIMIT:g} h/c, c = {c:.3g}): at least {steps:.3g} steps to time.t_end {t_end:g}; "
+                f"integrator.max_steps is {max_steps}"
+            )
+
+
+def check_steps(what: str, t_end: float, dt_limit: float, max_steps: int) -> None:
+    """Refuse a run whose step limit at the start, even grown DT_GROWTH-fold, needs more than
+    ``max_steps`` steps to ``t_end`` (same units for both times)."""
+    if not (dt_limit > 0.0 and math.isfinite(dt_limit)):
+        return  # a non-finite limit is a numerical failure, reported by the time loop
+    steps = t_end / (DT_GROWTH * dt_limit)
+    if steps > max_steps:
+        raise SceneError(
+            f"integrator.max_steps: {what}: the step limit at the start is {dt_limit:.3g} (of t_end {t_end:.3g}); "
+            f"even {DT_GROWTH:g} times larger that is {steps:.3g} steps, more than integrator.max_steps {max_steps}"
+        )
+
+
+def check_study_size(where: str, total: int) -> None:
+    """Refuse a study of more than MAX_STUDY_POINTS points (grid products plus explicit points)."""
+    if total > MAX_STUDY_POINTS:
+        raise SceneError(f"{where}: {total:.3g} points; a study has at most {MAX_STUDY_POINTS}")
