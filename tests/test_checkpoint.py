@@ -174,7 +174,8 @@ def test_output_folder_that_cannot_be_created(tmp_path, capsys):
 
     code = cli.main([str(SCENES / "sod.yaml"), "--out", str(blocker / "out"), "--quiet"])
     err = capsys.readouterr().err
-    assert code == 2 and str(blocker / "out") in err and err.count("\n") == 1
+    # an output the operating system refuses to create is an output that cannot be written: exit 4
+    assert code == 4 and f"cannot create the output folder {blocker / 'out'}" in err and err.count("\n") == 1
 
 
 def _start(args, cwd):

@@ -147,7 +147,7 @@ def test_preflight_disk_estimate(tmp_path, monkeypatch):
     scene = load_scene(SCENES / "sod.yaml")
     preflight.check_scene(scene.data, tmp_path / "out")  # fits
     monkeypatch.setattr(preflight, "free_disk_bytes", lambda folder: 1000)
-    with pytest.raises(SceneError, match=r"time.output_interval: 42 outputs of 400 particles need about .* GiB of disk; .* GiB is free"):
+    with pytest.raises(SceneError, match=r"time.output_interval: 42 outputs of 400 particles need about .* MiB of disk; .* MiB is free"):
         preflight.check_scene(scene.data, tmp_path / "out")
 
 

@@ -41,7 +41,8 @@ DT_GROWTH = 100.0
 
 
 def _gib(n_bytes: float) -> str:
-    return f"{n_bytes / 2**30:.3g} GiB"
+    """A byte count in GiB, or MiB below 1 GiB."""
+    return f"{n_bytes / 2**30:.3g} GiB" if n_bytes >= 2**30 else f"{n_bytes / 2**20:.3g} MiB"
 
 
 def available_memory_bytes() -> int | None:

@@ -146,6 +146,16 @@ def run(
     non-finite state: the message names step, time and quantity; outputs so far are kept),
     OutputError (a file could not be written) or Interrupted.
     """
+    held = []  # the output folder's lock (io/lock.py), released however the run ends
+    try:
+        return _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, held)
+    finally:
+        for lock in held:
+            lock.release()
+
+
+def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, held: list) -> RunResult:
+    """The body of :func:`run`; the lock of a new output folder is appended to ``held``."""
     t_wall0 = clock.perf_counter()
     from .preflight import check_scene, check_steps
 
@@ -178,7 +188,9 @@ def run(
         try:
             writer = OutputWriter(out_dir, scene, units, sim.dimension, overwrite=overwrite, resume=resume_from)
         except OSError as exc:
-            raise OutputError(f"cannot write {exc.filename or out_dir}: {exc.strerror or exc}") from None
+            raise OutputError(f"cannot write {exc.filename or out_dir}: {exc.strerror or exc}; no checkpoint") from None
+        if writer.lock is not None:
+            held.append(writer.lock)
 
     t_end = sim.t_end
     interval = scene["time"]["output_interval"] / units.time

@@ -578,8 +578,13 @@ def parse_override(text: str) -> tuple[str, Any]:
     if "=" not in text:
         raise SceneError(f"--set {text}: expected section.key=value")
     key, value = text.split("=", 1)
-    parsed = loads(value, f"--set {short(key.strip(), 40)}") if value.strip() else None
-    return key.strip(), parsed
+    key = key.strip()
+    shown = key if key.isprintable() and len(key) <= 80 else short(key, 80)
+    try:
+        parsed = loads(value, "value") if value.strip() else None
+    except SceneError as exc:
+        raise SceneError(f"--set {shown}: the value is not valid YAML ({str(exc).removeprefix('value: ')})") from None
+    return key, parsed
 
 
 def load_scene(path: str | Path, overrides: dict[str, Any] | None = None) -> Scene:

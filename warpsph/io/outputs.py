@@ -44,6 +44,7 @@ class OutputWriter:
         self.rows: list[dict] = []
         self.last_snapshot: Path | None = None
         self.pvd = None
+        self.lock = None  # a new folder's FolderLock; a resumed run's caller holds its own
         if resume is not None:
             self._reopen(resume)
             return
