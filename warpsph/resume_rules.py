@@ -59,7 +59,8 @@ def resumable_scene(out_dir, ckpt, overrides: dict) -> Scene:
         )
     for key in overrides:
         if key not in RESUME_KEYS:
-            raise SceneError(f"--set {short(key, 40)}: cannot change on --resume (it changes what the run computed); resumable keys: {', '.join(RESUME_KEYS)}")
+            shown = key if key.isprintable() and len(key) <= 80 else short(key, 80)
+            raise SceneError(f"--set {shown}: cannot change on --resume (it changes what the run computed); resumable keys: {', '.join(RESUME_KEYS)}")
     scene = Scene(on_disk, scene_path)
     if overrides:
         scene = scene.with_overrides(overrides)

@@ -206,7 +206,8 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     def output(t, step):
         t1 = clock.perf_counter()
         particles = sim.host_particles()
-        diag = sim.diagnostics_now(particles)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported just below
+            diag = sim.diagnostics_now(particles)
         bad = [name for name, value in diag.items() if isinstance(value, float) and not math.isfinite(value)]
         if bad:  # e.g. a kinetic energy beyond the float range: the run cannot be trusted
             raise NumericalError(f"step {step}, t = {t * units.time:.6g}: {bad[0]} is {diag[bad[0]]!r} (diagnostics non-finite: {', '.join(bad)})")
