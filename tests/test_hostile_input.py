@@ -226,7 +226,7 @@ def test_degenerate_lab_planets_are_refused(positions, expected, tmp_path):
 @pytest.mark.parametrize("key", ["mass", "radius"])
 def test_planets_of_tiny_mass_or_radius_are_refused(key):
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"source": "polytrope", key: 1e-300}]})
-    with pytest.raises(SceneError, match=r"initial.bodies\[0\]: .*(floating-point range|out of range)"):
+    with pytest.raises(SceneError, match=r"initial.bodies\[0\]: .*leave floating-point range"):
         load_body(scene, 0)
 
 

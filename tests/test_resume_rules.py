@@ -18,7 +18,7 @@ from warpsph.io.snapshot import read_snapshot
 
 from conftest import ROOT, SCENES
 
-# leapfrog (its steps do not depend on t_end, unlike rk45's error scale), 3 outputs, checkpoints every 0.005
+# leapfrog, 3 outputs, a checkpoint every 0.005
 SMALL = {
     "initial.particles": 60, "hydro.smoothing.length": 0.04, "time.t_end": 0.02, "time.output_interval": 0.01,
     "checkpoints.interval": 0.005, "integrator.method": "leapfrog",

@@ -395,7 +395,7 @@ def _resolve(path: str, spec, value: Any) -> Any:
         if not isinstance(value, dict):
             _fail(path, f"expected a section (mapping), got {short(value)}")
         kind = value.get("kind", spec.default_kind)
-        if kind not in spec.variants:
+        if not isinstance(kind, str) or kind not in spec.variants:
             _fail(f"{path}.kind", f"expected one of {', '.join(spec.variants)}, got {short(kind)}")
         rest = {k: v for k, v in value.items() if k != "kind"}
         resolved = _resolve(path, spec.variants[kind], rest)

@@ -199,8 +199,9 @@ def load_body(scene, k: int) -> Body:
                 loaded = _lab_body(scene, k, body)
             else:
                 loaded = _snapshot_body(scene, k, body)
-    except (ArithmeticError, FloatingPointError) as exc:  # e.g. a mass of 1e-300 kg
-        raise SceneError(f"initial.bodies[{k}]: the body's values are out of floating-point range ({exc.__class__.__name__})") from None
+    except ArithmeticError as exc:  # e.g. a radius of 1e-300 m
+        what = f"mass {body['mass']:.3g} kg and radius {body['radius']:.3g} m" if source == "polytrope" else f"the values of {body['file']}"
+        raise SceneError(f"initial.bodies[{k}]: {what} leave floating-point range ({exc.__class__.__name__} while building the body)") from None
     _check_body(scene, k, loaded)
     return loaded
 
@@ -220,7 +221,7 @@ def _check_body(scene, k: int, body: Body) -> None:
         arrays = {"position": body.positions, "velocity": body.velocities, "mass": body.masses, "smoothing length": body.smoothing_length}
         for name, values in arrays.items():
             if not np.all(np.isfinite(values)):
-                raise SceneError(f"{where}: a particle {name} is not finite in the centre-of-mass frame (values beyond floating-point range)")
+                raise SceneError(f"{where}: a particle {name} is not finite in the centre-of-mass frame (the body's values leave floating-point range)")
         distinct = len(np.unique(body.positions, axis=0))
         if distinct < n:
             raise SceneError(f"{where}: {n - distinct + 1} particles share one position; every particle needs its own")
