@@ -85,24 +85,16 @@ def test_enospc_at_every_write_of_a_run(tmp_path, monkeypatch, capsys):
 
 
 def test_write_error_inside_the_file_removes_the_temporary(tmp_path, monkeypatch):
-    """An error while the bytes are written (not at the rename) also leaves nothing behind."""
+    """An error while the bytes are written (not at the rename) also leaves nothing behind, and
+    the error names the target file."""
     target = tmp_path / "data.bin"
-    real_open = open
 
-    class Failing:
-        def __init__(self, f):
-            self.f = f
+    def half_write(self, data):
+        with open(self, "wb") as f:
+            f.write(data[: len(data) // 2])
+        raise OSError(errno.EIO, "Input/output error")
 
-        def write(self, data):
-            raise OSError(errno.EIO, "Input/output error")
-
-        def __enter__(self):
-            return self
-
-        def __exit__(self, *exc):
-            self.f.close()
-
-    monkeypatch.setattr("builtins.open", lambda p, mode="r", *a, **k: Failing(real_open(p, mode, *a, **k)) if "w" in mode else real_open(p, mode, *a, **k))
+    monkeypatch.setattr(Path, "write_bytes", half_write)
     with pytest.raises(OSError) as info:
         atomic.atomic_write_bytes(target, b"x" * 100)
     assert info.value.filename == str(target)

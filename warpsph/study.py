@@ -59,13 +59,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from . import arith
 from .errors import OutputError, SceneError
 from .io.atomic import atomic_write_text
 from .preflight import check_study_size
-from .yaml_safe import load_file
+from .yaml_safe import dumps, load_file
 
 STUDY_KEYS = {
     "name": "short name (default: the file name)",
@@ -145,7 +144,7 @@ def _text(value) -> str:
 
 def _yaml_value(value) -> str:
     """A value as one line of YAML for --set (parsed back by scene.parse_override)."""
-    text = yaml.safe_dump(value, default_flow_style=True, width=1 << 20).strip()
+    text = dumps(value, default_flow_style=True, width=1 << 20).strip()
     if text.endswith("\n..."):
         text = text[: -len("\n...")].strip()
     if text.endswith("..."):
@@ -463,7 +462,7 @@ def expanded_yaml(study: Study, machine: dict | None = None, started: float | No
         "workers": study.workers,
         "points": [{"index": p.index, "set": p.independent, "derived": p.derived, "overrides": p.overrides} for p in study.points],
     }
-    return yaml.safe_dump(doc, sort_keys=False)
+    return dumps(doc, sort_keys=False)
 
 
 def run_study(study: Study, overwrite: bool = False, log=None) -> list[dict]:

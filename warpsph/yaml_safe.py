@@ -73,7 +73,7 @@ class _Loader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
     def construct_yaml_int(self, node):
-        digits = sum(ch.isdigit() for ch in str(node.value))
+        digits = sum(ch in "0123456789abcdefABCDEF" for ch in str(node.value).removeprefix("0x"))  # hex too
         if digits > MAX_INT_DIGITS:
             raise yaml.constructor.ConstructorError(None, None, f"an integer of {digits} digits (at most {MAX_INT_DIGITS})", node.start_mark)
         return super().construct_yaml_int(node)
@@ -93,7 +93,7 @@ def loads(text: str, where: str):
         raise SceneError(f"{where}: malformed YAML{at}: {cut(problem, 80)}") from None
     except RecursionError:
         raise SceneError(f"{where}: malformed YAML: nested too deeply") from None
-    except ValueError as exc:  # e.g. an int beyond Python's int-string limit in a base-60 literal
+    except ValueError as exc:  # e.g. a date that does not exist (2020-13-45)
         raise SceneError(f"{where}: malformed YAML: {cut(str(exc), 80)}") from None
 
 
