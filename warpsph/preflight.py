@@ -9,6 +9,8 @@ Estimates (per particle, float64; float32 halves the arrays but not the bookkeep
 
 * memory: ``BYTES_PER_PARTICLE`` covers the state, derivative and integrator stage rows (rk45
   keeps seven derivative rows of 7 values), neighbour-grid, gravity-tree and host-copy arrays;
+  measured peaks (benchmarks/bench_memory.py): 1660 bytes (tube, rk45, 400 000 particles) and
+  4250 bytes (planet, tree gravity, 100 000 particles), kernel modules included;
 * disk: ``OUTPUT_BYTES_PER_PARTICLE`` per output (an HDF5 snapshot and a VTK frame with about a
   dozen values each) plus ``checkpoints.keep`` checkpoints of ``CHECKPOINT_BYTES_PER_PARTICLE``;
 * steps: t_end over the largest step any explicit scheme here survives, ``STEP_STABILITY_LIMIT``
@@ -24,8 +26,9 @@ from pathlib import Path
 
 from .errors import SceneError
 
-#: Host and device memory one particle needs during a run, generously [bytes].
-BYTES_PER_PARTICLE = 4096
+#: Host and device memory one particle needs during a run, by dimension, about 1.3x the measured
+#: peaks (module docstring) [bytes].
+BYTES_PER_PARTICLE = {1: 2048, 3: 6144}
 #: Disk one particle takes in one output (snapshot + frame) [bytes].
 OUTPUT_BYTES_PER_PARTICLE = 200
 #: Disk one particle takes in one checkpoint [bytes].
@@ -94,9 +97,10 @@ def check_scene(data: dict, out_dir=None) -> None:
     """Refuse a scene whose particles, outputs or steps exceed what can be done (SceneError)."""
     n, key = particle_count(data)
     memory = available_memory_bytes()
-    need = n * BYTES_PER_PARTICLE
+    per_particle = BYTES_PER_PARTICLE[1 if data["initial"]["kind"] == "riemann_tube" else 3]
+    need = n * per_particle
     if memory is not None and need > memory:
-        raise SceneError(f"{key}: {n} particles need about {_gib(need)} of memory ({BYTES_PER_PARTICLE} bytes each); {_gib(memory)} is available")
+        raise SceneError(f"{key}: {n} particles need about {_gib(need)} of memory ({per_particle} bytes each); {_gib(memory)} is available")
     outputs = output_count(data)
     if outputs > MAX_OUTPUTS:
         raise SceneError(

@@ -59,6 +59,7 @@ class OutputWriter:
                 shutil.rmtree(self.out_dir / child, ignore_errors=True)
             for child in ("frames.pvd", "summary.json", "diagnostics.csv", "diagnostics.png", "scene.yaml"):
                 (self.out_dir / child).unlink(missing_ok=True)
+            remove_stale_temporaries(self.out_dir)
         if self.write_vtk:
             from .vtk import PvdWriter
 
