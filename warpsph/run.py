@@ -362,7 +362,7 @@ def _check_fixed_dt(cfg, integ, fixed_dt, limit, units) -> None:
             f"integrator.dt = {cfg['dt']:g} exceeds the Courant limit {limit * units.time:.3g} at t = 0 "
             f"({fixed_dt / limit:.1f}x)",
             UnstableTimeStepWarning,
-            stacklevel=3,
+            stacklevel=4,  # the caller of run()
         )
 
 

@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
 from .errors import SceneError
 from .yaml_safe import dumps, load_file, loads, short
 
@@ -305,7 +304,7 @@ _MAX_TEXT = 256
 _MAX_DESCRIPTION = 4096
 
 
-def _check_text(path: str, key: Key, value: str) -> None:
+def _check_text(path: str, value: str) -> None:
     """Names, devices and paths: printable characters only (no NUL, newline or escape codes)."""
     free_text = path == "scene.description"
     limit = _MAX_DESCRIPTION if free_text else _MAX_TEXT
@@ -349,7 +348,7 @@ def _check_value(path: str, key: Key, value: Any) -> Any:
     if kind == "str":
         if not isinstance(value, str):
             _fail(path, f"expected a string, got {short(value)}")
-        _check_text(path, key, value)
+        _check_text(path, value)
         return value
     if kind == "choice":
         if value not in key.choices:
@@ -440,9 +439,8 @@ def _check_scene(data: dict) -> None:
             _fail("hydro.smoothing.length", "required when hydro.smoothing.mode is constant (a length > 0)")
         if data["gravity"] is not None:
             _fail("gravity", "self-gravity is for 3-D planet scenes, not for initial.kind riemann_tube")
-        masses = [init[side]["density"] * width for side, width in (("left", init["interface"] - lo), ("right", hi - init["interface"]))]
-        if not math.isfinite(sum(masses)):
-            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(masses)}")
+        if not math.isfinite(sum(tube_masses(init))):
+            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(tube_masses(init))}")
         n_left, n_right = tube_counts(init)
         if n_left < 2 or n_right < 2:
             _fail("initial.particles", f"too few to resolve both sides (left {n_left}, right {n_right}); use at least 10")
@@ -495,12 +493,16 @@ def _check_scene(data: dict) -> None:
             _fail("units.system", "planet scenes are written in SI units (set units.system: SI)")
 
 
-def tube_counts(init: dict) -> tuple[int, int]:
-    """Particle counts left and right of the interface for equal masses (m = total mass / N)."""
+def tube_masses(init: dict) -> tuple[float, float]:
+    """Mass left and right of the interface: density x length on each side (scene units)."""
     lo, hi = init["x_range"]
     x0 = init["interface"]
-    mass_left = init["left"]["density"] * (x0 - lo)
-    mass_right = init["right"]["density"] * (hi - x0)
+    return init["left"]["density"] * (x0 - lo), init["right"]["density"] * (hi - x0)
+
+
+def tube_counts(init: dict) -> tuple[int, int]:
+    """Particle counts left and right of the interface for equal masses (m = total mass / N)."""
+    mass_left, mass_right = tube_masses(init)
     n = init["particles"]
     n_left = int(round(n * (mass_left / (mass_left + mass_right))))
     return n_left, n - n_left
