@@ -64,14 +64,16 @@ def available_memory_bytes() -> int | None:
 
 
 def free_disk_bytes(folder: Path) -> int | None:
-    """Free bytes of the file system that would hold ``folder`` (its nearest existing parent)."""
+    """Free bytes of the file system that would hold ``folder`` (its nearest existing parent);
+    None if unknown (a pseudo file system such as /proc reports a size of 0)."""
     folder = Path(folder).absolute()
     for candidate in (folder, *folder.parents):
         if candidate.exists():
             try:
-                return shutil.disk_usage(candidate).free
+                usage = shutil.disk_usage(candidate)
             except OSError:
                 return None
+            return usage.free if usage.total > 0 else None
     return None
 
 
