@@ -112,6 +112,10 @@ class RunOutput:
                 out = {k: _attr_scalar(v) for k, v in f["Header"].attrs.items()}
                 for name, ds in f["PartType0"].items():
                     out[name] = ds[()]
+                if "Shift" in f["Header"].attrs and "Coordinates" in out:
+                    # SWIFT's box frame -> the simulator's: position = Coordinates - Header/Shift
+                    coords = np.asarray(out["Coordinates"], dtype=np.float64)
+                    out["Coordinates"] = coords - np.asarray(f["Header"].attrs["Shift"], dtype=np.float64)[: coords.shape[-1]]
         except (OSError, KeyError) as exc:
             raise RenderError(f"{path}: not a readable snapshot ({exc})") from None
         out["path"] = path
@@ -134,9 +138,13 @@ class RunOutput:
     # --- metadata -----------------------------------------------------------------------------
     @cached_property
     def units(self) -> Units:
-        """Units from the first snapshot's /Units string attrs (dimensionless if absent)."""
+        """Units from the first snapshot's /Units: SI when its cgs factors are those of m, kg and s
+        (or, in the earlier layout, its length_unit names); dimensionless otherwise."""
         u = self._first_snapshot_meta.get("units", {})
-        return Units(u.get("length_unit", "1"), u.get("mass_unit", "1"), u.get("time_unit", "1"))
+        if "length_unit" in u:
+            return Units(u.get("length_unit", "1"), u.get("mass_unit", "1"), u.get("time_unit", "1"))
+        si = float(u.get("Unit length in cgs (U_L)", 1.0)) == 100.0 and float(u.get("Unit mass in cgs (U_M)", 1.0)) == 1000.0
+        return Units("m", "kg", "s") if si else Units("1", "1", "1")
 
     @cached_property
     def scene(self) -> dict:

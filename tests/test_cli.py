@@ -157,7 +157,7 @@ def test_cli_end_to_end_outputs_read_back(tmp_path):
         assert "Unit length in cgs (U_L)" in f["Units"].attrs
         for name in ("Coordinates", "Velocities", "Masses", "SmoothingLengths", "InternalEnergies", "Densities", "Pressures", "ParticleIDs"):
             assert len(f["PartType0"][name]) == 400
-        assert f["Parameters"].attrs["initial.particles"] == 400
+        assert f["Parameters"].attrs["initial:particles"] == b"400"
         rho = f["PartType0/Densities"][...]
     # frames: a time series
     reader = pv.get_reader(str(out / "frames.pvd"))

@@ -223,8 +223,8 @@ def test_snapshot_import_converts_units(tmp_path):
     from warpsph.units import Units
 
     class Cgs(Units):
-        def cgs_attributes(self):
-            return {"Unit length in cgs (U_L)": 1.0, "Unit mass in cgs (U_M)": 1.0, "Unit time in cgs (U_t)": 1.0}
+        def cgs_factors(self):
+            return {"U_M": 1.0, "U_L": 1.0, "U_t": 1.0, "U_I": 1.0, "U_T": 1.0}
 
     n = 50
     rng = np.random.default_rng(3)
@@ -242,6 +242,38 @@ def test_snapshot_import_converts_units(tmp_path):
     assert np.sum(p.masses) * u.mass == pytest.approx(M)
     np.testing.assert_allclose(p.internal_energy * u.specific_energy, 2.0e11, rtol=1e-12)
     np.testing.assert_allclose(p.smoothing_length * u.length, 1e7, rtol=1e-12)
+
+
+def test_snapshot_of_the_earlier_layout_is_still_imported(tmp_path):
+    """Files written before the SWIFT layout (scalar /Header attributes, no Shift, /Units with unit
+    names) import as they did: positions as stored, SI from the cgs factors."""
+    import h5py
+
+    n = 40
+    rng = np.random.default_rng(5)
+    x = rng.uniform(-5e7, 5e7, (n, 3))
+    with h5py.File(tmp_path / "old.hdf5", "w") as f:
+        header = f.create_group("Header")
+        header.attrs["Time"] = 0.0
+        header.attrs["Dimension"] = 3
+        header.attrs["Code"] = "warpsph"
+        units = f.create_group("Units")
+        for key, value in (("Unit length in cgs (U_L)", 100.0), ("Unit mass in cgs (U_M)", 1000.0), ("Unit time in cgs (U_t)", 1.0)):
+            units.attrs[key] = value
+        units.attrs["length_unit"] = "m"
+        part = f.create_group("PartType0")
+        for name, data in (("Coordinates", x), ("Velocities", np.zeros((n, 3))), ("Masses", np.full(n, M / n)),
+                           ("SmoothingLengths", np.full(n, 1e7)), ("InternalEnergies", np.full(n, 2e11)),
+                           ("Densities", np.ones(n)), ("Pressures", np.ones(n)), ("ParticleIDs", np.arange(n))):
+            part.create_dataset(name, data=data)
+    from warpsph.io.snapshot import read_snapshot
+
+    snap = read_snapshot(tmp_path / "old.hdf5")
+    assert snap["layout"] == "warpsph-0"
+    np.testing.assert_array_equal(snap["positions"], x)
+    setup = planets_setup(planet_scene(tmp_path, bodies=[{"source": "snapshot", "file": "old.hdf5"}]))
+    p, u = setup.particles, setup.units
+    np.testing.assert_allclose(p.positions * u.length, x - x.mean(axis=0), rtol=1e-12, atol=1e-3)
 
 
 # --------------------------------------------------------------------------- two bodies

@@ -41,25 +41,16 @@ class Units:
     def energy(self) -> float:
         return self.mass * self.velocity**2
 
-    def names(self) -> dict:
+    def cgs_factors(self) -> dict:
+        """SWIFT's /Units: the scene units in cgs, by base symbol (U_M, U_L, U_t, U_I, U_T)."""
         if self.system == "SI":
-            return {"length_unit": "m", "mass_unit": "kg", "time_unit": "s"}
-        return {"length_unit": "1", "mass_unit": "1", "time_unit": "1"}
+            return {"U_M": 1000.0, "U_L": 100.0, "U_t": 1.0, "U_I": 1.0, "U_T": 1.0}
+        return {"U_M": 1.0, "U_L": 1.0, "U_t": 1.0, "U_I": 1.0, "U_T": 1.0}
 
-    def cgs_attributes(self) -> dict:
-        """SWIFT's /Units attributes for the scene units the outputs are written in."""
-        if self.system == "SI":
-            ul, um, ut = 100.0, 1000.0, 1.0
-        else:
-            ul = um = ut = 1.0
-        return {
-            "Unit length in cgs (U_L)": ul,
-            "Unit mass in cgs (U_M)": um,
-            "Unit time in cgs (U_t)": ut,
-            "Unit current in cgs (U_I)": 1.0,
-            "Unit temperature in cgs (U_T)": 1.0,
-            **self.names(),
-        }
+    def internal_cgs_factors(self) -> dict:
+        """SWIFT's /InternalCodeUnits: the units the kernels run in, in cgs."""
+        scene = self.cgs_factors()
+        return {**scene, "U_M": scene["U_M"] * self.mass, "U_L": scene["U_L"] * self.length, "U_t": scene["U_t"] * self.time}
 
 
 def gravitational_units(length_m: float, mass_kg: float, G_si: float) -> Units:

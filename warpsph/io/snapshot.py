@@ -1,12 +1,34 @@
-"""HDF5 snapshots in SWIFT's layout, so that tools reading SWIFT snapshots read ours.
+"""HDF5 snapshots written as SWIFT writes them, so that swiftsimio, yt and SWIFT itself read them.
 
-    /Header      attrs Time, Dimension, NumPart_Total, NumPart_ThisFile, BoxSize, Code, Scene
-    /Units       attrs "Unit length in cgs (U_L)", ... and length_unit/mass_unit/time_unit names
-    /Parameters  the resolved scene, flattened to attrs "section.key"
-    /PartType0   Coordinates, Velocities, Masses, SmoothingLengths, InternalEnergies, Densities,
-                 Pressures, ParticleIDs [, BodyIDs]
-    /Diagnostics optional attrs (energies, momenta, ...)
-Values are in the scene's units. Files are written atomically.
+The layout follows SWIFT's single-file snapshots (src/common_io.c, src/single_io.c, src/units.c):
+
+    /Header        BoxSize[3], Time[1], Dimension[1], Redshift[1] = 0, Scale-factor[1] = 1, Shift[3],
+                   NumPart_ThisFile / NumPart_Total / NumPart_Total_HighWord / TotalNumberOfParticles /
+                   MassTable / Flag_Entropy_ICs / CanHaveTypes [7], NumFilesPerSnapshot[1], ThisFile[1],
+                   Code = b"SWIFT" (the format tag readers dispatch on), RunName = b"<scene name>",
+                   OutputType = b"FullVolume", SelectOutput = b"Default"
+    /Code          Code = b"warpsph", Code Version: the program that wrote the file
+    /Units         "Unit length in cgs (U_L)" ... "Unit temperature in cgs (U_T)": the scene's units, [1] each
+    /InternalCodeUnits  the same for the units the kernels run in (G = 1 units for planets)
+    /Cosmology     "Cosmological run" = [0]; /Policy: hydro, self gravity, ... = [0 or 1]
+    /HydroScheme   Adiabatic index, Dimension, Kernel function; /SubgridScheme (empty)
+    /Parameters    the resolved scene flattened as SWIFT's parser names parameters, "section:key" (deeper
+                   levels joined by ":" too), each value a string; plus InitialConditions:periodic
+    /PartType0     Coordinates, Velocities, Masses, SmoothingLengths, InternalEnergies, Densities,
+                   Pressures, ParticleIDs [, BodyIDs]; each with SWIFT's unit attributes ("U_M exponent"
+                   ... "U_T exponent", "a-scale exponent", "h-scale exponent", the two "Conversion factor
+                   to ... CGS" attributes, "Expression for physical CGS units", "Description")
+    /Diagnostics   attrs: energies, momenta, ... (warpsph's own; other readers ignore it)
+
+Values are in the scene's units. SWIFT's particles live in the box [0, BoxSize); ours are centred
+elsewhere (a tube on [x_lo, x_hi], planets around the origin), so Coordinates are written shifted by
+Header/Shift, as SWIFT writes initial conditions it shifted: warpsph position = Coordinates - Shift.
+The box: for a periodic tube its period 2 (x_hi - x_lo) starting at x_lo; for a free tube the tube
+(widened to hold every particle); for planets a cube centred on the origin, twice as wide as the
+farthest particle is from it. SmoothingLengths are warpsph's h (kernel support 2h for the cubic spline).
+
+``read_snapshot`` reads these files and those of warpsph's earlier layout (scalar Header
+attributes, no Shift, Parameters named "section.key").
 """
 
 from __future__ import annotations
@@ -20,63 +42,201 @@ import numpy as np
 from ..errors import SceneError
 from .atomic import atomic_path
 
+# SWIFT's particle types (swift_type_count); ours are all gas, PartType0
+PART_TYPES = 7
+
+# dataset -> (particles key, exponents of (U_M, U_L, U_t, U_I, U_T), a-scale exponent, description);
+# a-scale exponents as SWIFT's hydro schemes write them (src/hydro/*/hydro_io.h); our runs are not
+# cosmological (a = 1), so they change no value
+# ("u", "p": internal energy a^(-3 (gamma - 1)) and pressure a^(-3 gamma), resolved per file)
 DATASETS = {
-    "Coordinates": "positions",
-    "Velocities": "velocities",
-    "Masses": "masses",
-    "SmoothingLengths": "smoothing_length",
-    "InternalEnergies": "internal_energy",
-    "Densities": "density",
-    "Pressures": "pressure",
-    "ParticleIDs": "particle_id",
+    "Coordinates": ("positions", (0, 1, 0, 0, 0), 1.0, "Positions of the particles (warpsph position + Header/Shift)"),
+    "Velocities": ("velocities", (0, 1, -1, 0, 0), 0.0, "Velocities of the particles"),
+    "Masses": ("masses", (1, 0, 0, 0, 0), 0.0, "Masses of the particles"),
+    "SmoothingLengths": ("smoothing_length", (0, 1, 0, 0, 0), 1.0, "Smoothing lengths h of the particles (kernel support 2h for the cubic spline)"),
+    "InternalEnergies": ("internal_energy", (0, 2, -2, 0, 0), "u", "Thermal energies per unit mass of the particles"),
+    "Densities": ("density", (1, -3, 0, 0, 0), -3.0, "Densities of the particles"),
+    "Pressures": ("pressure", (1, -1, -2, 0, 0), "p", "Pressures of the particles"),
+    "ParticleIDs": ("particle_id", (0, 0, 0, 0, 0), 0.0, "Unique IDs of the particles"),
 }
+BODY_IDS = ("body", (0, 0, 0, 0, 0), 0.0, "Body (planet) each particle started in: 0 or 1")
+
+_BASE = ("U_M", "U_L", "U_t", "U_I", "U_T")
+_CGS_SYMBOL = ("g", "cm", "s", "A", "K")
+_UNIT_ATTR = {
+    "U_M": "Unit mass in cgs (U_M)",
+    "U_L": "Unit length in cgs (U_L)",
+    "U_t": "Unit time in cgs (U_t)",
+    "U_I": "Unit current in cgs (U_I)",
+    "U_T": "Unit temperature in cgs (U_T)",
+}
+
+
+def _power(symbol: str, exponent: float) -> str:
+    # units_general_cgs_conversion_string: "X ", "X^n " or "X^%7.4f "
+    if exponent == 1:
+        return f"{symbol} "
+    if float(exponent).is_integer():
+        return f"{symbol}^{int(exponent)} "
+    return f"{symbol}^{exponent:7.4f} "
+
+
+def cgs_expression(exponents, a_exponent: float) -> str:
+    """SWIFT's "Expression for physical CGS units", e.g. "a  U_L  [ cm ]" (src/units.c)."""
+    if all(e == 0 for e in exponents):
+        return "[ - ] "
+    text = " " if a_exponent == 0 else _power("a", a_exponent)
+    text += " "  # no h-factors in SWIFT outputs
+    text += "".join(_power(s, e) for s, e in zip(_BASE, exponents) if e != 0)
+    text += " [ " + "".join(_power(s, e) for s, e in zip(_CGS_SYMBOL, exponents) if e != 0) + "]"
+    return text
 
 
 def _flatten(prefix: str, node, out: dict) -> None:
     if isinstance(node, dict):
         for key, value in node.items():
-            _flatten(f"{prefix}.{key}" if prefix else key, value, out)
+            _flatten(f"{prefix}:{key}" if prefix else str(key), value, out)
     else:
-        out[prefix] = json.dumps(node) if isinstance(node, (list, dict)) or node is None else node
+        out[prefix] = node if isinstance(node, str) else json.dumps(node)
+
+
+def snapshot_box(scene_data: dict, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(BoxSize[3], Shift[3], periodic) of a snapshot in scene units; see the module docstring."""
+    init = scene_data.get("initial") or {}
+    x = np.asarray(positions, dtype=np.float64).reshape(len(positions), -1)
+    if init.get("kind") == "riemann_tube":
+        lo, hi = (float(v) for v in init["x_range"])
+        periodic = init.get("boundary", "free") == "periodic"
+        if periodic:
+            start, length = lo, 2.0 * (hi - lo)
+        else:
+            start = min(lo, float(x[:, 0].min())) if len(x) else lo
+            length = max(hi, float(x[:, 0].max())) - start if len(x) else hi - lo
+        # the unused dimensions get the same length, so the box is never empty in any direction
+        return np.full(3, length), np.array([-start, 0.0, 0.0]), periodic
+    reach = float(np.max(np.abs(x))) if len(x) else 1.0
+    side = 4.0 * reach if reach > 0 else 1.0
+    return np.full(3, side), np.full(3, side / 2.0), False
+
+
+def _array_attr(group, name, values, dtype) -> None:
+    group.attrs.create(name, np.atleast_1d(np.asarray(values, dtype=dtype)))
+
+
+def _string_attr(group, name, text: str) -> None:
+    # fixed-length byte strings, as SWIFT's io_write_attribute_s
+    group.attrs.create(name, np.bytes_(text.encode("utf-8")))
+
+
+def _unit_system(group, cgs: dict) -> None:
+    for key in _BASE:
+        _array_attr(group, _UNIT_ATTR[key], cgs[key], np.float64)
+
+
+def _dataset(part, name, data, exponents, a_exponent, description, cgs) -> None:
+    ds = part.create_dataset(name, data=np.asarray(data), track_times=False)
+    for symbol, exponent in zip(_BASE, exponents):
+        _array_attr(ds, f"{symbol} exponent", exponent, np.float32)
+    _array_attr(ds, "h-scale exponent", 0.0, np.float32)
+    _array_attr(ds, "a-scale exponent", a_exponent, np.float32)
+    _string_attr(ds, "Expression for physical CGS units", cgs_expression(exponents, a_exponent))
+    _string_attr(ds, "Lossy compression filter", "None")
+    factor = float(np.prod([cgs[s] ** e for s, e in zip(_BASE, exponents)]))
+    _array_attr(ds, "Conversion factor to CGS (not including cosmological corrections)", factor, np.float64)
+    _array_attr(ds, "Conversion factor to physical CGS (including cosmological corrections)", factor, np.float64)  # a = 1
+    _string_attr(ds, "Description", description)
 
 
 def write_snapshot(path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
     """Write one snapshot; ``particles`` holds host arrays in scene units (keys of DATASETS)."""
+    from .. import __version__
+
     n = len(particles["masses"])
-    positions = particles["positions"]
-    box = (positions.max(axis=0) - positions.min(axis=0)) if n else np.zeros(3)
+    positions = np.asarray(particles["positions"])
+    box, shift, periodic = snapshot_box(scene_data, positions)
+    gamma = float((scene_data.get("gas") or {}).get("gamma", 5.0 / 3.0))
+    a_exponents = {"u": -3.0 * (gamma - 1.0), "p": -3.0 * gamma}
+    scene_cgs, internal_cgs = units.cgs_factors(), units.internal_cgs_factors()
+    counts = np.zeros(PART_TYPES, dtype=np.int64)
+    counts[0] = n
     with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as f:
+        with h5py.File(tmp, "w", track_order=True) as f:
             header = f.create_group("Header")
-            header.attrs["Time"] = float(time)
-            header.attrs["Dimension"] = int(dimension)
-            header.attrs["NumPart_Total"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint64)
-            header.attrs["NumPart_ThisFile"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint64)
-            header.attrs["NumFilesPerSnapshot"] = 1
-            header.attrs["BoxSize"] = box.astype(np.float64)
-            header.attrs["Code"] = "warpsph"
-            header.attrs["Scene"] = scene_data["scene"]["name"]
-            units_group = f.create_group("Units")
-            for key, value in units.cgs_attributes().items():
-                units_group.attrs[key] = value
+            _array_attr(header, "BoxSize", box, np.float64)
+            _array_attr(header, "Time", time, np.float64)
+            _array_attr(header, "Dimension", dimension, np.int32)
+            _array_attr(header, "Redshift", 0.0, np.float64)
+            _array_attr(header, "Scale-factor", 1.0, np.float64)
+            _string_attr(header, "Code", "SWIFT")
+            _string_attr(header, "RunName", str(scene_data["scene"]["name"]))
+            _array_attr(header, "Shift", shift, np.float64)
+            _array_attr(header, "NumPartTypes", PART_TYPES, np.int32)
+            _array_attr(header, "NumPart_ThisFile", counts, np.int64)
+            _array_attr(header, "NumPart_Total", counts & 0xFFFFFFFF, np.uint32)
+            _array_attr(header, "NumPart_Total_HighWord", counts >> 32, np.uint32)
+            _array_attr(header, "TotalNumberOfParticles", counts, np.int64)
+            _array_attr(header, "MassTable", np.zeros(PART_TYPES), np.float64)
+            _array_attr(header, "Flag_Entropy_ICs", np.zeros(PART_TYPES), np.uint32)
+            _array_attr(header, "NumFilesPerSnapshot", 1, np.int32)
+            _array_attr(header, "ThisFile", 0, np.int32)
+            _array_attr(header, "CanHaveTypes", counts > 0, np.int32)
+            _string_attr(header, "OutputType", "FullVolume")
+            _string_attr(header, "SelectOutput", "Default")
+            code = f.create_group("Code")
+            _string_attr(code, "Code", "warpsph")
+            _string_attr(code, "Code Version", __version__)
+            _unit_system(f.create_group("Units"), scene_cgs)
+            _unit_system(f.create_group("InternalCodeUnits"), internal_cgs)
+            cosmology = f.create_group("Cosmology")
+            _array_attr(cosmology, "Cosmological run", 0, np.int32)
+            _array_attr(cosmology, "Redshift", 0.0, np.float64)
+            _array_attr(cosmology, "Scale-factor", 1.0, np.float64)
+            policy = f.create_group("Policy")
+            for name, on in (("hydro", True), ("self gravity", scene_data.get("gravity") is not None),
+                             ("external gravity", False), ("cosmological integration", False)):
+                _array_attr(policy, name, int(on), np.int32)
+            hydro = f.create_group("HydroScheme")
+            _array_attr(hydro, "Adiabatic index", gamma, np.float32)
+            _array_attr(hydro, "Dimension", dimension, np.int32)
+            _string_attr(hydro, "Kernel function", str((scene_data.get("hydro") or {}).get("kernel", "cubic_spline")))
+            _string_attr(hydro, "Scheme", "warpsph SPH (density-energy, artificial viscosity)")
+            f.create_group("SubgridScheme")
             params = f.create_group("Parameters")
             flat: dict = {}
             _flatten("", scene_data, flat)
+            flat["InitialConditions:periodic"] = "1" if periodic else "0"
             for key, value in flat.items():
-                params.attrs[key] = value
+                _string_attr(params, key, value)
             part = f.create_group("PartType0")
-            for name, key in DATASETS.items():
-                part.create_dataset(name, data=np.asarray(particles[key]), track_times=False)
+            _array_attr(part, "NumberOfParticles", n, np.int64)
+            _array_attr(part, "TotalNumberOfParticles", n, np.int64)
+            for name, (key, exponents, a_exp, description) in DATASETS.items():
+                data = positions + shift[: positions.shape[1]] if name == "Coordinates" else particles[key]
+                a_exp = a_exponents.get(a_exp, a_exp)
+                _dataset(part, name, data, exponents, a_exp, description, scene_cgs)
             if particles.get("body") is not None:
-                part.create_dataset("BodyIDs", data=np.asarray(particles["body"], dtype=np.int32), track_times=False)
+                key, exponents, a_exp, description = BODY_IDS
+                _dataset(part, "BodyIDs", np.asarray(particles["body"], dtype=np.int32), exponents, a_exp, description, scene_cgs)
             if diagnostics:
                 diag = f.create_group("Diagnostics")
                 for key, value in diagnostics.items():
                     diag.attrs[key] = value
 
 
+def _first(value):
+    """A SWIFT 1-element array attribute (or an earlier scalar one) as a Python value."""
+    arr = np.asarray(value)
+    item = arr.reshape(-1)[0] if arr.size else None
+    if isinstance(item, bytes):
+        return item.decode("utf-8")
+    return item.item() if isinstance(item, np.generic) else item
+
+
 def read_snapshot(path) -> dict:
-    """Read a warpsph (or SWIFT-layout) snapshot; bad files raise SceneError naming the dataset."""
+    """Read a warpsph (or SWIFT-layout) snapshot; bad files raise SceneError naming the dataset.
+
+    Positions come back in warpsph's frame (Coordinates - Header/Shift); ``units`` holds the /Units
+    cgs factors by attribute name; ``layout`` is "swift" or "warpsph-0" (files of the earlier layout)."""
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such snapshot file")
@@ -87,12 +247,15 @@ def read_snapshot(path) -> dict:
     with f:
         if "PartType0" not in f or "Header" not in f:
             raise SceneError(f"{path}: not a snapshot (expected groups /Header and /PartType0)")
-        out = {"time": float(f["Header"].attrs.get("Time", 0.0)), "dimension": int(f["Header"].attrs.get("Dimension", 3))}
-        units = {k: f["Units"].attrs[k] for k in f["Units"].attrs} if "Units" in f else {}
-        out["units"] = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in units.items()}
+        head = f["Header"].attrs
+        out = {"time": float(_first(head.get("Time", 0.0))), "dimension": int(_first(head.get("Dimension", 3)))}
+        out["layout"] = "swift" if "Shift" in head else "warpsph-0"
+        units = {k: _first(f["Units"].attrs[k]) for k in f["Units"].attrs} if "Units" in f else {}
+        out["units"] = units
+        shift = np.asarray(head["Shift"], dtype=np.float64).reshape(-1) if "Shift" in head else None
         part = f["PartType0"]
         n = None
-        for name, key in DATASETS.items():
+        for name, (key, *_rest) in DATASETS.items():
             if name not in part:
                 raise SceneError(f"{path}: missing dataset /PartType0/{name}")
             try:
@@ -106,6 +269,8 @@ def read_snapshot(path) -> dict:
             if data.dtype.kind == "f" and not np.all(np.isfinite(data)):
                 bad = int(np.argwhere(~np.isfinite(data.reshape(len(data), -1)).any(axis=1))[0, 0])
                 raise SceneError(f"{path}: /PartType0/{name} holds a non-finite value (row {bad})")
+            if name == "Coordinates" and shift is not None:
+                data = (data - shift[: data.shape[1]].astype(data.dtype)) if data.ndim == 2 else data - data.dtype.type(shift[0])
             out[key] = data
         out["body"] = part["BodyIDs"][...] if "BodyIDs" in part else None
     if n == 0:
