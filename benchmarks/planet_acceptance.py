@@ -76,7 +76,7 @@ def _body_track(snapshots, G) -> dict | None:
             if len(np.unique(b)) != 2:
                 return None
             x, v, m = part["Coordinates"][...], part["Velocities"][...], part["Masses"][...]
-            t = float(f["Header"].attrs["Time"])
+            t = float(np.ravel(f["Header"].attrs["Time"])[0])  # SWIFT: a 1-element array
         c, w, M = [], [], []
         for k in (0, 1):
             s = b == k
