@@ -11,7 +11,9 @@ run's own force model (hydro + self-gravity, same smoothing, same precision and 
     Gamma = gamma with A_i = p_i / rho_i^gamma for a lab file). Shock heating while the particle
     set settles is therefore discarded instead of puffing the planet up.
 
-for ``relax.dynamical_times`` t_dyn = sqrt(R^3 / (G M)). At the end the velocities are set to
+for ``relax.dynamical_times`` t_dyn = sqrt(R^3 / (G M)), or, given a stop rule
+(:class:`warpsph.relax_criterion.SettleCriterion`, asked after every whole t_dyn), until it says
+the planet has settled or its cap is reached. At the end the velocities are set to
 zero, the body is recentred on its centre of mass, the density is evaluated once more and
 e_i = A_i rho_i^(Gamma-1) / (gamma-1) is set from it, so the run starts from a consistent state.
 
@@ -67,6 +69,7 @@ class RelaxReport:
     r90: float
     density: np.ndarray  # final SPH density (internal units)
     pressure: np.ndarray  # final pressure (internal units)
+    verdict: object = None  # the stop rule's last Verdict (None for a fixed length)
 
 
 def _mass_radii(positions: np.ndarray, masses: np.ndarray) -> tuple[float, float]:
@@ -86,11 +89,14 @@ def relax_body(
     dynamical_times: float,
     damping_time: float,
     device: str,
+    criterion=None,
 ) -> tuple[InitialParticles, RelaxReport]:
     """Relax one body (internal units, G = 1) and return it at rest with a consistent energy.
 
     ``entropy`` holds A_i (internal units), ``gamma_poly`` the exponent Gamma of p = A rho^Gamma,
     ``t_dyn`` the body's dynamical time (internal units); ``damping_time`` is in t_dyn.
+    ``criterion``: a SettleCriterion; then ``dynamical_times`` is ignored and the relaxation runs
+    until its verdict stops it (the verdict is in the report).
     """
     gamma = scene["gas"]["gamma"]
     state = ParticleState(particles, 3, scene["scene"]["precision"], device)
@@ -107,12 +113,13 @@ def relax_body(
     set_adiabat(1.0)
     integ = Leapfrog(model, scene)
     integ.start()
-    t_end = dynamical_times * t_dyn
+    t_end = (criterion.max_dynamical_times if criterion is not None else dynamical_times) * t_dyn
     t_damp = damping_time * t_dyn
     refit_every = 0.1 * t_dyn
     t, steps, t_refit = 0.0, 0, 0.0
+    t_check, verdict = t_dyn, None  # the stop rule is asked at every whole t_dyn
     while t < t_end * (1.0 - 1e-12):
-        dt = min(integ.dt_next, t_end - t)
+        dt = min(integ.dt_next, t_end - t, t_check - t) if criterion is not None else min(integ.dt_next, t_end - t)
         if not (dt > 0.0 and math.isfinite(dt)):
             raise NumericalError(f"relaxation step {steps}: the time step is {dt!r}")
         _, scalars = integ.step(dt)
@@ -124,6 +131,13 @@ def relax_body(
         if t - t_refit >= refit_every:
             model.refit_grid()
             t_refit = t
+        if criterion is not None and t >= t_check * (1.0 - 1e-12):
+            now = state.host()
+            kinetic = 0.5 * float(np.sum(now["masses"] * np.sum(now["velocities"] ** 2, axis=1)))
+            verdict = criterion.update(round(t / t_dyn, 9), kinetic, _mass_radii(now["positions"], now["masses"])[1])
+            if verdict.stop:
+                break
+            t_check += t_dyn
     host = state.host()
     v = host["velocities"]
     m = host["masses"]
@@ -148,4 +162,4 @@ def relax_body(
         internal_energy=host["internal_energy"],
         smoothing_length=host["smoothing_length"],
     )
-    return relaxed, RelaxReport(steps, t / t_dyn if t_dyn > 0 else 0.0, rms, r50, r90, host["density"], host["pressure"])
+    return relaxed, RelaxReport(steps, t / t_dyn if t_dyn > 0 else 0.0, rms, r50, r90, host["density"], host["pressure"], verdict)

@@ -128,7 +128,10 @@ SCHEMA = Section(
                         "relative_speed": Key("float", None, "approach speed [m/s] at the start; default sqrt(2 G M / separation), the parabolic approach that meets at the mutual escape speed", nullable=True, ge=0.0),
                         "relax": Section(
                             {
-                                "dynamical_times": Key("float", 5.0, "damped relaxation length in t_dyn = sqrt(R^3/GM) (polytrope and lab_file sources; 0 = none)", ge=0.0),
+                                "dynamical_times": Key("float", 5.0, "least damped relaxation length in t_dyn = sqrt(R^3/GM) (polytrope and lab_file sources; 0 = none); it goes on until settled (below), up to max_dynamical_times", ge=0.0),
+                                "max_dynamical_times": Key("float", 30.0, "cap on the relaxation length in t_dyn (>= dynamical_times; equal to it: a fixed length)", ge=0.0),
+                                "settled_kinetic_energy": Key("float", 3.0e-5, "settled when the kinetic energy is below this many G M^2/R ...", ge=0.0),
+                                "settled_r90_change": Key("float", 2.0e-3, "... and r90 changes by less than this fraction per t_dyn over the last two t_dyn (warpsph/relax_criterion.py)", ge=0.0),
                                 "damping_time": Key("float", 0.5, "velocities decay as exp(-t / (damping_time t_dyn)) while relaxing", gt=0.0),
                                 "cache": Key("bool", True, "save the relaxed planet as a snapshot and reuse it"),
                                 "cache_dir": Key("str", None, "folder of relaxed planets (relative to the scene file); default $WARPSPH_CACHE_DIR or ~/.cache/warpsph/relaxed", nullable=True),
@@ -447,6 +450,9 @@ def _check_scene(data: dict) -> None:
                 _fail(f"initial.bodies[{k}].polytropic_index", f"must be < 5 (n >= 5 has no finite surface), got {n_poly:g}")
             resolved.append(body)
         init["bodies"] = resolved
+        relax = init["relax"]
+        if relax["max_dynamical_times"] < relax["dynamical_times"]:
+            _fail("initial.relax.max_dynamical_times", f"must be >= initial.relax.dynamical_times ({relax['dynamical_times']:g}), got {relax['max_dynamical_times']:g}")
         if len(bodies) == 2 and init["separation"] is None:
             _fail("initial.separation", "required for two bodies (centre distance, > 0)")
         if len(bodies) == 2 and not init["impact_parameter"] < init["separation"]:

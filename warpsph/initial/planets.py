@@ -51,7 +51,7 @@ from ..units import Units, gravitational_units
 from . import Setup
 
 #: Bump when the relaxation or placement changes, so that old cached planets are not reused.
-RELAX_VERSION = 1
+RELAX_VERSION = 2
 
 
 @dataclass
@@ -230,6 +230,9 @@ def cache_key(scene, body: Body) -> str:
         "courant": integ["courant"],
         "force_factor": integ["force_factor"],
         "dynamical_times": relax["dynamical_times"],
+        "max_dynamical_times": relax["max_dynamical_times"],
+        "settled_kinetic_energy": relax["settled_kinetic_energy"],
+        "settled_r90_change": relax["settled_r90_change"],
         "damping_time": relax["damping_time"],
         "precision": scene["scene"]["precision"],
     }
@@ -300,7 +303,7 @@ def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: U
             "key": digest,
             "from_scene": scene["scene"]["name"],
             "body": json.dumps(body.key, sort_keys=True),
-            "dynamical_times": scene["initial"]["relax"]["dynamical_times"],
+            "dynamical_times": report["dynamical_times"],
             "damping_time": scene["initial"]["relax"]["damping_time"],
             "steps": report["steps"],
         },
@@ -333,24 +336,28 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
             return cached
         _notice(f"ignoring unreadable cached planet {path}")
     from ..relax import relax_body
+    from ..relax_criterion import SettleCriterion
 
     particles = _to_internal(body, u, scene["hydro"]["smoothing"])
     entropy = _entropy_internal(body, u)
     t_dyn = 1.0  # sqrt(R^3/(G M)) in the body's own units
-    n_dyn = relax["dynamical_times"]
-    if n_dyn > 0:
-        _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} t_dyn = {n_dyn * u.time:.4g} s)")
+    n_dyn, n_max = relax["dynamical_times"], relax["max_dynamical_times"]
     if n_dyn == 0 and body.internal_energy is not None:
         return body  # a lab file taken as it is (its p, rho give e)
-    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device)
+    criterion = SettleCriterion(n_dyn, n_max, relax["settled_kinetic_energy"], relax["settled_r90_change"]) if n_dyn > 0 else None
+    if n_dyn > 0:
+        _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)")
+    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device, criterion)
     out = Body(
         relaxed.positions * u.length, np.zeros_like(relaxed.positions), relaxed.masses * u.mass,
         relaxed.internal_energy * u.specific_energy, relaxed.smoothing_length * u.length,
         body.entropy, body.gamma_poly, body.radius, False, body.key,
     )
+    if report.verdict is not None:
+        _notice(f"relaxed body {k} in {report.steps} steps, {report.verdict.reason}")
     if relax["cache"] and n_dyn > 0:
-        _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "density": report.density, "pressure": report.pressure})
-        _notice(f"relaxed body {k} in {report.steps} steps; cached as {path}")
+        _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "dynamical_times": report.dynamical_times, "density": report.density, "pressure": report.pressure})
+        _notice(f"cached the relaxed body {k} as {path}")
     return out
 
 
