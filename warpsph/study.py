@@ -1,6 +1,6 @@
 """Speed-accuracy studies: one scene run at many settings, each point in its own process.
 
-    python -m warpsph study STUDY.yaml [--out DIR] [--workers N] [--overwrite] [--list]
+    python -m warpsph study STUDY.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--overwrite] [--list]
 
 A study file (YAML; ready-made ones in scenes/studies/):
 
@@ -32,8 +32,9 @@ derived rule, ``base``, the scene file, the scene default.
 
 Every point is validated as a scene before anything runs: a bad study gives one line naming the
 file and key, exit 2, and nothing is written. Each point then runs as its own
-``python -m warpsph SCENE --out DIR/points/NNN --set ...`` process, so points run in parallel and a
-point that fails (a numerical failure, exit 3; a refused fixed dt, exit 2; a timeout) is recorded
+``python -m warpsph SCENE --out DIR/points/NNN --set ...`` process, one dask.distributed task per
+point (warpsph/study_dask.py: a LocalCluster, or the cluster of ``--scheduler``), so points run in
+parallel and a point that fails (a numerical failure, exit 3; a refused fixed dt, exit 2; a timeout) is recorded
 with its message while the study goes on. Outputs in the study folder (see study_report):
 points.csv, table.md, pareto.png, study.yaml (the expanded points), points/NNN/ (each point's
 summary.json, diagnostics.csv, scene.yaml, point.json, stderr.txt). An existing, non-empty study
@@ -42,7 +43,6 @@ folder is refused unless --overwrite.
 
 from __future__ import annotations
 
-import concurrent.futures
 import copy
 import difflib
 import itertools
@@ -52,7 +52,6 @@ import re
 import shutil
 import subprocess
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -471,47 +470,40 @@ def expanded_yaml(study: Study, machine: dict | None = None, started: float | No
     return yaml.safe_dump(doc, sort_keys=False)
 
 
-def run_study(study: Study, overwrite: bool = False, log=None) -> list[dict]:
-    """Run every point (``study.workers`` at once) and write the study outputs; returns the rows."""
+def run_study(study: Study, overwrite: bool = False, log=None, scheduler: str | None = None) -> list[dict]:
+    """Run every point as a task on dask.distributed (``scheduler``'s cluster, or a LocalCluster
+    of ``study.workers`` workers; see study_dask) and write the study outputs; returns the rows."""
+    from .study_dask import run_tasks, study_client
     from .study_report import write_reports
 
     log = log or (lambda text: print(text, file=sys.stderr, flush=True))
-    prepare_out(study, overwrite)
-    started = time.time()
-    machine = _machine()
-    atomic_write_text(study.out / "study.yaml", expanded_yaml(study, machine, started))
-    rows: dict[int, dict] = {}
-    lock = threading.Lock()
     n = len(study.points)
-    log(f"warpsph study {study.name}: {n} point(s), {study.workers} at once, outputs in {study.out}")
+    with study_client(study.workers, scheduler) as client:
+        prepare_out(study, overwrite)
+        started = time.time()
+        machine = _machine()
+        atomic_write_text(study.out / "study.yaml", expanded_yaml(study, machine, started))
+        rows: dict[int, dict] = {}
+        where = f"on the Dask cluster at {scheduler}" if scheduler else f"{study.workers} at once"
+        log(f"warpsph study {study.name}: {n} point(s), {where}, outputs in {study.out}")
 
-    def one(point):
-        row = run_point(study, point, (study.out / "points" / f"{point.index:03d}").resolve())
-        with lock:
+        def one(point, row):
             rows[point.index] = row
-            done = len(rows)
             value = row.get(study.metric)
             shown = f", {study.metric} {value:.4g}" if isinstance(value, float) else ""
             cost = row.get(f"{study.cost}_s")
             timing = f" in {cost:.3g} s ({study.cost})" if isinstance(cost, float) else ""
-            log(f"  [{done}/{n}] #{point.index} {point.label}: {row['status']}{timing}{shown}" + (f" - {row['message']}" if row["message"] else ""))
+            log(f"  [{len(rows)}/{n}] #{point.index} {point.label}: {row['status']}{timing}{shown}" + (f" - {row['message']}" if row["message"] else ""))
             write_reports(study, _ordered(study, rows), machine, started, partial=True)
-        return row
 
-    interrupted = False
-    pool = concurrent.futures.ThreadPoolExecutor(max_workers=study.workers)
-    try:
-        # largest particle counts first (longest-processing-time order shortens the whole study)
-        order = sorted(study.points, key=lambda p: -_particles(study, p))
-        futures = [pool.submit(one, p) for p in order]
-        for f in concurrent.futures.as_completed(futures):
-            f.result()
-    except KeyboardInterrupt:
-        interrupted = True
-        log("warpsph study: interrupted; waiting for the running points to stop")
-        pool.shutdown(wait=True, cancel_futures=True)
-    finally:
-        pool.shutdown(wait=True)
+        interrupted = False
+        try:
+            # largest particle counts first (longest-processing-time order shortens the whole study)
+            run_tasks(client, run_point, study, study.points, lambda p: (study.out / "points" / f"{p.index:03d}").resolve(),
+                      lambda p: _particles(study, p), one)
+        except KeyboardInterrupt:
+            interrupted = True
+            log("warpsph study: interrupted; the points not started are cancelled")
     ordered = _ordered(study, rows)
     write_reports(study, ordered, machine, started, partial=interrupted)
     if interrupted:
@@ -597,6 +589,7 @@ def _parser():
     p.add_argument("study", help="study file (YAML), e.g. scenes/studies/lab_tube.yaml")
     p.add_argument("--out", help="study folder (default: the file's out, or out/studies/NAME)")
     p.add_argument("--workers", type=int, help="points run at once (default: the file's, or the machine's cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the points on this Dask scheduler's cluster (e.g. tcp://host:8786; default: a LocalCluster of --workers workers); see docs/studies.md")
     p.add_argument("--overwrite", action="store_true", help="replace the outputs of an existing study folder")
     p.add_argument("--list", action="store_true", help="print the expanded points and exit (nothing runs, nothing is written)")
     p.add_argument("--report", action="store_true", help="rewrite points.csv, table.md and pareto.png from the point folders of a finished study (nothing runs)")
@@ -618,7 +611,7 @@ def main(argv) -> int:
             rows = rewrite_reports(study)
             print(f"study {study.name}: reports rewritten from {study.out / 'points'}")
             return 0
-        rows = run_study(study, overwrite=args.overwrite)
+        rows = run_study(study, overwrite=args.overwrite, scheduler=args.scheduler)
     except SceneError as exc:
         print(f"warpsph: error: {exc}", file=sys.stderr)
         return 2
