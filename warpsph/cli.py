@@ -53,8 +53,10 @@ def _format_summary(summary: dict, out_dir) -> str:
     if "l1_errors" in summary:
         e = summary["l1_errors"]
         lines.append("  L1 vs exact: " + ", ".join(f"{k} {v:.4g}" for k, v in e.items()))
-    if "relative_energy_change" in summary:
-        lines.append(f"  relative change of total energy: {summary['relative_energy_change']:.3e}")
+    if "energy_error_over_grav" in summary:
+        lines.append(f"  energy error, largest |E - E_0| / |E_grav,0| over the run: {summary['energy_error_over_grav']:.3e}")
+    elif "relative_energy_change" in summary:
+        lines.append(f"  relative change of total energy, (E_end - E_0) / |E_0|: {summary['relative_energy_change']:.3e}")
     if out_dir is not None:
         lines.append(f"  outputs in {out_dir}")
     return "\n".join(lines)

@@ -202,9 +202,9 @@ def run(
 
     bar = None
     if progress:
-        from tqdm import tqdm
+        from .progress import progress_bar
 
-        bar = tqdm(total=float(scene["time"]["t_end"]), initial=t * units.time, unit="t", file=sys.stderr, bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}] {postfix}")
+        bar = progress_bar(float(scene["time"]["t_end"]), t * units.time, sys.stderr)
 
     def checkpoint(note=None):
         if writer is None:
@@ -316,6 +316,9 @@ def run(
         first, last = records[0], records[-1]
         scale = max(abs(first["total_energy"]), 1e-300)
         summary["relative_energy_change"] = (last["total_energy"] - first["total_energy"]) / scale
+        if abs(first.get("gravitational_energy", 0.0)) > 0:
+            # the measure of the README and diagnostics.png: largest |E - E_0| / |E_grav,0|
+            summary["energy_error_over_grav"] = max(abs(r["total_energy"] - first["total_energy"]) for r in records) / abs(first["gravitational_energy"])
     if writer is not None:
         _guard_io(writer, lambda: writer.write_summary(summary))
         if sim.model.gravity is not None and records:
