@@ -41,7 +41,7 @@ def planet_scene(tmp_path, bodies=None, relax_times=0.0, t_end=None, **initial):
         "initial": {
             "kind": "planets",
             "bodies": bodies or [{"particles": 150}],
-            "relax": {"dynamical_times": relax_times, "cache_dir": "cache"},
+            "relax": {"dynamical_times": relax_times, "max_dynamical_times": relax_times, "cache_dir": "cache"},  # a fixed length
             **initial,
         },
         "hydro": {"smoothing": {"tolerance": 1e-6}},

@@ -130,6 +130,7 @@ def collision(tmp_path_factory):
         {
             "initial.bodies": [{"particles": 100}, {"particles": 100}],
             "initial.relax.dynamical_times": 1.0,
+            "initial.relax.max_dynamical_times": 1.0,
             "initial.relax.cache_dir": str(tmp_path_factory.mktemp("relaxed")),
             "time.t_end": 2500.0,
             "time.output_interval": 500.0,

@@ -32,7 +32,7 @@ def tube_run(tmp_path_factory):
 def planet_run(tmp_path_factory):
     base = tmp_path_factory.mktemp("planet")
     scene = warpsph.load_scene(SCENES / "planet.yaml", {
-        "initial.bodies": [{"source": "polytrope", "particles": 200, "mass": 1.7507e27, "radius": 7.0e7}], "initial.relax.dynamical_times": 0.2,
+        "initial.bodies": [{"source": "polytrope", "particles": 200, "mass": 1.7507e27, "radius": 7.0e7}], "initial.relax.dynamical_times": 0.2, "initial.relax.max_dynamical_times": 0.2,
         "initial.relax.cache_dir": str(base / "cache"), "time.t_end": 200.0, "time.output_interval": 200.0,
         "output.vtk": False,
     })
