@@ -241,6 +241,6 @@ def test_relax_cache_that_cannot_be_written_says_so_once(tmp_path, capsys):
     u = planets._body_units(body, scene["gravity"]["G"])
     relaxed = planets._to_internal(body, u, scene["hydro"]["smoothing"])
     n = len(body.masses)
-    ok = planets._write_cached(blocker / "sub" / "p.hdf5", scene, body, relaxed, u, "0" * 16, {"steps": 1, "density": np.ones(n), "pressure": np.ones(n)})
+    ok = planets._write_cached(blocker / "sub" / "p.hdf5", scene, body, relaxed, u, "0" * 16, {"steps": 1, "dynamical_times": 5.0, "density": np.ones(n), "pressure": np.ones(n)})
     assert ok is False
     assert capsys.readouterr().err.count("could not cache") == 1
