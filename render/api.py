@@ -10,6 +10,7 @@ four-panel profile figure (OUT/profiles.png). Existing files are never replaced 
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,7 +20,7 @@ import numpy as np
 from render.colors import LOG_QUANTITIES, RangeAccumulator, make_scale
 from render.errors import RenderError
 from render.framing import CameraSpec, fit_camera, robust_box, union_box
-from render.options import OPTION_NAMES, RenderOptions, from_scene, validate
+from render.options import OPTION_NAMES, PARTICLE_ONLY, RenderOptions, from_scene, validate
 from render.output import Frame, RunOutput
 from render.units import TimeFormatter
 
@@ -34,6 +35,7 @@ class RenderResult:
     movie_format: str | None = None
     movie_frames: int = 0
     stills: list[Path] = field(default_factory=list)
+    maps: list[Path] = field(default_factory=list)
     profiles: Path | None = None
     figure: object | None = None          # the matplotlib Figure of a 1-D run
     notes: list[str] = field(default_factory=list)
@@ -48,9 +50,11 @@ def build_options(out_dir, scene_section=None, **changes) -> RenderOptions:
     unknown = sorted(set(changes) - OPTION_NAMES)
     if unknown:
         raise TypeError(f"unknown render option {unknown[0]!r}")
-    opts = RenderOptions()
-    opts = opts.updated(**from_scene(scene_section, Path(out_dir)))
-    opts = opts.updated(**changes)
+    scene_changes = from_scene(scene_section, Path(out_dir))
+    opts = RenderOptions().updated(**scene_changes).updated(**changes)
+    if opts.style == "auto":
+        named = {k for k, v in {**scene_changes, **changes}.items() if v is not None}
+        opts.style = "particles" if named & PARTICLE_ONLY else "maps"
     return validate(opts)
 
 
@@ -67,7 +71,45 @@ def render_run(out_dir, options: RenderOptions | None = None, **changes) -> Rend
         path, fig = profiles_figure(run, overwrite=options.overwrite)
         notes = ["1-D run: made the profile figure (no movie or stills)"] if (options.make_movie or options.stills) else []
         return RenderResult(profiles=path, figure=fig, notes=notes)
-    return render_3d(run, options)
+    if options.style == "auto":
+        options = options.updated(style="maps")
+    if options.color_by is None:
+        has_body = options.style == "maps" and "body" in run.read_frame(0).arrays
+        options = options.updated(color_by="body" if has_body else "density")
+    if options.style == "particles":
+        return render_3d(run, options)
+    return render_maps(run, options)
+
+
+def _movie_target(run: RunOutput, opts: RenderOptions, result: RenderResult):
+    """(path, format) of the movie to write: MP4, or GIF where MP4 is unavailable."""
+    from render.movie import resolve_movie_path
+
+    requested = opts.movie if opts.movie is not None else run.dir / "movie.mp4"
+    movie_path, fmt = resolve_movie_path(requested)
+    if fmt == "mp4" and (opts.size[0] % 2 or opts.size[1] % 2):
+        raise RenderError(f"--size {opts.size[0]}x{opts.size[1]}: MP4 needs an even width and height")
+    if movie_path != requested:
+        result.notes.append(f"MP4 unavailable; writing a GIF instead: {movie_path}")
+    return movie_path, fmt
+
+
+def render_maps(run: RunOutput, opts: RenderOptions) -> RenderResult:
+    """Map style (and the volume look): SPH maps, a movie, stills; see render/map_movie.py."""
+    from render.map_movie import MapMovie
+
+    want_movie, want_stills = _wanted(opts)
+    if not (want_movie or want_stills):
+        raise RenderError("nothing to render: both the movie and the stills are switched off")
+    result = RenderResult()
+    movie_path, fmt = _movie_target(run, opts, result) if want_movie else (None, None)
+    if opts.style == "volume":
+        from render.volume import VolumeMovie
+
+        VolumeMovie(run, opts, result).render(want_movie, want_stills, movie_path, fmt)
+    else:
+        MapMovie(run, opts, result).render(want_movie, want_stills, movie_path, fmt)
+    return result
 
 
 # ----------------------------------------------------------------------------------------------
@@ -119,7 +161,7 @@ class _FrameSource:
 
 
 def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
-    from render.movie import MovieWriter, resolve_movie_path
+    from render.movie import MovieWriter, save_png
     from render.scene3d import FrameRenderer  # first: picks the off-screen GL backend before VTK starts
 
     frames = run.require_frames()
@@ -132,14 +174,7 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     result = RenderResult()
 
     # Targets first: refuse before any work if something would be overwritten.
-    movie_path = fmt = None
-    if want_movie:
-        requested = opts.movie if opts.movie is not None else run.dir / "movie.mp4"
-        movie_path, fmt = resolve_movie_path(requested)
-        if fmt == "mp4" and (opts.size[0] % 2 or opts.size[1] % 2):
-            raise RenderError(f"--size {opts.size[0]}x{opts.size[1]}: MP4 needs an even width and height")
-        if movie_path != requested:
-            result.notes.append(f"MP4 unavailable; writing a GIF instead: {movie_path}")
+    movie_path, fmt = _movie_target(run, opts, result) if want_movie else (None, None)
     still_pos = _still_indices(opts, len(indices)) if want_stills else []
     still_paths = {p: run.dir / "stills" / f"still_{indices[p]:05d}.png" for p in still_pos}
     targets = ([movie_path] if movie_path else []) + list(still_paths.values())
@@ -190,14 +225,14 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     try:
         movie = MovieWriter(movie_path, opts.fps, opts.size, fmt) if want_movie else None
         bar = tqdm(todo, desc="render", unit="frame", disable=not opts.progress, file=sys.stderr)
-        with movie if movie is not None else _null():
+        with movie if movie is not None else contextlib.nullcontext():
             for i in bar:
                 f = source.get(i)
                 img = renderer.render(f.points, f.arrays[quantity], f.arrays.get("smoothing_length"), timefmt(f.time))
                 if movie is not None:
                     movie.append(img)
                 if i in still_at:
-                    _save_png(still_at[i], img)
+                    save_png(still_at[i], img)
                     result.stills.append(still_at[i])
         bar.close()
     finally:
@@ -207,20 +242,3 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     result.notes.append(f"mode {renderer.mode_used}, colour {quantity} {scale.clim[0]:.3g}..{scale.clim[1]:.3g}"
                         f"{' (log)' if scale.log else ''}")
     return result
-
-
-class _null:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-
-def _save_png(path: Path, img: np.ndarray) -> None:
-    import imageio.v3 as iio
-
-    from warpsph.io.atomic import atomic_path
-
-    with atomic_path(path) as tmp:
-        iio.imwrite(tmp, img, extension=".png")

@@ -1,8 +1,8 @@
 """Command line: ``python -m render OUT_DIR [options]``.
 
-With no options (and no ``render`` section in OUT_DIR/scene.yaml) a 3-D run gives OUT_DIR/movie.mp4
-and stills of the first, middle and last frame (OUT_DIR/stills/still_NNNNN.png); a 1-D run gives
-the profile figure OUT_DIR/profiles.png. What is made: each of movie / stills that is asked for
+With no options (and no ``render`` section in OUT_DIR/scene.yaml) a 3-D run gives SPH maps of
+every frame (OUT_DIR/maps/map_NNNNN.hdf5), the movie OUT_DIR/movie.mp4 drawn from them, and
+stills (OUT_DIR/stills/); a 1-D run gives the profile figure OUT_DIR/profiles.png. What is made: each of movie / stills that is asked for
 (a flag, or the scene's render.movie / render.stills; a flag wins over the scene for its own key);
 when only one of them is asked for, the other is off; when neither is, both are made.
 Exit codes: 0 done, 2 bad arguments / nothing to render / a file would be overwritten.
@@ -34,11 +34,25 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--movie", metavar="FILE", help="movie file (.mp4, or .gif); default OUT_DIR/movie.mp4")
     p.add_argument("--no-movie", action="store_true", help="no movie")
     p.add_argument("--stills", action="store_true",
-                   help="write stills (first, middle, last frame) to OUT_DIR/stills/")
+                   help="write stills to OUT_DIR/stills/: at first contact, maximum separation and the end "
+                   "of a collision (from diagnostics.csv), else the first, middle and last frame")
     p.add_argument("--no-stills", action="store_true", help="no stills")
     p.add_argument("--still-frames", metavar="I,J,..", help="frame indices for the stills (negative: from the end)")
+    p.add_argument("--style", choices=["maps", "particles", "volume"],
+                   help="maps: SPH surface-density maps (default); particles: spheres or points "
+                   "(the default when a particle-only flag such as --mode or --view is given); "
+                   "volume: a 3-D volume rendering of the SPH density")
+    p.add_argument("--panels", metavar="xy[,xz]", help="maps: face-on x-y (default), or two panels side by side, e.g. xy,xz")
+    p.add_argument("--map", choices=["surface_density", "slice"],
+                   help="maps: the line-of-sight projection (default) or a thin slice of the density")
+    p.add_argument("--slice-at", type=float, metavar="Z", help="maps: the slice's position along the line of sight (default 0)")
+    p.add_argument("--camera-motion", choices=["follow", "fixed"],
+                   help="maps: the view follows and zooms smoothly with the bodies (default), or stays fixed; "
+                   "either way at least 99 %% of the mass is in view in every frame")
+    p.add_argument("--no-maps", action="store_true", help="maps: do not write OUT_DIR/maps/map_NNNNN.hdf5")
+    p.add_argument("--device", help="Warp device for the maps: cpu (default) or cuda:0")
     p.add_argument("--color-by", choices=["density", "internal_energy", "pressure", "body"],
-                   help="colour quantity (default density)")
+                   help="colour quantity (maps: body when the run has bodies, else density; particles: density)")
     p.add_argument("--size", metavar="WxH", help="image size in pixels (default 1280x720)")
     p.add_argument("--fps", type=float, help="movie frames per second (default 24)")
     p.add_argument("--mode", choices=["auto", "spheres", "points"],
@@ -76,6 +90,8 @@ def options_from_args(args: argparse.Namespace) -> dict:
         make_movie=True if args.movie is not None else (False if args.no_movie else None),
         stills=True if stills_flag else (False if args.no_stills else None),
         still_frames=args.still_frames,
+        style=args.style, panels=args.panels, map=args.map, slice_at=args.slice_at,
+        maps=False if args.no_maps else None, device=args.device, camera_motion=args.camera_motion,
         color_by=args.color_by, size=args.size, fps=args.fps, mode=args.mode, view=args.view, zoom=args.zoom,
         camera_position=args.camera_position, focal_point=args.focal_point, view_up=args.view_up,
         clim=args.clim, log=False if args.linear else None, cmap=args.cmap, background=args.background,
@@ -116,6 +132,8 @@ def main(argv=None) -> int:
     if result.movie is not None:
         w, h = opts.size
         print(f"wrote {result.movie} ({result.movie_frames} frames, {w}x{h}, {opts.fps:g} fps, {result.movie_format})")
+    if result.maps:
+        print(f"wrote {len(result.maps)} maps: {result.maps[0].parent}/map_NNNNN.hdf5")
     for p in result.stills:
         print(f"wrote {p}")
     if result.profiles is not None:

@@ -35,6 +35,27 @@ class ColorScale:
         return v
 
 
+    def rgb(self, values: np.ndarray) -> np.ndarray:
+        """(N, 3) uint8 colours of ``values``, from the same table and scale as the colour bar
+        (matplotlib's map with 256 entries, as pyvista's bar; categories: one colour each)."""
+        from matplotlib.colors import ListedColormap
+
+        import matplotlib
+
+        v = self.prepare(values)
+        lo, hi = self.clim
+        if self.categories:
+            table = np.array([matplotlib.colors.to_rgb(c) for c in self.cmap])
+            k = np.clip(np.floor((v - lo) / (hi - lo) * len(table)).astype(np.int64), 0, len(table) - 1)
+        else:
+            cmap = ListedColormap(self.cmap) if isinstance(self.cmap, list) else matplotlib.colormaps[self.cmap]
+            table = cmap(np.linspace(0.0, 1.0, 256))[:, :3]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (np.log10(v) - np.log10(lo)) / (np.log10(hi) - np.log10(lo)) if self.log else (v - lo) / (hi - lo)
+            k = np.clip(np.floor(np.nan_to_num(t, nan=0.0) * 256).astype(np.int64), 0, 255)
+        return (table[k] * 255.0 + 0.5).astype(np.uint8)
+
+
 class RangeAccumulator:
     """Collects per-frame robust ranges (0.5-99.5 percentile) and gives the whole-run range."""
 

@@ -99,3 +99,13 @@ class MovieWriter:
             with contextlib.suppress(FileNotFoundError):
                 self._tmp.unlink()
         return False
+
+
+def save_png(path: Path, img: np.ndarray) -> None:
+    """Write an RGB image as PNG, atomically."""
+    import imageio.v3 as iio
+
+    from warpsph.io.atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        iio.imwrite(tmp, img, extension=".png")

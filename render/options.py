@@ -11,7 +11,16 @@ Scene section (all keys optional)::
       movie: true              # true / false, or a file name relative to the output folder
       stills: true             # first, middle and last frame as PNG in OUT/stills/
       still_frames: [0, -1]    # frame indices instead (negative counts from the end)
-      color_by: density        # density | internal_energy | pressure | body
+      style: auto              # maps | particles | volume (auto: particles when a particle-only
+                               #   key below is given, else maps)
+      panels: xy               # maps: xy (face-on), or xy,xz (face-on and edge-on side by side)
+      map: surface_density     # maps: surface_density (line-of-sight projection) | slice
+      slice_at: 0.0            # maps: the slice's position along the line of sight
+      maps: true               # maps: also write OUT/maps/map_NNNNN.hdf5
+      camera_motion: follow    # maps: follow (moves and zooms smoothly with the bodies) | fixed
+      device: cpu              # Warp device for the maps (cpu, cuda:0)
+      color_by: density        # density | internal_energy | pressure | body (maps default: body
+                               #   when the frames have bodies, else density)
       size: 1280x720           # or [1280, 720]
       fps: 24
       mode: auto               # auto | spheres | points
@@ -29,6 +38,7 @@ Scene section (all keys optional)::
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
@@ -37,6 +47,12 @@ from render.errors import RenderError
 from render.framing import VIEW_CHOICES
 
 MODE_CHOICES = ("auto", "spheres", "points")
+STYLE_CHOICES = ("auto", "maps", "particles", "volume")
+MAP_CHOICES = ("surface_density", "slice")
+PANEL_CHOICES = ("xy", "xz", "yz")
+# Options that only the particle style uses: naming one (with style auto) picks that style.
+PARTICLE_ONLY = {"mode", "view", "zoom", "camera_position", "focal_point", "view_up", "sphere_scale",
+                 "point_size", "anti_aliasing", "background", "camera"}
 
 
 @dataclass
@@ -45,7 +61,14 @@ class RenderOptions:
     make_movie: bool | None = None     # None: decided from what was asked (both when nothing was)
     stills: bool | None = None
     still_frames: list[int] | None = None
-    color_by: str = "density"
+    style: str = "auto"
+    panels: tuple[str, ...] = ("xy",)
+    map: str = "surface_density"
+    slice_at: float = 0.0
+    maps: bool = True
+    camera_motion: str = "follow"      # maps: follow (moves and zooms smoothly) | fixed
+    device: str = "cpu"
+    color_by: str | None = None        # None: body for maps of runs with bodies, else density
     size: tuple[int, int] = (1280, 720)
     fps: float = 24.0
     mode: str = "auto"
@@ -130,8 +153,29 @@ def check_choice(value, choices, name: str) -> str:
     return value
 
 
+def parse_panels(text) -> tuple[str, ...]:
+    parts = list(text) if isinstance(text, (list, tuple)) else [p.strip() for p in str(text).split(",") if p.strip()]
+    bad = [p for p in parts if p not in PANEL_CHOICES]
+    if not parts or bad or len(set(parts)) != len(parts) or len(parts) > 2:
+        raise RenderError(f"--panels must be one or two of {', '.join(PANEL_CHOICES)} separated by a comma, got {text!r}")
+    return tuple(parts)
+
+
 def validate(opts: RenderOptions) -> RenderOptions:
-    check_choice(opts.color_by, COLOR_BY_CHOICES, "--color-by")
+    if opts.color_by is not None:
+        check_choice(opts.color_by, COLOR_BY_CHOICES, "--color-by")
+    check_choice(opts.style, STYLE_CHOICES, "--style")
+    check_choice(opts.map, MAP_CHOICES, "--map")
+    check_choice(opts.camera_motion, ("follow", "fixed"), "--camera-motion")
+    opts.panels = parse_panels(opts.panels)
+    try:
+        opts.slice_at = float(opts.slice_at)
+    except (TypeError, ValueError):
+        raise RenderError(f"--slice-at must be a number (a position along the line of sight), got {opts.slice_at!r}") from None
+    if not math.isfinite(opts.slice_at):
+        raise RenderError(f"--slice-at must be finite, got {opts.slice_at!r}")
+    if not re.fullmatch(r"cpu|cuda(:\d+)?", str(opts.device)):
+        raise RenderError(f"--device must be cpu or cuda[:N], got {opts.device!r}")
     check_choice(opts.mode, MODE_CHOICES, "--mode")
     check_choice(opts.view, VIEW_CHOICES, "--view")
     opts.size = parse_size(opts.size)
@@ -162,7 +206,7 @@ def validate(opts: RenderOptions) -> RenderOptions:
 
 
 _SCENE_KEYS = {
-    "enabled", "movie", "stills", "still_frames", "color_by", "size", "fps", "mode", "view", "zoom", "every",
+    "enabled", "style", "panels", "map", "slice_at", "maps", "device", "camera_motion", "movie", "stills", "still_frames", "color_by", "size", "fps", "mode", "view", "zoom", "every",
     "clim", "cmap", "background", "sphere_scale", "point_size", "camera", "log", "anti_aliasing",
 }
 

@@ -96,6 +96,7 @@ class FrameRenderer:
         self.plotter.set_background(background)
         self._mesh: pv.PolyData | None = None
         self._actor = None
+        self._bar_actor = None
         self._mode_used: str | None = None
         w, h = self.size
         self._text = self.plotter.add_text(
@@ -132,10 +133,20 @@ class FrameRenderer:
             color=self.text_color, title_font_size=max(10, self.size[1] // 40),
             label_font_size=max(9, self.size[1] // 48), fmt="%.3g", n_labels=5,
         )
-        kwargs = dict(scalars="c", cmap=sc.cmap, clim=sc.clim, log_scale=sc.log, scalar_bar_args=bar, show_scalar_bar=True)
+        # The particles carry their colours (scale.rgb, the colour bar's own table); the bar is
+        # drawn from a two-point mesh out of view with the same colour map, range and scale.
+        # (Scalars mapped by VTK are not remapped for sphere splats when they change: pyvista
+        # maps them once into a fixed colour array, so every later frame kept frame 0's colours.)
+        bar_kwargs = dict(cmap=sc.cmap, clim=sc.clim, log_scale=sc.log, scalar_bar_args=bar, show_scalar_bar=True)
         if sc.categories:
-            kwargs.update(n_colors=len(sc.categories), annotations={float(k): v for k, v in sc.categories.items()})
+            bar_kwargs.update(n_colors=len(sc.categories), annotations={float(k): v for k, v in sc.categories.items()})
             bar.update(n_labels=0)
+        if self._bar_actor is None:
+            far = np.asarray(self.camera.position) * 10.0 + 1.0
+            dummy = pv.PolyData(np.array([far, far * 1.01]))
+            dummy.point_data["v"] = np.array(sc.clim, dtype=np.float64)
+            self._bar_actor = pl.add_mesh(dummy, scalars="v", opacity=0.0, **bar_kwargs)
+        kwargs = dict(scalars="c", rgb=True, show_scalar_bar=False)
         if mode == "spheres":
             mesh.point_data["r"] = radius
             actor = pl.add_mesh(mesh, style="points_gaussian", render_points_as_spheres=True, emissive=False, **kwargs)
@@ -163,7 +174,7 @@ class FrameRenderer:
 
     def render(self, points: np.ndarray, values: np.ndarray, radius: np.ndarray | None, label: str) -> np.ndarray:
         """Draw one frame and return it as an (height, width, 3) uint8 array."""
-        colors = self.scale.prepare(values)
+        colors = self.scale.rgb(values)
         radius = None if radius is None else np.asarray(radius, dtype=np.float64)
         mesh = self._mesh
         if mesh is None or mesh.n_points != len(points):
@@ -173,6 +184,10 @@ class FrameRenderer:
             mesh.point_data["c"][:] = colors
             if self._mode_used == "spheres":
                 mesh.point_data["r"][:] = radius
+            for name in ("c", "r"):          # VTK re-reads an array only when the array is marked
+                arr = mesh.GetPointData().GetArray(name)
+                if arr is not None:
+                    arr.Modified()
             mesh.Modified()
         self._text.input = label
         self.plotter.render()

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 # Dimensions of each quantity as exponents of (length, mass, time).
 DIMENSIONS: dict[str, tuple[int, int, int]] = {
     "density": (-3, 1, 0),
+    "surface_density": (-2, 1, 0),
     "pressure": (-1, 1, -2),
     "internal_energy": (2, 0, -2),
     "velocity": (1, 0, -1),

@@ -73,6 +73,6 @@ output:
 render:                      # at the end of the run: OUT/movie.mp4 and OUT/stills/ (python -m render OUT)
   movie: true
   stills: true
-  color_by: density          # log scale, one range over the whole movie
+  color_by: body             # surface-density maps, each planet in its own colour (log, one range)
   size: 1280x720
   fps: 24

@@ -37,8 +37,8 @@ def conserved(particles: dict, gravitational_energy: float | None = None) -> dic
 
 
 def body_radii(particles: dict) -> dict:
-    """r50 and r90 (radii enclosing 50 % and 90 % of each body's mass, about its own centre of
-    mass) and the central density (mean of the 1 % densest particles... of each body)."""
+    """Each body's centre of mass (centre_x/y/z), r50 and r90 (radii enclosing 50 % and 90 % of
+    its mass, about that centre) and the central density (mean of the 1 % densest particles... of each body)."""
     out = {}
     body = particles.get("body")
     if body is None:
@@ -48,6 +48,8 @@ def body_radii(particles: dict) -> dict:
         m = particles["masses"][sel]
         x = particles["positions"][sel]
         com = np.sum(m[:, None] * x, axis=0) / np.sum(m)
+        for axis, c in zip("xyz", com, strict=False):
+            out[f"centre_{axis}_body{b}"] = float(c)
         r = np.linalg.norm(x - com, axis=1)
         order = np.argsort(r)
         cumulative = np.cumsum(m[order]) / np.sum(m)
