@@ -51,6 +51,11 @@ def build_options(out_dir, scene_section=None, **changes) -> RenderOptions:
     if unknown:
         raise TypeError(f"unknown render option {unknown[0]!r}")
     scene_changes = from_scene(scene_section, Path(out_dir))
+    asked = {k for k in ("movie", "make_movie", "stills", "still_frames") if changes.get(k) is not None}
+    if asked and changes.get("maps") is None:
+        changes = {**changes, "maps": False}   # a movie or stills asked for by name: no map files unless named too
+    elif changes.get("maps") and not asked:
+        changes = {**changes, "make_movie": False, "stills": False}   # only the maps asked for
     opts = RenderOptions().updated(**scene_changes).updated(**changes)
     if opts.style == "auto":
         named = {k for k, v in {**scene_changes, **changes}.items() if v is not None}
@@ -99,8 +104,8 @@ def render_maps(run: RunOutput, opts: RenderOptions) -> RenderResult:
     from render.map_movie import MapMovie
 
     want_movie, want_stills = _wanted(opts)
-    if not (want_movie or want_stills):
-        raise RenderError("nothing to render: both the movie and the stills are switched off")
+    if not (want_movie or want_stills or opts.maps):
+        raise RenderError("nothing to render: the movie, the stills and the maps are all switched off")
     result = RenderResult()
     movie_path, fmt = _movie_target(run, opts, result) if want_movie else (None, None)
     if opts.style == "volume":

@@ -4,7 +4,8 @@ With no options (and no ``render`` section in OUT_DIR/scene.yaml) a 3-D run give
 every frame (OUT_DIR/maps/map_NNNNN.hdf5), the movie OUT_DIR/movie.mp4 drawn from them, and
 stills (OUT_DIR/stills/); a 1-D run gives the profile figure OUT_DIR/profiles.png. What is made: each of movie / stills that is asked for
 (a flag, or the scene's render.movie / render.stills; a flag wins over the scene for its own key);
-when only one of them is asked for, the other is off; when neither is, both are made.
+when only one of them is asked for, the other is off; when neither is, both are made. The map
+files are made unless --no-maps, or a movie or stills flag is given without --maps.
 Exit codes: 0 done, 2 bad arguments / nothing to render / a file would be overwritten.
 """
 
@@ -49,7 +50,10 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera-motion", choices=["follow", "fixed"],
                    help="maps: the view follows and zooms smoothly with the bodies (default), or stays fixed; "
                    "either way at least 99 %% of the mass is in view in every frame")
-    p.add_argument("--no-maps", action="store_true", help="maps: do not write OUT_DIR/maps/map_NNNNN.hdf5")
+    p.add_argument("--maps", action="store_true",
+                   help="write the maps as data, OUT_DIR/maps/map_NNNNN.hdf5 (made by default when no movie or "
+                   "stills flag is given)")
+    p.add_argument("--no-maps", action="store_true", help="do not write OUT_DIR/maps/map_NNNNN.hdf5")
     p.add_argument("--device", help="Warp device for the maps: cpu (default) or cuda:0")
     p.add_argument("--color-by", choices=["density", "internal_energy", "pressure", "body"],
                    help="colour quantity (maps: body when the run has bodies, else density; particles: density)")
@@ -85,13 +89,15 @@ def options_from_args(args: argparse.Namespace) -> dict:
         raise RenderError("--stills/--still-frames and --no-stills contradict each other")
     if args.movie is not None and args.no_movie:
         raise RenderError("--movie and --no-movie contradict each other")
+    if args.maps and args.no_maps:
+        raise RenderError("--maps and --no-maps contradict each other")
     changes = dict(
         movie=Path(args.movie) if args.movie is not None else None,
         make_movie=True if args.movie is not None else (False if args.no_movie else None),
         stills=True if stills_flag else (False if args.no_stills else None),
         still_frames=args.still_frames,
         style=args.style, panels=args.panels, map=args.map, slice_at=args.slice_at,
-        maps=False if args.no_maps else None, device=args.device, camera_motion=args.camera_motion,
+        maps=True if args.maps else (False if args.no_maps else None), device=args.device, camera_motion=args.camera_motion,
         color_by=args.color_by, size=args.size, fps=args.fps, mode=args.mode, view=args.view, zoom=args.zoom,
         camera_position=args.camera_position, focal_point=args.focal_point, view_up=args.view_up,
         clim=args.clim, log=False if args.linear else None, cmap=args.cmap, background=args.background,

@@ -46,7 +46,7 @@ def _frame_arrays(frame: Frame, path, need: list[str]) -> None:
     missing = [a for a in need if a not in frame.arrays]
     if missing:
         have = ", ".join(sorted(frame.arrays)) or "none"
-        raise RenderError(f"{path}: no {missing[0]} array (arrays: {have})")
+        raise RenderError(f"{path}: no such array {missing[0]!r} (arrays: {have})")
     n = len(frame)
     if n == 0:
         raise RenderError(f"{path}: no particles (a truncated or empty frame)")

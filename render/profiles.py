@@ -104,7 +104,14 @@ def profiles_figure(out_dir, path=None, *, snapshot: int = -1, dpi: int = 150, o
             sol = exact.sample(xs, t)
         except ValueError as exc:
             warnings.warn(f"exact solution not sampled ({exc}); plotting SPH profiles only", stacklevel=2)
+    window = scoring_window(run.scene)
+    l1 = l1_errors(run)
     for ax, (_, key, quantity) in zip(axes, PANELS, strict=True):
+        if window is not None:
+            ax.axvspan(*window, color="0.92", zorder=0, label="L1 window")
+        if key in l1:
+            ax.text(0.98, 0.96, f"L1 = {l1[key]:.4g}", transform=ax.transAxes, ha="right", va="top", fontsize=9,
+                    bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.7", alpha=0.9))
         ax.plot(x, data[key][order], ".", ms=3, color="tab:blue", label="SPH")
         if sol is not None:
             ax.plot(xs, np.asarray(sol[key], dtype=np.float64), "-", lw=1.2, color="black", label="exact", zorder=3)
@@ -112,7 +119,7 @@ def profiles_figure(out_dir, path=None, *, snapshot: int = -1, dpi: int = 150, o
         ax.grid(alpha=0.3)
     for ax in axes[2:]:
         ax.set_xlabel(units.label("x"))
-    axes[0].legend(loc="best", frameon=False)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=3, frameon=False)
     title = TimeFormatter(units.time, t)(t)
     if sol is not None:
         title += f"   (exact Riemann solution, gamma = {exact_gamma(exact):g})"
@@ -123,6 +130,28 @@ def profiles_figure(out_dir, path=None, *, snapshot: int = -1, dpi: int = 150, o
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format="png")
     return path, fig
+
+
+def scoring_window(scene: dict) -> tuple[float, float] | None:
+    """The x window of the L1 errors (scene section verification), or None."""
+    v = scene.get("verification") if isinstance(scene, dict) else None
+    try:
+        lo, hi = (float(w) for w in v["window"])
+    except (TypeError, KeyError, ValueError):
+        return None
+    return (lo, hi) if lo < hi else None
+
+
+def l1_errors(run: RunOutput) -> dict:
+    """The run's L1 errors against the exact solution (summary.json), by quantity; {} if none."""
+    import json
+
+    path = run.dir / "summary.json"
+    try:
+        errors = json.loads(path.read_text()).get("l1_errors") or {}
+    except (OSError, ValueError, AttributeError):
+        return {}
+    return {k: float(v) for k, v in errors.items() if isinstance(v, (int, float))}
 
 
 def exact_gamma(exact) -> float:

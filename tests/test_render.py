@@ -145,7 +145,7 @@ def collision(tmp_path_factory):
 def rendered(collision, tmp_path_factory):
     """First and last frame coloured by body, as stills, via the library call."""
     res = render_run(collision, make_movie=False, still_frames=[0, -1], color_by="body", size=SIZE,
-                     progress=False, overwrite=True)
+                     style="particles", progress=False, overwrite=True)
     return res
 
 

@@ -33,12 +33,16 @@ def plot_diagnostics(records: list[dict], path, title: str = "") -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from matplotlib.ticker import MaxNLocator
+
     path = Path(path)
-    t = _column(records, "time")
+    bodies = sorted({k.split("body")[-1] for r in records[:1] for k in r if k.startswith("r50_body")})
+    # planet runs (SI, bodies) read in hours; other runs in their own time unit
+    unit, per = ("h", 3600.0) if bodies else ("s", 1.0)
+    t = _column(records, "time") / per
     fig = Figure(figsize=(13, 7.5), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, 3)
-    unit = "s"
 
     ax = axes[0, 0]
     for key, label in (("kinetic_energy", "kinetic"), ("thermal_energy", "thermal"), ("gravitational_energy", "gravitational"), ("total_energy", "total")):
@@ -78,14 +82,18 @@ def plot_diagnostics(records: list[dict], path, title: str = "") -> Path:
     ax.set_title("centre of mass [m]")
     ax.legend(fontsize=8)
 
-    bodies = sorted({k.split("body")[-1] for r in records[:1] for k in r if k.startswith("r50_body")})
     ax = axes[1, 1]
     for b in bodies:
         line = ax.plot(t, _column(records, f"r50_body{b}"), label=f"r50 body {b}")[0]
         ax.plot(t, _column(records, f"r90_body{b}"), ls="--", color=line.get_color(), label=f"r90 body {b}")
-    ax.set_title("mass radii about each body's centre [m]")
+    centres = [f"centre_{a}_body{b}" for b in ("0", "1") for a in "xyz"]
+    if len(bodies) >= 2 and all(k in records[0] for k in centres):
+        c0 = np.stack([_column(records, f"centre_{a}_body0") for a in "xyz"], axis=1)
+        c1 = np.stack([_column(records, f"centre_{a}_body1") for a in "xyz"], axis=1)
+        ax.plot(t, np.linalg.norm(c1 - c0, axis=1), color="k", lw=1.2, label="separation 0-1")
+    ax.set_title("body radii (r50, r90), separation [m]")
     if bodies:
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7, loc="upper right", framealpha=0.7)
 
     ax = axes[1, 2]
     for b in bodies:
@@ -96,8 +104,10 @@ def plot_diagnostics(records: list[dict], path, title: str = "") -> Path:
 
     for ax in axes.flat:
         ax.set_xlabel(f"time [{unit}]")
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+        ax.title.set_fontsize(10)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(f"{title}: diagnostics", fontsize=12, fontweight="bold")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=90, format="png")
     return path
