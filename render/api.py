@@ -151,9 +151,12 @@ class _FrameSource:
         if self.cache is not None and i in self.cache:
             return self.cache[i]
         f = self.run.read_frame(i)
+        path = self.run.frames[i][1]
+        if len(f) == 0 or not f.arrays:
+            raise RenderError(f"{path}: no particles or no point arrays (a truncated or damaged frame)")
         if self.quantity not in f.arrays:
-            have = ", ".join(sorted(f.arrays)) or "none"
-            raise RenderError(f"--color-by {self.quantity}: frame {i} has no such array (arrays: {have})")
+            have = ", ".join(sorted(f.arrays))
+            raise RenderError(f"{path}: --color-by {self.quantity}: no such array (arrays: {have})")
         keep = {self.quantity: f.arrays[self.quantity]}
         if "smoothing_length" in f.arrays:
             keep["smoothing_length"] = f.arrays["smoothing_length"]

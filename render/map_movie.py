@@ -43,13 +43,13 @@ CACHE_PARTICLES = 5_000_000          # keep frames in memory between the passes 
 
 
 def _frame_arrays(frame: Frame, path, need: list[str]) -> None:
+    if len(frame) == 0 or not frame.arrays:
+        raise RenderError(f"{path}: no particles or no point arrays (a truncated or damaged frame)")
     missing = [a for a in need if a not in frame.arrays]
     if missing:
         have = ", ".join(sorted(frame.arrays)) or "none"
         raise RenderError(f"{path}: no such array {missing[0]!r} (arrays: {have})")
     n = len(frame)
-    if n == 0:
-        raise RenderError(f"{path}: no particles (a truncated or empty frame)")
     for a in need:
         if np.asarray(frame.arrays[a]).shape[0] != n:
             raise RenderError(f"{path}: array {a} has {np.asarray(frame.arrays[a]).shape[0]} values for {n} particles")

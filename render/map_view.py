@@ -18,10 +18,11 @@ from render.maps import IMAGE_AXES, MapGrid
 
 MASS_IN_VIEW = 0.99          # the field keeps at least this mass fraction of every frame
 FIELD_MARGIN = 1.05          # extra room around the box that holds it
-# Body colours as ramps from black (faint) through the body's hue to a pale tint (dense).
+# Body colours as ramps from black (faint) through the body's hue to a light tint (dense) that
+# keeps the hue, so the two cores stay distinguishable.
 BODY_RAMPS = (
-    ("#000000", "#0a2160", "#2f74e0", "#8fc3ff", "#eef6ff"),    # body 0: blue
-    ("#000000", "#5a1c02", "#d9620b", "#ffb561", "#fff5e6"),    # body 1: orange
+    ("#000000", "#0a2160", "#2f74e0", "#7fb6ff", "#c9e4ff"),    # body 0: blue
+    ("#000000", "#5a1c02", "#d9620b", "#ffa64d", "#ffe2bf"),    # body 1: orange
     ("#000000", "#0d4a1c", "#2fae4f", "#9be8a8", "#f0fff2"),    # body 2: green
     ("#000000", "#4a0d4a", "#ae2fae", "#e89be8", "#fff0ff"),    # body 3: magenta
 )

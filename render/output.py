@@ -55,6 +55,33 @@ def _number(path: Path) -> int:
     return int(m.group(1)) if m else -1
 
 
+def _read_vtk_quietly(pv, path: Path):
+    """pv.read(path) with VTK's own error printing switched off; a reader error (a truncated
+    or damaged file) becomes one RenderError line naming the file."""
+    import logging
+    import warnings
+
+    from vtkmodules.vtkCommonCore import vtkLogger, vtkObject
+
+    display = vtkObject.GetGlobalWarningDisplay()
+    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)   # VTK has no getter: left off afterwards
+    vtkObject.GlobalWarningDisplayOff()
+    logging.disable(logging.CRITICAL)         # pyvista logs VTK's errors on the root logger
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            mesh = pv.read(path)
+    except Exception as exc:  # VTK raises various types for a bad file
+        raise RenderError(f"{path}: cannot be read ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    finally:
+        logging.disable(logging.NOTSET)
+        vtkObject.SetGlobalWarningDisplay(display)
+    errors = [w for w in caught if "error" in str(w.message).lower()]
+    if errors:
+        raise RenderError(f"{path}: cannot be read (truncated or damaged VTK file)")
+    return mesh
+
+
 class RunOutput:
     """An output folder of a run, opened for reading."""
 
@@ -88,10 +115,7 @@ class RunOutput:
         import pyvista as pv
 
         time, path = self.require_frames()[index]
-        try:
-            mesh = pv.read(path)
-        except Exception as exc:  # VTK raises various types for a bad file
-            raise RenderError(f"{path}: cannot be read ({exc})") from None
+        mesh = _read_vtk_quietly(pv, path)
         arrays = {name: np.asarray(mesh.point_data[name]) for name in mesh.point_data.keys()}
         return Frame(float(time), np.asarray(mesh.points, dtype=np.float64), arrays)
 
