@@ -4,4 +4,5 @@ import sys
 
 from render.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":   # not when a worker process (render/map_files.py) imports this module
+    sys.exit(main())

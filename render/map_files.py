@@ -63,6 +63,34 @@ def write_map(path: Path, time: float, panels: list, units, frame: str, slice_at
                 group.attrs["slice_at"] = float(slice_at)
 
 
+class MapWriter:
+    """Writes map files in one worker process, so that their compression overlaps the drawing
+    (h5py holds the GIL while it compresses). At most ``queued`` maps wait; :meth:`close`
+    waits for all and raises the first write error."""
+
+    def __init__(self, queued: int = 3):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+        self.queued = queued
+        self.pending = []
+
+    def submit(self, *args, **kwargs) -> None:
+        """``write_map(*args, **kwargs)`` in the worker."""
+        self.pending.append(self.pool.submit(write_map, *args, **kwargs))
+        while len(self.pending) > self.queued:
+            self.pending.pop(0).result()
+
+    def close(self) -> None:
+        try:
+            for f in self.pending:
+                f.result()
+        finally:
+            self.pending = []
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
 def read_map(path) -> dict:
     """The root panel of a map file: datasets as arrays, attrs as plain values."""
     import h5py

@@ -16,7 +16,7 @@ import numpy as np
 
 from render.colors import RangeAccumulator
 from render.errors import RenderError
-from render.map_files import map_path, write_map
+from render.map_files import MapWriter, map_path
 from render.map_view import (
     DENSITY_CMAP,
     MEAN_CMAP,
@@ -31,7 +31,7 @@ from render.map_view import (
     read_diagnostics,
     scale_bar,
 )
-from render.maps import project, slice_density
+from render.maps import MapGrid, project, slice_density
 from render.output import Frame, RunOutput
 from render.units import TimeFormatter
 
@@ -180,13 +180,15 @@ class MapMovie:
         widest = field.largest[0]
         res.notes.append(f"{opts.camera_motion} camera, widest view {widest.x_edges[-1] - widest.x_edges[0]:.3g} x "
                          f"{widest.y_edges[-1] - widest.y_edges[0]:.3g} {run.units.length}; "
-                         f"at least {100 * field.min_mass_in_view:.2f} % of the mass in view in every frame")
+                         f"at least {100 * field.min_mass_in_view:.2f} % of the particles' mass in view in every frame")
         sig = SigmaRange()
         qacc = RangeAccumulator(self.quantity, True) if self.quantity else None
         scan = sorted({self.indices[int(round(k))] for k in np.linspace(0, len(self.indices) - 1, RANGE_FRAMES)})
         for i in scan:
             f = self.frame(i)
-            sig.add(self.maps(f, grids[i][0], n_bodies)[0])
+            g = grids[i][0]               # the range needs no full resolution: half in each axis
+            coarse = MapGrid(g.x_edges[::2], g.y_edges[::2], g.axis)
+            sig.add(self.maps(f, coarse, n_bodies)[0])
             if qacc is not None:
                 qacc.add(f.arrays[self.quantity])
         clim = opts.clim if (opts.clim is not None and self.quantity is None) else sig.clim()
@@ -209,6 +211,8 @@ class MapMovie:
 
         # Pass 2: maps, colours, drawing.
         todo = self.indices if (want_movie or opts.maps) else sorted(still_at)
+        writer = MapWriter() if opts.maps else None
+        in_view = 1.0
         try:
             movie = MovieWriter(movie_path, opts.fps, opts.size, fmt) if want_movie else None
             bar = tqdm(todo, desc="render", unit="frame", disable=not opts.progress, file=sys.stderr)
@@ -219,10 +223,12 @@ class MapMovie:
                     for grid in grids[i]:
                         main, layers = self.maps(f, grid, n_bodies)
                         panels.append((grid, main, layers))
+                        if opts.map == "surface_density":   # the map's integral: the mass in view
+                            in_view = min(in_view, float(main.sum() * np.prod(grid.pixel) / f.arrays["mass"].sum()))
                         images.append(self.colour(main, layers, clim, qclim, bars))
-                    if opts.maps:
-                        write_map(map_path(run.dir, i), f.time, panels, units, run.frames[i][1].name,
-                              opts.slice_at if opts.map == "slice" else None)
+                    if writer is not None:
+                        writer.submit(map_path(run.dir, i), f.time, panels, units, run.frames[i][1].name,
+                                      opts.slice_at if opts.map == "slice" else None)
                     if movie is None and i not in still_at:
                         continue
                     label = timefmt(f.time)
@@ -235,11 +241,17 @@ class MapMovie:
                         img = drawer.draw(images, f"{label}   {moment}", scale) if moment else frame_img
                         save_png(still_at[i], img)
                         res.stills.append(still_at[i])
+                if writer is not None:
+                    writer.close()         # every map written before the movie is renamed into place
             bar.close()
         finally:
             drawer.close()
+            if writer is not None:
+                writer.close()
         if movie is not None:
             res.movie, res.movie_format, res.movie_frames = movie_path, fmt, movie.count
+        if opts.map == "surface_density" and todo == self.indices:
+            res.notes.append(f"the maps hold at least {100 * in_view:.2f} % of the mass in every frame")
         if opts.maps:
             res.maps = [map_path(run.dir, i) for i in self.indices]
 

@@ -68,8 +68,11 @@ def _window(values: np.ndarray, k: int, how) -> np.ndarray:
 
 def choose_field(frames, projections: tuple[str, ...], panel_pixels: tuple[int, int], follow: bool = True) -> Field:
     """Panels of ``panel_pixels`` (w, h), one per projection axis, square pixels of one size,
-    sharing the first image axis, such that every frame keeps MASS_IN_VIEW of its mass inside
-    each panel with the kernel support (2 h, mass-weighted median) of the edge around it.
+    sharing the first image axis, such that every frame keeps MASS_IN_VIEW of its particles' mass
+    inside each panel with the kernel support of a typical particle (2 h, the mass-weighted
+    median) around it. (Taking every particle's own support instead doubles the collision's view
+    for the few largest, faintest particles; the maps' integrals, reported by the renderer, show
+    what is in view.)
 
     ``follow``: the view moves and zooms with the frames, smoothly (centre: a moving average
     over +-FOLLOW_FRAMES frames; size: the largest need within the window, averaged over it in
@@ -120,8 +123,9 @@ def choose_field(frames, projections: tuple[str, ...], panel_pixels: tuple[int, 
 def log_level(sigma: np.ndarray, clim: tuple[float, float]) -> np.ndarray:
     """log10(Sigma) scaled to 0..1 over ``clim`` (0 where Sigma <= lo or no particle reaches)."""
     lo, hi = clim
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = (np.log10(np.maximum(sigma, 1e-300)) - math.log10(lo)) / (math.log10(hi) - math.log10(lo))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = np.log10(np.maximum(np.asarray(sigma, dtype=np.float32), np.float32(lo)))
+        s = (s - np.float32(math.log10(lo))) * np.float32(1.0 / (math.log10(hi) - math.log10(lo)))
     return np.clip(np.nan_to_num(s, nan=0.0), 0.0, 1.0)
 
 
