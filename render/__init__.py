@@ -1,13 +1,14 @@
 """Off-screen rendering of warpsph output folders (pyvista / VTK, matplotlib).
 
-Reads only what a run wrote (frames.pvd + frames/*.vtp, snapshots/*.hdf5, scene.yaml), so it can
-be rerun without simulating; the simulator never imports this package's pyvista parts.
+Reads only what a run wrote (frames.pvd + frames/*.vtp, snapshots/*.hdf5, scene.yaml,
+diagnostics.csv), so it can be rerun without simulating; the simulator never imports this package.
+3-D runs are drawn from SPH maps (render/maps.py, Warp kernels; docs/rendering.md).
 
-    python -m render OUT_DIR [--movie FILE.mp4] [--stills] [--color-by density|internal_energy|pressure|body]
-                             [--size 1280x720] [--fps N] [--overwrite] ...
+    python -m render OUT_DIR [--style maps|particles|volume] [--panels xy,xz] [--movie FILE.mp4] [--stills]
+                             [--color-by density|internal_energy|pressure|body] [--size 1280x720] [--overwrite] ...
 
     from render import render_run, profiles_figure
-    render_run("out/collision", color_by="body")
+    render_run("out/collision", color_by="body", panels="xy,xz")
 
 Importing ``render`` itself is light: pyvista is loaded only when a frame is rendered.
 """

@@ -96,17 +96,19 @@ def project_particles(
                 for q in range(nq):
                     wp.atomic_add(out, q, ci, cj, weights[j, q] / (dx * dy))
             return
-    w0 = weights[j, 0]
+    w0 = weights[j, 0] * norm
+    ey_step = dy * dy * to_table           # table position of a row's pixels: row + ey^2 * to_table
     for i in range(wp.max(int(wp.ceil(px - rx)), 0), wp.min(int(wp.floor(px + rx)), nx - 1) + 1):
         ex = (wp.float64(i) - px) * dx
+        row = ex * ex * to_table
         chord = wp.sqrt(wp.max(support2 - ex * ex, wp.float64(0.0))) / dy
         for k in range(wp.max(int(wp.ceil(py - chord)), 0), wp.min(int(wp.floor(py + chord)), ny - 1) + 1):
-            ey = (wp.float64(k) - py) * dy
-            w = projected_shape((ex * ex + ey * ey) * to_table, table) * norm
-            if w > wp.float64(0.0):
-                wp.atomic_add(out, 0, i, k, w0 * w)
+            e = wp.float64(k) - py
+            f = projected_shape(row + e * e * ey_step, table)
+            wp.atomic_add(out, 0, i, k, w0 * f)
+            if nq > 1:                     # a branch is cheaper than an empty loop per pixel
                 for q in range(1, nq):
-                    wp.atomic_add(out, q, i, k, weights[j, q] * w)
+                    wp.atomic_add(out, q, i, k, weights[j, q] * norm * f)
 
 
 @wp.kernel
