@@ -270,3 +270,25 @@ def test_bad_frames_exit_2_one_line_naming_the_file_nothing_written(tmp_path, ca
         assert err.count("\n") == 1 and err.startswith("render: error:") and names in err, (name, err)
         assert (run / "movie.mp4").read_bytes() == b"an older movie", name
         assert not (run / "maps").exists() and not (run / "stills").exists(), name
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--panels", "xy,ab"], "--panels"),
+        (["--panels", "xy,xz,yz"], "--panels"),
+        (["--device", "gpu"], "--device"),
+        (["--slice-at", "nan"], "--slice-at"),
+        (["--style", "cartoon"], "--style"),
+        (["--maps", "--no-maps"], "contradict"),
+        (["--camera-motion", "wobble"], "--camera-motion"),
+    ],
+)
+def test_bad_map_flags_exit_2_with_one_line(tmp_path, capsys, args, message):
+    from test_render import make_collision_output
+
+    out = make_collision_output(tmp_path / "run", n=20, frames=2)
+    assert main([str(out), "--no-progress", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("render: error:") and message in err, err
+    assert not (out / "maps").exists() and not (out / "movie.mp4").exists()
