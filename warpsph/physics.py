@@ -6,19 +6,19 @@
               -> density (and h, if adaptive; with it the neighbour-reach marks and, for
                  self-gravity, the adaptive-softening zeta) -> equation of state
               -> [reach and h-level grids, if adaptive h in 2-D/3-D]
-              -> [velocity gradients, if a viscosity switch or the Balsara factor is on]
-              -> pressure + viscosity (+ conductivity) forces, de/dt -> [self-gravity, if the scene has it]
+              -> [velocity gradients, if the Cullen & Dehnen switch or the Balsara factor is on, 2-D/3-D]
+              -> pressure + viscosity (+ conductivity) forces, de/dt
+              -> for each term (terms.py): its contribution to F (self-gravity)
 
-The pair loops (density, gradients, forces, gravity) are split over host threads on a CPU
-(parallel.py); everything else is one launch.
+The pair kernels are generated for the scene's HydroScheme (kernels/pairs, SchemeKernels below)
+and split over host threads on a CPU (parallel.py); everything else is one launch.
 
-Once per step, after the step's last evaluation, ``end_of_step`` advances the per-particle
-viscosity coefficients of a switch and wraps positions into a periodic box (both device launches
-inside the captured step).
+Once per step, after the step's last evaluation, ``end_of_step`` runs each term's update (the
+switch's alpha_i, the periodic wrap; device launches inside the captured step).
 
 Gravity code is neither compiled nor launched for a scene without a ``gravity`` section: the
-gravity kernel modules are imported only when that section is present (the density pass's zeta
-sum is behind a flag that is off without it).
+gravity kernel modules are imported only when that section is present, and the density kernel
+sums zeta only when the scheme has self-gravity with adaptive h.
 """
 
 from __future__ import annotations
@@ -28,13 +28,29 @@ import math
 import numpy as np
 import warp as wp
 
-from .kernels import hydro
+from .kernels import hydro, pairs
 from .kernels import reduce as reduce_kernels
-from .kernels.smoothing import KERNEL_IDS, SUPPORT_FACTORS
 from .neighbours import NeighbourGrid
 from .parallel import Launcher
 from .reduction import Reducer
+from .scheme import HydroScheme
+from .terms import PeriodicBox, ViscositySwitch
 from .state import ParticleState
+
+
+class SchemeKernels:
+    """The pair kernels of one scheme and precision (kernels/pairs: generated, cached per scheme)."""
+
+    def __init__(self, scheme: HydroScheme, scalar):
+        if scheme.adaptive_h:
+            self.density = pairs.density_adaptive_h_kernel(scheme, scalar)
+        else:
+            self.density = pairs.density_fixed_h_kernel(scheme, scalar)
+        self.gradients = pairs.velocity_gradients_kernel(scheme, scalar) if scheme.velocity_gradients else None
+        self.forces = pairs.forces_kernel(scheme, scalar)
+
+    def all(self) -> list:
+        return [k for k in (self.density, self.gradients, self.forces) if k is not None]
 
 
 class ForceModel:
@@ -59,6 +75,8 @@ class ForceModel:
         self.device = state.device
         self.dim = state.dimension
         s = state.scalar
+        n = state.count
+        scheme = self.scheme = HydroScheme.from_scene(scene, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE)
         gas, hydro_cfg = scene["gas"], scene["hydro"]
         visc = hydro_cfg["viscosity"]
         self.gamma = s(gas["gamma"])
@@ -67,65 +85,58 @@ class ForceModel:
         self.visc_eps = s(visc["epsilon"])
         # The report's sound speed sqrt((gamma-1)e) is the adiabatic one divided by sqrt(gamma).
         self.visc_c_factor = s(1.0 / math.sqrt(gas["gamma"]) if visc["sound_speed"] == "report" else 1.0)
-        self.kernel = KERNEL_IDS[hydro_cfg.get("kernel", "cubic_spline")]
-        self.support = SUPPORT_FACTORS[self.kernel]  # support radius / h
-        self.form = 1 if visc.get("form", "monaghan") == "signal_velocity" else 0
-        switch = visc.get("switch", "none")
-        self.switch = {"none": 0, "morris_monaghan": 1, "cullen_dehnen": 2}[switch]
-        self.balsara = bool(visc.get("balsara", False))
-        self.alpha_min = s(visc.get("alpha_min", 0.0))
-        self.visc_decay = s(visc.get("decay", 0.1))
-        cond = hydro_cfg.get("conductivity")
+        self.support = scheme.support  # support radius / h
+        self.switch = scheme.switch
+        self.balsara = scheme.balsara
+        cond = hydro_cfg["conductivity"]
         self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])
-        self.cond_signal = 0 if cond is None or cond["signal"] == "pressure" else 1
-        init = scene["initial"]
-        self.x_lo, self.period = s(0.0), s(0.0)
-        if init["kind"] == "riemann_tube" and init.get("boundary", "free") == "periodic":
-            lo, hi = init["x_range"]
-            self.x_lo, self.period = s(lo), s(2.0 * (hi - lo))
-        # div v and v_signal come from the force loop (switches); the Balsara factor and the
-        # Cullen & Dehnen limiter need a velocity-gradient pass before it, in 2-D and 3-D only
-        # (both are identically 1 in 1-D)
-        self.gradients = (self.balsara or self.switch == 2) and self.dim > 1
-        dummy = wp.zeros(1, dtype=s, device=self.device)
-        n = state.count
-        # per-particle viscosity state (a switch) and velocity-gradient quantities; one-element
-        # placeholders when the scene does not use them (the kernels do not index them then)
-        self.alpha_particle = wp.full(n, s(visc["alpha"]), dtype=s, device=self.device) if self.switch else dummy
-        self.div_v = state.zeros() if self.switch else dummy
-        self.v_signal = state.zeros() if self.switch else dummy
-        self.div_v_old = state.zeros() if self.switch or self.gradients else dummy
-        self.balsara_factor = state.zeros() if self.gradients else wp.ones(max(1, n if self.balsara else 1), dtype=s, device=self.device)
-        self.limiter = state.zeros() if self.gradients else wp.ones(max(1, n if self.switch else 1), dtype=s, device=self.device)
+        self.period = s(scheme.period)
+        self.gradients = scheme.velocity_gradients
+        # velocity-gradient quantities where the scheme has them (None otherwise: no kernel of
+        # the scheme reads them); without the gradient pass (1-D) the Balsara factor and the
+        # limiter are identically 1
+        ones = lambda: wp.ones(n, dtype=s, device=self.device)  # noqa: E731
+        self.div_v_old = state.zeros() if self.switch or self.gradients else None
+        self.balsara_factor = state.zeros() if self.gradients else (ones() if self.balsara else None)
+        self.limiter = state.zeros() if self.gradients else (ones() if self.switch else None)
+        # the terms beyond the hydro pair loops, in the order of their end-of-step updates
+        self.terms = []
+        self.viscosity_switch = None
+        if self.switch:
+            self.viscosity_switch = ViscositySwitch(scheme, state, visc, self.div_v_old, self.limiter)
+            self.terms.append(self.viscosity_switch)
+            # the switch's arrays, read (alpha_i) and written (div v_i, v_signal_i) by the force loop
+            self.alpha_particle = self.viscosity_switch.alpha
+            self.div_v, self.v_signal = self.viscosity_switch.div_v, self.viscosity_switch.v_signal
+        if self.period > 0.0:
+            self.terms.append(PeriodicBox(state, scheme.x_lo, scheme.period))
         smoothing = hydro_cfg["smoothing"]
-        self.adaptive_h = smoothing["mode"] == "adaptive"
-        self.use_reach = bool(self.REACH and self.adaptive_h and (self.dim == 1 or n >= self.LEVELS_ABOVE))
-        self.reach = state.zeros() if self.use_reach else dummy
-        self.bin_h, self.bin_count, self.bin_cell, self._bins_version = dummy, 1, 1.0, None
+        self.adaptive_h = scheme.adaptive_h
+        self.use_reach = scheme.reach
+        self.reach = state.zeros() if self.use_reach else None
+        self.bin_h, self.bin_count, self.bin_cell, self._bins_version = None, 1, 1.0, None
         if self.adaptive_h:
             self.eta = s(smoothing["eta"])
             self.h_tolerance = s(smoothing["tolerance"])
             self.h_iterations = int(smoothing["max_iterations"])
-            self.fast_h = bool(smoothing.get("fast", False))
             self.iterations = wp.zeros(state.count, dtype=int, device=self.device)
         integ = scene["integrator"]
         self.c_courant = s(integ["courant"])
         self.c_force = s(integ["force_factor"])
         self.launcher = Launcher(self.device, state.count)
         # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
-        self.marks = self.use_reach and self.dim > 1
-        rows = self.launcher.parts if self.marks else 1
-        self.reach_parts = wp.zeros((rows, n if self.marks else 1), dtype=s, device=self.device)
-        self.reach_parts_flat = self.reach_parts.flatten()
+        self.marks = scheme.marks
+        self.reach_parts = wp.zeros((self.launcher.parts, n), dtype=s, device=self.device) if self.marks else None
+        self.reach_parts_flat = self.reach_parts.flatten() if self.marks else None
         self.reducer = Reducer(state.count, s, self.device)
         self.h_max_slot = Reducer.SLOTS.index("h_max")
         # 2-D/3-D adaptive h: grouped grids per h level, for the neighbours of larger h
-        self.levels = self.LEVELS if self.use_reach and self.dim > 1 else 0
+        self.levels = scheme.levels
         self.grid = NeighbourGrid(
             state.count, self.dim, self.device, s, levels=self.levels, support=self.support, points=state.points, h=state.smoothing_length
         )
-        self._no_levels = (wp.zeros(1, dtype=wp.uint64, device=self.device), dummy)
-        self._no_level_ids = wp.zeros(1, dtype=wp.int32, device=self.device)
+        self.kernels = SchemeKernels(scheme, s)
+        self._nb, self._nb_version, self._context_cache = None, None, {}
         self.gravity = None
         if scene["gravity"] is not None:
             from .gravity import SelfGravity  # imported (and compiled) only for scenes with gravity
@@ -134,9 +145,10 @@ class ForceModel:
             self.gravity = SelfGravity(
                 G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h
             )
+            self.terms.append(self.gravity)
         # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)
-        self.want_zeta = self.gravity is not None and self.adaptive_h
-        self.zeta = self.gravity.zeta if self.want_zeta else dummy
+        self.want_zeta = scheme.zeta
+        self.zeta = self.gravity.zeta if self.want_zeta else None
         self.refit_grid()
 
     # ------------------------------------------------------------------ set-up and bookkeeping
@@ -203,35 +215,78 @@ class ForceModel:
 
     # ------------------------------------------------------------------ the right-hand side
 
+    def neighbour_struct(self):
+        """The neighbour-search struct of the current grid (rebuilt when the grid is reallocated:
+        the grid ids are fields of it)."""
+        if self._nb_version == self.grid.version:
+            return self._nb
+        g, s = self.grid, self.state.scalar
+        nb = pairs.neighbours(s)()
+        nb.grid = g.sorted_id
+        nb.plain_grid = g.id
+        nb.order = g.order
+        nb.sorted_points = g.sorted_points
+        nb.sorted_h = g.sorted_h
+        nb.periods = self.state.vector(float(self.period), 0.0, 0.0)
+        nb.reduced = self.reducer.slots
+        nb.h_max_slot = self.h_max_slot
+        if self.use_reach:
+            nb.reach = self.reach
+        if self.levels:
+            nb.level_grids, nb.level_cap, nb.level_of = g.levels.ids, g.levels.caps, g.levels.groups
+        self._nb, self._nb_version = nb, g.version
+        return nb
+
+    def pair_contexts(self, Y: wp.array):
+        """The pair kernels' structs for state rows Y (one set per Y buffer: the integrators
+        evaluate at a few fixed buffers)."""
+        key = Y.ptr
+        found = self._context_cache.get(key)
+        if found is not None:
+            return found
+        st, s = self.state, self.state.scalar
+        p = pairs.particles(s)()
+        p.points, p.Y, p.mass, p.h = st.points, Y, st.mass, st.smoothing_length
+        p.density, p.pressure, p.p_over_rho2, p.sound_speed, p.omega = st.density, st.pressure, st.p_over_rho2, st.sound_speed, st.omega
+        dens = pairs.density_context(s)()
+        dens.p = p
+        if self.adaptive_h:
+            dens.eta, dens.h_min, dens.h_max_allowed = self.eta, s(0.0), s(1.0e30)
+            dens.tolerance, dens.max_iterations, dens.iterations = self.h_tolerance, self.h_iterations, self.iterations
+        if self.marks:
+            dens.reach_parts = self.reach_parts
+        if self.want_zeta:
+            dens.zeta = self.zeta
+        force = pairs.force_context(s)()
+        force.p = p
+        force.alpha, force.beta, force.visc_eps, force.visc_c_factor, force.alpha_u = self.alpha, self.beta, self.visc_eps, self.visc_c_factor, self.alpha_u
+        force.viscous_phi_max = st.viscous_phi_max
+        if self.switch:
+            force.alpha_particle, force.div_v, force.v_signal = self.alpha_particle, self.div_v, self.v_signal
+        if self.balsara:
+            force.balsara = self.balsara_factor
+        grad = None
+        if self.gradients:
+            grad = pairs.gradient_context(s)()
+            grad.p = p
+            grad.div_old, grad.balsara, grad.limiter = self.div_v_old, self.balsara_factor, self.limiter
+        found = self._context_cache[key] = (dens, force, grad)
+        return found
+
     def rhs(self, Y: wp.array, F: wp.array) -> None:
         """F = dY/dt at state Y (device arrays; Y and F shaped (N, 7)). No host copies."""
         st, dev, n = self.state, self.device, self.state.count
+        kernels = self.kernels
         wp.launch(hydro.positions_from_state, dim=n, inputs=[Y, st.points], device=dev)
         self.grid.build(st.points)
+        nb = self.neighbour_struct()
+        dens, force, grad = self.pair_contexts(Y)
         split = self.launcher.split
         if self.marks:
             wp.launch(hydro.fill_values, dim=self.reach_parts_flat.shape[0], inputs=[self.reach_parts_flat, st.scalar(0.0)], device=dev)
+        split("density", lambda part, parts, dim: wp.launch(kernels.density, dim=dim, inputs=[part, parts, n, nb, dens], device=dev))
         if self.adaptive_h:
-            split("density", lambda part, parts, dim: wp.launch(
-                hydro.density_adaptive_h,
-                dim=dim,
-                inputs=[
-                    part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.order, st.mass, self.eta,
-                    st.scalar(0.0), st.scalar(1.0e30), self.h_tolerance, self.h_iterations, self.dim,
-                    self.kernel, self.period, int(self.fast_h), int(self.marks), self.reach_parts, int(self.want_zeta),
-                ],
-                outputs=[st.smoothing_length, st.density, st.omega, self.iterations, self.zeta],
-                device=dev,
-            ))
             self.reducer.max(st.smoothing_length, "h_max")
-        else:
-            split("density", lambda part, parts, dim: wp.launch(
-                hydro.density_fixed_h,
-                dim=dim,
-                inputs=[part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.order, st.mass, st.smoothing_length, self.dim, self.kernel, self.period],
-                outputs=[st.density, st.omega],
-                device=dev,
-            ))
         wp.launch(hydro.ideal_gas_eos, dim=n, inputs=[Y, st.density, self.gamma], outputs=[st.pressure, st.sound_speed, st.p_over_rho2], device=dev)
         if self.use_reach:
             self._reach_launches()
@@ -240,66 +295,33 @@ class ForceModel:
             lv = self.grid.levels
             wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.levels], outputs=[lv.groups], device=dev)
             lv.build(st.points)
-            level_args = [lv.ids, lv.caps, self.levels, lv.groups]
-        else:
-            level_args = [*self._no_levels, 0, self._no_level_ids]
         if self.gradients:
-            split("gradients", lambda part, parts, dim: wp.launch(
-                hydro.velocity_gradients,
-                dim=dim,
-                inputs=[
-                    part, parts, n, self.grid.id, st.points, Y, st.mass, st.smoothing_length, st.density, st.omega,
-                    st.sound_speed, self.div_v_old, self.kernel, self.period, self.dim,
-                ],
-                outputs=[self.balsara_factor, self.limiter],
-                device=dev,
-            ))
-        split("forces", lambda part, parts, dim: wp.launch(
-            hydro.hydro_forces,
-            dim=dim,
-            inputs=[
-                part, parts, n, self.grid.sorted_id, st.points, self.grid.sorted_points, self.grid.sorted_h, self.grid.order,
-                Y, st.mass, st.smoothing_length, st.density, st.p_over_rho2,
-                st.sound_speed, st.omega, self.reducer.slots, self.h_max_slot,
-                self.alpha, self.beta, self.visc_eps, self.visc_c_factor, int(self.adaptive_h), self.dim,
-                self.kernel, self.period, self.form,
-                self.alpha_particle, int(self.switch != 0), self.balsara_factor, int(self.balsara),
-                st.pressure, self.alpha_u, self.cond_signal, self.reach, int(self.use_reach), *level_args, int(self.switch != 0),
-            ],
-            outputs=[F, st.signal, self.div_v, self.v_signal],
-            device=dev,
-        ))
-        if self.gravity is not None:
-            self.gravity.accumulate(F)
+            split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
+        split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force, F], device=dev))
+        for term in self.terms:
+            term.accumulate(F)
 
     # ------------------------------------------------------------------ once per step
 
     def end_of_step(self, Y: wp.array, dt: wp.array) -> None:
-        """After a step's last evaluation (at state Y, step dt[0] on the device): advance the
-        switch's alpha_i over the step, wrap positions into a periodic box. Device launches only."""
-        st = self.state
-        if self.switch:
-            wp.launch(
-                hydro.viscosity_switch_update,
-                dim=st.count,
-                inputs=[
-                    self.switch, dt, self.div_v, self.limiter, self.v_signal, st.sound_speed,
-                    st.smoothing_length, self.alpha_min, self.alpha, self.visc_decay, st.scalar(self.support),
-                ],
-                outputs=[self.alpha_particle, self.div_v_old],
-                device=self.device,
-            )
-        if self.period > 0.0:
-            wp.launch(hydro.wrap_positions, dim=st.count, inputs=[Y, self.x_lo, self.period], device=self.device)
+        """After a step's last evaluation (at state Y, step dt[0] on the device): every term's
+        once-per-step update (the switch's alpha_i, the periodic wrap). Device launches only."""
+        for term in self.terms:
+            term.end_of_step(Y, dt)
 
     def extra_state(self) -> dict:
-        """Per-particle arrays beyond Y, F and h that a resumed run needs (checkpoints)."""
+        """Per-particle arrays beyond Y, F and h that a resumed run needs (checkpoints): the
+        terms' state, and the previous div v of the gradient pass."""
         out = {}
-        if self.switch:
-            out["ViscosityAlpha"] = self.alpha_particle
-        if self.switch or self.gradients:
+        for term in self.terms:
+            out.update(term.checkpoint_state())
+        if self.gradients:
             out["VelocityDivergence"] = self.div_v_old
         return out
+
+    def term_energy(self) -> float:
+        """Sum of the terms' energies (internal units; self-gravity's potential energy)."""
+        return sum(e for e in (term.energy() for term in self.terms) if e is not None)
 
     # ------------------------------------------------------------------ step limits and checks
 
@@ -309,7 +331,7 @@ class ForceModel:
         wp.launch(
             reduce_kernels.courant_time_step,
             dim=st.count,
-            inputs=[st.smoothing_length, st.sound_speed, st.signal, F, self.alpha, self.beta, self.c_courant, self.c_force],
+            inputs=[st.smoothing_length, st.sound_speed, st.viscous_phi_max, F, self.alpha, self.beta, self.c_courant, self.c_force],
             outputs=[st.dt_limit],
             device=self.device,
         )
