@@ -2,8 +2,10 @@
 
 Each case is a real run of a scene file through ``warpsph.run`` (relaxation included for the
 planets: the relaxation cache is off, so the relaxation itself is pinned too). The stored
-results, tests/data/reference_results.npz, were made by this file from the code at commit
-ed2b14a:
+results, tests/data/reference_results.npz, were made by this file from the code before the hydro
+restructure: first at commit ed2b14a, then again at a4c11e5, where relaxation began to stop on
+its settling rule (it lands on every whole t_dyn, which changes the planets' steps); the
+restructured code reproduces both bit for bit:
 
     PYTHONPATH=<checkout> python tests/reference_cases.py            # rewrite the reference
     PYTHONPATH=<checkout> python tests/reference_cases.py --check    # compare a checkout with it
