@@ -134,8 +134,9 @@ def _gravity_model(x, m, h, device: str, precision: str = "float64", **gravity):
     n = len(m)
     init = InitialParticles(x, np.zeros_like(x), m, np.ones(n), h, np.arange(n))
     state = ParticleState(init, 3, precision, device)
-    model = ForceModel(Scene(resolve(raw)), state, internal={"G": 1.0})
-    return model, state
+    scene = Scene(resolve(raw))
+    model = ForceModel(scene, state, internal={"G": 1.0})
+    return model, state, scene["gravity"]
 
 
 def _seconds(fn, device: str, repeat: int) -> float:
@@ -165,7 +166,7 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
     print("|---|---|---|---|---|---|---|---|")
     for n in sizes:
         x, m, h = _planet_clump(n)
-        model, state = _gravity_model(x, m, h, device, method="direct")
+        model, state, gravity_config = _gravity_model(x, m, h, device, method="direct")
         direct = model.gravity
         model.terms.remove(direct)
         model.rhs(state.Y, state.F)  # density, h, Omega of the clump (hydro alone)
@@ -190,7 +191,7 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         note = "" if k == n else f" (est. from {k})"
         print(f"| {n} | direct | – | 0 | 0 | {t_direct:.3g}{note} | | |", flush=True)
         for theta in thetas:
-            grav = SelfGravity(1.0, state, model.grid, True, {"method": "tree", "opening_angle": theta})
+            grav = SelfGravity(1.0, state, model.grid, True, {**gravity_config, "method": "tree", "opening_angle": theta})
             tree = grav.tree
             F.zero_()
             grav.accumulate(F)
@@ -216,11 +217,11 @@ def break_even(sizes, device: str, repeat: int) -> None:
     print("|---|---|---|---|")
     for n in sizes:
         x, m, h = _planet_clump(n)
-        model, state = _gravity_model(x, m, h, device, method="direct")
+        model, state, gravity_config = _gravity_model(x, m, h, device, method="direct")
         model.rhs(state.Y, state.F)
         t = {}
         for method in ("direct", "tree"):
-            grav = SelfGravity(1.0, state, model.grid, True, {"method": method})
+            grav = SelfGravity(1.0, state, model.grid, True, {**gravity_config, "method": method})
             t[method] = _seconds(lambda: grav.accumulate(state.F), device, repeat)
         print(f"| {n} | {t['direct']:.3g} | {t['tree']:.3g} | {t['direct'] / t['tree']:.2f} |", flush=True)
 

@@ -131,15 +131,14 @@ def resolve_method(method: str, count: int) -> str:
 class SelfGravity:
     """Adds (15)-(16) to F; with adaptive h also the Price & Monaghan (2007) correction."""
 
-    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict | None = None, launcher=None, zeta_from_density: bool = False):
+    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict, launcher=None, zeta_from_density: bool = False):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the scene's
-        gravity section (method, opening_angle, leaf_size, group_size; defaults when absent);
+        gravity section as resolved by the schema (method, opening_angle, leaf_size, group_size);
         ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).
         ``zeta_from_density``: the density pass fills ``self.zeta`` (physics.ForceModel does, from
         the same pairs); otherwise accumulate() computes it with a pass over the hash grid."""
         from .parallel import Launcher
 
-        config = config or {}
         self.launcher = launcher if launcher is not None else Launcher(state.device, state.count)
         self.state = state
         self.grid = grid
@@ -148,10 +147,10 @@ class SelfGravity:
         self.zeta = state.zeros()
         self.zeta_from_density = bool(zeta_from_density)
         self.potential = state.zeros()
-        self.method = resolve_method(config.get("method", "direct"), state.count)
-        self.opening_angle = float(config.get("opening_angle", 0.5))
-        self.leaf_size = int(config.get("leaf_size", 8))
-        self.group_size = int(config.get("group_size", 16))
+        self.method = resolve_method(config["method"], state.count)
+        self.opening_angle = float(config["opening_angle"])
+        self.leaf_size = int(config["leaf_size"])
+        self.group_size = int(config["group_size"])
         self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size, self.launcher) if self.method == "tree" else None
 
     def accumulate(self, F: wp.array) -> None:
