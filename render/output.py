@@ -55,6 +55,33 @@ def _number(path: Path) -> int:
     return int(m.group(1)) if m else -1
 
 
+def _read_vtk_quietly(pv, path: Path):
+    """pv.read(path) with VTK's own error printing switched off; a reader error (a truncated
+    or damaged file) becomes one RenderError line naming the file."""
+    import logging
+    import warnings
+
+    from vtkmodules.vtkCommonCore import vtkLogger, vtkObject
+
+    display = vtkObject.GetGlobalWarningDisplay()
+    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)   # VTK has no getter: left off afterwards
+    vtkObject.GlobalWarningDisplayOff()
+    logging.disable(logging.CRITICAL)         # pyvista logs VTK's errors on the root logger
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            mesh = pv.read(path)
+    except Exception as exc:  # VTK raises various types for a bad file
+        raise RenderError(f"{path}: cannot be read ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    finally:
+        logging.disable(logging.NOTSET)
+        vtkObject.SetGlobalWarningDisplay(display)
+    errors = [w for w in caught if "error" in str(w.message).lower()]
+    if errors:
+        raise RenderError(f"{path}: cannot be read (truncated or damaged VTK file)")
+    return mesh
+
+
 class RunOutput:
     """An output folder of a run, opened for reading."""
 
@@ -88,10 +115,8 @@ class RunOutput:
         import pyvista as pv
 
         time, path = self.require_frames()[index]
-        try:
-            mesh = pv.read(path)
-        except Exception as exc:  # VTK raises various types for a bad file
-            raise RenderError(f"{path}: cannot be read ({exc})") from None
+        _check_complete(path, index)  # VTK reads a cut-off file with a screenful of errors
+        mesh = _read_vtk_quietly(pv, path)
         arrays = {name: np.asarray(mesh.point_data[name]) for name in mesh.point_data.keys()}
         return Frame(float(time), np.asarray(mesh.points, dtype=np.float64), arrays)
 
@@ -112,6 +137,10 @@ class RunOutput:
                 out = {k: _attr_scalar(v) for k, v in f["Header"].attrs.items()}
                 for name, ds in f["PartType0"].items():
                     out[name] = ds[()]
+                if "Shift" in f["Header"].attrs and "Coordinates" in out:
+                    # SWIFT's box frame -> the simulator's: position = Coordinates - Header/Shift
+                    coords = np.asarray(out["Coordinates"], dtype=np.float64)
+                    out["Coordinates"] = coords - np.asarray(f["Header"].attrs["Shift"], dtype=np.float64)[: coords.shape[-1]]
         except (OSError, KeyError) as exc:
             raise RenderError(f"{path}: not a readable snapshot ({exc})") from None
         out["path"] = path
@@ -134,9 +163,13 @@ class RunOutput:
     # --- metadata -----------------------------------------------------------------------------
     @cached_property
     def units(self) -> Units:
-        """Units from the first snapshot's /Units string attrs (dimensionless if absent)."""
+        """Units from the first snapshot's /Units: SI when its cgs factors are those of m, kg and s
+        (or, in the earlier layout, its length_unit names); dimensionless otherwise."""
         u = self._first_snapshot_meta.get("units", {})
-        return Units(u.get("length_unit", "1"), u.get("mass_unit", "1"), u.get("time_unit", "1"))
+        if "length_unit" in u:
+            return Units(u.get("length_unit", "1"), u.get("mass_unit", "1"), u.get("time_unit", "1"))
+        si = float(u.get("Unit length in cgs (U_L)", 1.0)) == 100.0 and float(u.get("Unit mass in cgs (U_M)", 1.0)) == 1000.0
+        return Units("m", "kg", "s") if si else Units("1", "1", "1")
 
     @cached_property
     def scene(self) -> dict:
@@ -164,3 +197,17 @@ class RunOutput:
         if dim is None:
             raise RenderError(f"{self.dir}: no frames and no snapshots to render")
         return int(dim)
+
+
+def _check_complete(path: Path, index: int) -> None:
+    """A frame file must exist and end with its closing tag (a run cut off mid-write, or a copy
+    cut short, leaves a file without it)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, 2)
+            f.seek(max(0, f.tell() - 64))
+            tail = f.read()
+    except OSError as exc:
+        raise RenderError(f"{path}: frame {index} cannot be read ({exc.strerror or exc})") from None
+    if b"</VTKFile>" not in tail:
+        raise RenderError(f"{path}: frame {index} is truncated (no closing </VTKFile>); resume or rerun the run to rewrite it")

@@ -34,7 +34,12 @@ def final_arrays(out):
 
 def test_one_bin_is_the_global_leapfrog(tmp_path):
     """time_bins 2 leaves no bin below the block (SPARE_BINS = 2): the block is the smallest limit,
-    every particle is in bin 0, and the step must be the global leapfrog's operation for operation."""
+    every particle is in bin 0, and the step must be the global leapfrog's operation for operation.
+    Both runs start from the cached relaxed planet (a relaxation in the same process would give
+    the first run the unrounded state of the relaxation, the second the one read back)."""
+    from warpsph.initial.planets import planets_setup
+
+    planets_setup(planet())
     outs = {}
     for mode, bins in (("global", 12), ("individual", 2)):
         outs[mode] = tmp_path / mode
@@ -201,3 +206,17 @@ def test_limiter_wakes_the_cold_neighbours_of_a_blast():
     for _ in range(3):
         integ.step(integ.dt_next)
     assert seen["substeps"] > 3 and seen["woken"] > 0, seen
+
+
+def test_a_bin_count_that_cannot_reach_t_end_is_refused(tmp_path):
+    """Blocks are at most 2^(time_bins - 2) times the smallest limit at t = 0 (about 12 s for the
+    lab planet): with 2 bins, 20 000 s need more than 5 blocks even at 100x that limit."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "warpsph", str(SCENES / "planet.yaml"), "--quiet", "--out", str(tmp_path / "o"),
+         "--set", "integrator.timesteps=individual", "--set", "integrator.time_bins=2", "--set", "integrator.max_steps=5"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "integrator.time_bins: 2 bins" in proc.stderr and "integrator.max_steps 5" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "o" / "snapshots").exists()

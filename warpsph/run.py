@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import warp as wp
 
 from . import diagnostics
@@ -105,7 +106,20 @@ def run(
     non-finite state: the message names step, time and quantity; outputs so far are kept),
     OutputError (a file could not be written) or Interrupted.
     """
+    held = []  # the output folder's lock (io/lock.py), released however the run ends
+    try:
+        return _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, held)
+    finally:
+        for lock in held:
+            lock.release()
+
+
+def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, held: list) -> RunResult:
+    """The body of :func:`run`; the lock of a new output folder is appended to ``held``."""
     t_wall0 = clock.perf_counter()
+    from .preflight import check_scene, check_steps, check_time_bins
+
+    check_scene(scene.data, out_dir)  # memory, disk, outputs and steps, before any set-up
     if out_dir is not None and resume_from is None:
         from .io.outputs import check_output_dir
 
@@ -118,7 +132,14 @@ def run(
         scalars = integ.start()
         if fixed_dt is not None:
             _check_fixed_dt(cfg, integ, fixed_dt, scalars["dt"], units)
+        else:
+            if cfg["timesteps"] == "individual":
+                check_time_bins(sim.t_end, scalars["dt"], cfg["time_bins"], integ.SPARE_BINS, cfg["max_steps"])
+            else:
+                check_steps("the Courant and force limits at t = 0", sim.t_end, scalars["dt"], cfg["max_steps"])
     else:
+        if not resume_from.time < sim.t_end:
+            raise SceneError(f"time.t_end: {scene['time']['t_end']:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})")
         restore_checkpoint(sim, resume_from)
     wp.synchronize_device(sim.device)
     t_startup = clock.perf_counter() - t_wall0
@@ -130,7 +151,9 @@ def run(
         try:
             writer = OutputWriter(out_dir, scene, units, sim.dimension, overwrite=overwrite, resume=resume_from)
         except OSError as exc:
-            raise SceneError(f"{out_dir}: cannot write the output folder ({exc.strerror})") from None
+            raise OutputError(f"cannot write {exc.filename or out_dir}: {exc.strerror or exc}; no checkpoint") from None
+        if writer.lock is not None:
+            held.append(writer.lock)
 
     t_end = sim.t_end
     interval = scene["time"]["output_interval"] / units.time
@@ -140,9 +163,14 @@ def run(
         output_times.append(t_end)
     records = [] if resume_from is None else list(resume_from.records)
 
-    def output(t):
+    def output(t, step=None):
+        step = stepper.step if step is None else step  # None: called by the stepper
         particles = sim.host_particles()
-        diag = sim.diagnostics_now(particles)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported just below
+            diag = sim.diagnostics_now(particles)
+        bad = [name for name, value in diag.items() if isinstance(value, float) and not math.isfinite(value)]
+        if bad:  # e.g. a kinetic energy beyond the float range: the run cannot be trusted
+            raise NumericalError(f"step {step}, t = {t * units.time:.6g}: {bad[0]} is {diag[bad[0]]!r} (diagnostics non-finite: {', '.join(bad)})")
         records.append({"time": t * units.time, **diag})
         if writer is not None:
             _guard_io(writer, lambda: writer.write(particles, t * units.time, diag))
@@ -150,9 +178,6 @@ def run(
     first_output_s = 0.0  # the output at t = 0, before the loop
     if resume_from is None:
         t, step, k_out = 0.0, 0, 0
-        wall = clock.perf_counter()
-        output(0.0)
-        first_output_s = clock.perf_counter() - wall
     else:
         t, step, k_out = resume_from.time, resume_from.step, resume_from.next_output
     stepping_before = 0.0 if resume_from is None else resume_from.elapsed_stepping_s
@@ -160,9 +185,9 @@ def run(
     bar = None
     on_step = None
     if progress:
-        from tqdm import tqdm
+        from .progress import progress_bar
 
-        bar = tqdm(total=float(scene["time"]["t_end"]), initial=t * units.time, unit="t", file=sys.stderr, bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}] {postfix}")
+        bar = progress_bar(float(scene["time"]["t_end"]), t * units.time, sys.stderr)
 
         def on_step(t, dt_taken):
             bar.set_postfix_str(f"step {stepper.step} dt {dt_taken * units.time:.3g}", refresh=False)
@@ -190,6 +215,10 @@ def run(
         units=units,
     )
     try:
+        if resume_from is None:
+            wall = clock.perf_counter()
+            output(0.0, 0)
+            first_output_s = clock.perf_counter() - wall
         reason = stepper.run()
     except NumericalError as exc:
         if bar is not None:
@@ -251,6 +280,9 @@ def run(
         first, last = records[0], records[-1]
         scale = max(abs(first["total_energy"]), 1e-300)
         summary["relative_energy_change"] = (last["total_energy"] - first["total_energy"]) / scale
+        if abs(first.get("gravitational_energy", 0.0)) > 0:
+            # the measure of the README and diagnostics.png: largest |E - E_0| / |E_grav,0|
+            summary["energy_error_over_grav"] = max(abs(r["total_energy"] - first["total_energy"]) for r in records) / abs(first["gravitational_energy"])
     if writer is not None:
         _guard_io(writer, lambda: writer.write_summary(summary))
         if sim.model.gravity is not None and records:
@@ -273,7 +305,7 @@ def _check_fixed_dt(cfg, integ, fixed_dt, limit, units) -> None:
             f"integrator.dt = {cfg['dt']:g} exceeds the Courant limit {limit * units.time:.3g} at t = 0 "
             f"({fixed_dt / limit:.1f}x)",
             UnstableTimeStepWarning,
-            stacklevel=3,
+            stacklevel=4,  # the caller of run()
         )
 
 
@@ -307,18 +339,26 @@ def _guard_io(writer, action):
     except OSError as exc:
         where = exc.filename or writer.out_dir
         ckpts = sorted((writer.out_dir / "checkpoints").glob("checkpoint_*.hdf5"))
-        kept = f"; last complete checkpoint: {ckpts[-1]}" if ckpts else ""
+        kept = f"; last complete snapshot: {writer.last_snapshot}" if writer.last_snapshot else ""
+        kept += f"; last complete checkpoint: {ckpts[-1]}" if ckpts else "; no checkpoint"
         raise OutputError(f"cannot write {where}: {exc.strerror or exc}{kept}") from None
 
 
-def resume(out_dir, device: str | None = None, progress: bool = False, should_stop=None) -> RunResult:
-    """Continue the run in ``out_dir`` from its newest valid checkpoint."""
-    from .scene import resolve
+def resume(out_dir, device: str | None = None, progress: bool = False, should_stop=None, overrides: dict | None = None) -> RunResult:
+    """Continue the run in ``out_dir`` from its newest valid checkpoint.
+
+    The folder is locked first (a second resume of it is refused). ``overrides`` may change only
+    the keys of :data:`warpsph.resume_rules.RESUME_KEYS` (e.g. a later ``time.t_end``)."""
+    from .io.lock import FolderLock
+    from .resume_rules import resumable_scene
 
     out_dir = Path(out_dir)
-    ckpt = latest_valid(out_dir / "checkpoints")
-    import yaml
-
-    scene_path = out_dir / "scene.yaml"
-    scene = Scene(resolve(yaml.safe_load(ckpt.scene_yaml)), scene_path if scene_path.exists() else None)
-    return run(scene, out_dir=out_dir, device=device, progress=progress, should_stop=should_stop, resume_from=ckpt)
+    if not out_dir.is_dir():
+        raise SceneError(f"{out_dir}: no such run folder to resume")
+    lock = FolderLock(out_dir)
+    try:
+        ckpt = latest_valid(out_dir / "checkpoints")
+        scene = resumable_scene(out_dir, ckpt, overrides or {})
+        return run(scene, out_dir=out_dir, device=device, progress=progress, should_stop=should_stop, resume_from=ckpt)
+    finally:
+        lock.release()

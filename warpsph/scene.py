@@ -17,9 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .errors import SceneError
+from .yaml_safe import dumps, load_file, loads, short
 from .scheme import support_radius_factor
 
 REQUIRED = object()  # marker: the key has no default
@@ -129,7 +128,10 @@ SCHEMA = Section(
                         "relative_speed": Key("float", None, "approach speed [m/s] at the start; default sqrt(2 G M / separation), the parabolic approach that meets at the mutual escape speed", nullable=True, ge=0.0),
                         "relax": Section(
                             {
-                                "dynamical_times": Key("float", 5.0, "damped relaxation length in t_dyn = sqrt(R^3/GM) (polytrope and lab_file sources; 0 = none)", ge=0.0),
+                                "dynamical_times": Key("float", 5.0, "least damped relaxation length in t_dyn = sqrt(R^3/GM) (polytrope and lab_file sources; 0 = none); it goes on until settled (below), up to max_dynamical_times", ge=0.0),
+                                "max_dynamical_times": Key("float", 30.0, "cap on the relaxation length in t_dyn (>= dynamical_times; equal to it: a fixed length)", ge=0.0),
+                                "settled_kinetic_energy": Key("float", 3.0e-5, "settled when the kinetic energy is below this many G M^2/R ...", ge=0.0),
+                                "settled_r90_change": Key("float", 1.0e-3, "... and r90 changes by less than this fraction per t_dyn over the last two t_dyn (warpsph/relax_criterion.py)", ge=0.0),
                                 "damping_time": Key("float", 0.5, "velocities decay as exp(-t / (damping_time t_dyn)) while relaxing", gt=0.0),
                                 "cache": Key("bool", True, "save the relaxed planet as a snapshot and reuse it"),
                                 "cache_dir": Key("str", None, "folder of relaxed planets (relative to the scene file); default $WARPSPH_CACHE_DIR or ~/.cache/warpsph/relaxed", nullable=True),
@@ -154,7 +156,7 @@ SCHEMA = Section(
                         "length": Key("float", None, "constant smoothing length h [scene units]", nullable=True, gt=0.0),
                         "eta": Key("float", 1.2, "adaptive: h = eta (m/rho)^(1/d)", gt=0.0),
                         "tolerance": Key("float", 1.0e-4, "adaptive: relative h convergence", gt=0.0),
-                        "max_iterations": Key("int", 50, "adaptive: Newton iterations at most", ge=1),
+                        "max_iterations": Key("int", 50, "adaptive: Newton iterations at most (each a neighbour pass; the kernel stops there)", ge=1, le=1000),
                         "fast": Key(
                             "bool", False,
                             "adaptive: a converged h keeps the rho and Omega of its own pass (no extra pass at the new h, which "
@@ -211,7 +213,7 @@ SCHEMA = Section(
                 "rtol": Key("float", 1.0e-3, "rk45 relative tolerance (scipy's default)", gt=0.0),
                 "atol": Key("float", 1.0e-6, "rk45 absolute tolerance (scipy's default)", gt=0.0),
                 "allow_unstable_dt": Key("bool", False, "run a fixed dt above the CFL limit anyway"),
-                "max_steps": Key("int", 10_000_000, "stop with an error after this many steps", ge=1),
+                "max_steps": Key("int", 10_000_000, "stop with an error after this many steps (also refused before the run when the step limit cannot reach t_end within them)", ge=1, le=10**12),
                 "timesteps": Key(
                     "choice", "global", "global: one dt for all particles; individual: power-of-two time bins per particle (leapfrog; docs/timesteps.md)",
                     choices=("global", "individual"),
@@ -266,7 +268,7 @@ SCHEMA = Section(
                 "movie": Key("bool", True, "make a movie at the end of the run"),
                 "stills": Key("bool", True, "make stills"),
                 "color_by": Key("choice", "density", "colour quantity", choices=("density", "internal_energy", "pressure", "body")),
-                "size": Key("str", "1280x720", "image size WIDTHxHEIGHT"),
+                "size": Key("str", "1280x720", "image size WIDTHxHEIGHT [pixels], each 16 to 8192"),
                 "fps": Key("int", 24, "frames per second", ge=1),
             },
             optional=True,
@@ -290,8 +292,11 @@ def _check_number(path: str, key: Key, value: Any) -> float:
     if isinstance(value, str) and _SCIENTIFIC.match(value.strip()):
         value = float(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        _fail(path, f"expected a number, got {value!r}")
-    value = float(value)
+        _fail(path, f"expected a number, got {short(value)}")
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the largest float
+        _fail(path, f"expected a finite number, got an integer of {len(str(abs(value)))} digits")
     if not math.isfinite(value):
         _fail(path, f"expected a finite number, got {value!r}")
     if key.gt is not None and not value > key.gt:
@@ -301,6 +306,32 @@ def _check_number(path: str, key: Key, value: Any) -> float:
     if key.le is not None and not value <= key.le:
         _fail(path, f"must be <= {key.le:g}, got {value:g}")
     return value
+
+
+#: Longest text value [characters]: names and paths; the free-text description may be longer.
+_MAX_TEXT = 256
+_MAX_DESCRIPTION = 4096
+
+
+def _check_text(path: str, value: str) -> None:
+    """Names, devices and paths: printable characters only (no NUL, newline or escape codes)."""
+    free_text = path == "scene.description"
+    limit = _MAX_DESCRIPTION if free_text else _MAX_TEXT
+    if len(value) > limit:
+        _fail(path, f"at most {limit} characters, got {len(value)}")
+    bad = [ch for ch in value if not (ch.isprintable() or (free_text and ch in "\n\t"))]
+    if bad:
+        _fail(path, f"printable characters only, got {short(bad[0])} in {short(value)}")
+
+
+_IMAGE_SIZE = re.compile(r"^(\d{1,5})x(\d{1,5})$")
+
+
+def _check_image_size(path: str, text: str) -> None:
+    """render.size: WIDTHxHEIGHT, each 16 to 8192 pixels (the renderer's limits)."""
+    match = _IMAGE_SIZE.match(text.strip().lower())
+    if match is None or not all(16 <= int(v) <= 8192 for v in match.groups()):
+        _fail(path, f"expected WIDTHxHEIGHT in pixels, each 16 to 8192 (e.g. 1280x720), got {short(text)}")
 
 
 def _check_value(path: str, key: Key, value: Any) -> Any:
@@ -316,47 +347,49 @@ def _check_value(path: str, key: Key, value: Any) -> Any:
             if isinstance(value, float) and value.is_integer():
                 value = int(value)
             else:
-                _fail(path, f"expected an integer, got {value!r}")
+                _fail(path, f"expected an integer, got {short(value)}")
         _check_number(path, key, value)
         return int(value)
     if kind == "bool":
         if not isinstance(value, bool):
-            _fail(path, f"expected true or false, got {value!r}")
+            _fail(path, f"expected true or false, got {short(value)}")
         return value
     if kind == "str":
         if not isinstance(value, str):
-            _fail(path, f"expected a string, got {value!r}")
+            _fail(path, f"expected a string, got {short(value)}")
+        _check_text(path, value)
         return value
     if kind == "choice":
         if value not in key.choices:
-            _fail(path, f"expected one of {', '.join(key.choices)}, got {value!r}")
+            _fail(path, f"expected one of {', '.join(key.choices)}, got {short(value)}")
         return value
     if kind == "float_or_adaptive":
         if value == "adaptive":
             return value
-        if isinstance(value, str):
-            _fail(path, f"expected 'adaptive' or a number, got {value!r}")
+        if isinstance(value, str) and not _SCIENTIFIC.match(value.strip()):
+            _fail(path, f"expected 'adaptive' or a number, got {short(value)}")
         return _check_number(path, key, value)
     if kind == "pair":
         if not isinstance(value, (list, tuple)) or len(value) != 2:
-            _fail(path, f"expected a list of two numbers, got {value!r}")
+            _fail(path, f"expected a list of two numbers, got {short(value)}")
         plain = Key("float", None, key.doc)
         a, b = (_check_number(f"{path}[{k}]", plain, v) for k, v in enumerate(value))
         if not a < b:
-            _fail(path, f"expected [low, high] with low < high, got {value!r}")
+            _fail(path, f"expected [low, high] with low < high, got {short(value)}")
         return [a, b]
     if kind == "list":
         if not isinstance(value, list):
-            _fail(path, f"expected a list, got {value!r}")
+            _fail(path, f"expected a list, got {short(value)}")
         return value
     raise AssertionError(kind)
 
 
 def _unknown(path: str, name: str, allowed) -> None:
     allowed = sorted(allowed)
-    near = difflib.get_close_matches(str(name), allowed, n=1)
+    near = difflib.get_close_matches(str(name)[:200], allowed, n=1)
     hint = f" (did you mean '{near[0]}'?)" if near else ""
-    where = f"{path}.{name}" if path else str(name)
+    shown = str(name) if isinstance(name, str) and name.isprintable() and len(name) <= 40 else short(name, 40)
+    where = f"{path}.{shown}" if path else shown
     _fail(where, f"unknown key{hint}; allowed: {', '.join(allowed)}")
 
 
@@ -368,10 +401,10 @@ def _resolve(path: str, spec, value: Any) -> Any:
     if isinstance(spec, Union):
         value = {} if value is None else value
         if not isinstance(value, dict):
-            _fail(path, f"expected a section (mapping), got {value!r}")
+            _fail(path, f"expected a section (mapping), got {short(value)}")
         kind = value.get("kind", spec.default_kind)
-        if kind not in spec.variants:
-            _fail(f"{path}.kind", f"expected one of {', '.join(spec.variants)}, got {kind!r}")
+        if not isinstance(kind, str) or kind not in spec.variants:
+            _fail(f"{path}.kind", f"expected one of {', '.join(spec.variants)}, got {short(kind)}")
         rest = {k: v for k, v in value.items() if k != "kind"}
         resolved = _resolve(path, spec.variants[kind], rest)
         return {"kind": kind, **resolved}
@@ -379,7 +412,7 @@ def _resolve(path: str, spec, value: Any) -> Any:
     if value is None:
         value = {}
     if not isinstance(value, dict):
-        _fail(path or "scene", f"expected a section (mapping), got {value!r}")
+        _fail(path or "scene", f"expected a section (mapping), got {short(value)}")
     for name in value:
         if name not in spec.keys:
             _unknown(path, name, spec.keys)
@@ -414,6 +447,8 @@ def _check_scene(data: dict) -> None:
             _fail("hydro.smoothing.length", "required when hydro.smoothing.mode is constant (a length > 0)")
         if data["gravity"] is not None:
             _fail("gravity", "self-gravity is for 3-D planet scenes, not for initial.kind riemann_tube")
+        if not math.isfinite(sum(tube_masses(init))):
+            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(tube_masses(init))}")
         n_left, n_right = tube_counts(init)
         if n_left < 2 or n_right < 2:
             _fail("initial.particles", f"too few to resolve both sides (left {n_left}, right {n_right}); use at least 10")
@@ -438,6 +473,8 @@ def _check_scene(data: dict) -> None:
             _fail("integrator.timesteps", "individual time steps choose each particle's step from its own limit; remove integrator.dt or use timesteps: global")
         if hydro["viscosity"]["switch"] != "none":
             _fail("integrator.timesteps", f"individual time steps do not support a viscosity switch yet (hydro.viscosity.switch: {hydro['viscosity']['switch']}); use switch: none or timesteps: global")
+    if data["render"] is not None:
+        _check_image_size("render.size", data["render"]["size"])
     if data["verification"] is not None and init["kind"] != "riemann_tube":
         _fail("verification", "the exact Riemann solution applies to initial.kind riemann_tube only")
     if init["kind"] == "planets":
@@ -450,7 +487,7 @@ def _check_scene(data: dict) -> None:
             for name in ("position", "velocity", "spin"):
                 vec = body[name]
                 if len(vec) != 3:
-                    _fail(f"initial.bodies[{k}].{name}", f"expected three numbers, got {vec!r}")
+                    _fail(f"initial.bodies[{k}].{name}", f"expected three numbers, got {short(vec)}")
                 body[name] = [_check_number(f"initial.bodies[{k}].{name}[{i}]", Key("float", 0.0, ""), v) for i, v in enumerate(vec)]
             if body["source"] != "polytrope" and not body["file"]:
                 _fail(f"initial.bodies[{k}].file", f"required for source {body['source']}")
@@ -459,6 +496,9 @@ def _check_scene(data: dict) -> None:
                 _fail(f"initial.bodies[{k}].polytropic_index", f"must be < 5 (n >= 5 has no finite surface), got {n_poly:g}")
             resolved.append(body)
         init["bodies"] = resolved
+        relax = init["relax"]
+        if relax["max_dynamical_times"] < relax["dynamical_times"]:
+            _fail("initial.relax.max_dynamical_times", f"must be >= initial.relax.dynamical_times ({relax['dynamical_times']:g}), got {relax['max_dynamical_times']:g}")
         if len(bodies) == 2 and init["separation"] is None:
             _fail("initial.separation", "required for two bodies (centre distance, > 0)")
         if len(bodies) == 2 and not init["impact_parameter"] < init["separation"]:
@@ -471,14 +511,18 @@ def _check_scene(data: dict) -> None:
             _fail("units.system", "planet scenes are written in SI units (set units.system: SI)")
 
 
-def tube_counts(init: dict) -> tuple[int, int]:
-    """Particle counts left and right of the interface for equal masses (m = total mass / N)."""
+def tube_masses(init: dict) -> tuple[float, float]:
+    """Mass left and right of the interface: density x length on each side (scene units)."""
     lo, hi = init["x_range"]
     x0 = init["interface"]
-    mass_left = init["left"]["density"] * (x0 - lo)
-    mass_right = init["right"]["density"] * (hi - x0)
+    return init["left"]["density"] * (x0 - lo), init["right"]["density"] * (hi - x0)
+
+
+def tube_counts(init: dict) -> tuple[int, int]:
+    """Particle counts left and right of the interface for equal masses (m = total mass / N)."""
+    mass_left, mass_right = tube_masses(init)
     n = init["particles"]
-    n_left = int(round(n * mass_left / (mass_left + mass_right)))
+    n_left = int(round(n * (mass_left / (mass_left + mass_right))))
     return n_left, n - n_left
 
 
@@ -522,7 +566,7 @@ class Scene:
 
     def to_yaml(self) -> str:
         header = f"# resolved scene '{self.data['scene']['name']}' (every key, defaults filled)\n"
-        return header + yaml.safe_dump(self.data, sort_keys=False)
+        return header + dumps(self.data, sort_keys=False)
 
 
 def resolve(raw: Any) -> dict:
@@ -554,29 +598,19 @@ def parse_override(text: str) -> tuple[str, Any]:
     if "=" not in text:
         raise SceneError(f"--set {text}: expected section.key=value")
     key, value = text.split("=", 1)
+    key = key.strip()
+    shown = key if key.isprintable() and len(key) <= 80 else short(key, 80)
     try:
-        parsed = yaml.safe_load(value) if value.strip() else None
-    except yaml.YAMLError:
-        raise SceneError(f"--set {text}: the value is not valid YAML") from None
-    return key.strip(), parsed
+        parsed = loads(value, "value") if value.strip() else None
+    except SceneError as exc:
+        raise SceneError(f"--set {shown}: the value is not valid YAML ({str(exc).removeprefix('value: ')})") from None
+    return key, parsed
 
 
 def load_scene(path: str | Path, overrides: dict[str, Any] | None = None) -> Scene:
     """Read, validate and resolve a scene file (YAML, safe loader). Raises SceneError."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: cannot read the scene file ({exc.__class__.__name__})") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "malformed YAML"
-        raise SceneError(f"{path}: malformed YAML{where}: {problem}") from None
+    raw = load_file(path, "scene file")
     if raw is None:
         raise SceneError(f"{path}: the scene file is empty")
     if not isinstance(raw, dict):

@@ -1,6 +1,6 @@
 """Speed-accuracy studies: one scene run at many settings, each point in its own process.
 
-    python -m warpsph study STUDY.yaml [--out DIR] [--workers N] [--overwrite] [--list]
+    python -m warpsph study STUDY.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--overwrite] [--list]
 
 A study file (YAML; ready-made ones in scenes/studies/):
 
@@ -32,8 +32,9 @@ derived rule, ``base``, the scene file, the scene default.
 
 Every point is validated as a scene before anything runs: a bad study gives one line naming the
 file and key, exit 2, and nothing is written. Each point then runs as its own
-``python -m warpsph SCENE --out DIR/points/NNN --set ...`` process, so points run in parallel and a
-point that fails (a numerical failure, exit 3; a refused fixed dt, exit 2; a timeout) is recorded
+``python -m warpsph SCENE --out DIR/points/NNN --set ...`` process, one dask.distributed task per
+point (warpsph/study_dask.py: a LocalCluster, or the cluster of ``--scheduler``), so points run in
+parallel and a point that fails (a numerical failure, exit 3; a refused fixed dt, exit 2; a timeout) is recorded
 with its message while the study goes on. Outputs in the study folder (see study_report):
 points.csv, table.md, pareto.png, study.yaml (the expanded points), points/NNN/ (each point's
 summary.json, diagnostics.csv, scene.yaml, point.json, stderr.txt). An existing, non-empty study
@@ -42,28 +43,28 @@ folder is refused unless --overwrite.
 
 from __future__ import annotations
 
-import concurrent.futures
 import copy
 import difflib
 import itertools
 import json
+import math
 import os
 import re
 import shutil
 import subprocess
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from . import arith
 from .argparsing import OneLineParser
-from .errors import SceneError
+from .errors import OutputError, SceneError
 from .io.atomic import atomic_write_text
+from .preflight import check_study_size
+from .yaml_safe import dumps, load_file
 
 STUDY_KEYS = {
     "name": "short name (default: the file name)",
@@ -143,7 +144,7 @@ def _text(value) -> str:
 
 def _yaml_value(value) -> str:
     """A value as one line of YAML for --set (parsed back by scene.parse_override)."""
-    text = yaml.safe_dump(value, default_flow_style=True, width=1 << 20).strip()
+    text = dumps(value, default_flow_style=True, width=1 << 20).strip()
     if text.endswith("\n..."):
         text = text[: -len("\n...")].strip()
     if text.endswith("..."):
@@ -164,16 +165,7 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
     def fail(key, message):
         raise SceneError(f"{where}: {key}: {message}" if key else f"{where}: {message}")
 
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise SceneError(f"{where}: no such study file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{where}: cannot read the study file ({exc.__class__.__name__})") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise SceneError(f"{where}: malformed YAML{at}: {getattr(exc, 'problem', None) or 'malformed YAML'}") from None
+    raw = load_file(path, "study file")
     if not isinstance(raw, dict):
         fail(None, "expected a mapping (scene, sweep, points, ...) at the top level")
     for key in raw:
@@ -252,6 +244,7 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
             check_param_keys(key, grid)
             grids.append(grid)
     explicit = raw.get("points")
+    check_study_size("sweep", sum(math.prod(len(v) for v in grid.values()) for grid in grids) + (len(explicit) if isinstance(explicit, list) else 0))
     point_maps = []
     for grid in grids:
         keys = list(grid)
@@ -453,8 +446,8 @@ def prepare_out(study: Study, overwrite: bool) -> None:
                 target.unlink()
     try:
         out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise SceneError(f"{out}: cannot create the study folder ({exc.strerror})") from None
+    except OSError as exc:  # an output that cannot be written: exit 4 (docs/robustness.md)
+        raise OutputError(f"cannot create the study folder {out}: {exc.strerror or exc}") from None
 
 
 def expanded_yaml(study: Study, machine: dict | None = None, started: float | None = None) -> str:
@@ -469,50 +462,43 @@ def expanded_yaml(study: Study, machine: dict | None = None, started: float | No
         "workers": study.workers,
         "points": [{"index": p.index, "set": p.independent, "derived": p.derived, "overrides": p.overrides} for p in study.points],
     }
-    return yaml.safe_dump(doc, sort_keys=False)
+    return dumps(doc, sort_keys=False)
 
 
-def run_study(study: Study, overwrite: bool = False, log=None) -> list[dict]:
-    """Run every point (``study.workers`` at once) and write the study outputs; returns the rows."""
+def run_study(study: Study, overwrite: bool = False, log=None, scheduler: str | None = None) -> list[dict]:
+    """Run every point as a task on dask.distributed (``scheduler``'s cluster, or a LocalCluster
+    of ``study.workers`` workers; see study_dask) and write the study outputs; returns the rows."""
+    from .study_dask import run_tasks, study_client
     from .study_report import write_reports
 
     log = log or (lambda text: print(text, file=sys.stderr, flush=True))
-    prepare_out(study, overwrite)
-    started = time.time()
-    machine = _machine()
-    atomic_write_text(study.out / "study.yaml", expanded_yaml(study, machine, started))
-    rows: dict[int, dict] = {}
-    lock = threading.Lock()
     n = len(study.points)
-    log(f"warpsph study {study.name}: {n} point(s), {study.workers} at once, outputs in {study.out}")
+    with study_client(study.workers, scheduler) as client:
+        prepare_out(study, overwrite)
+        started = time.time()
+        machine = _machine()
+        atomic_write_text(study.out / "study.yaml", expanded_yaml(study, machine, started))
+        rows: dict[int, dict] = {}
+        where = f"on the Dask cluster at {scheduler}" if scheduler else f"{study.workers} at once"
+        log(f"warpsph study {study.name}: {n} point(s), {where}, outputs in {study.out}")
 
-    def one(point):
-        row = run_point(study, point, (study.out / "points" / f"{point.index:03d}").resolve())
-        with lock:
+        def one(point, row):
             rows[point.index] = row
-            done = len(rows)
             value = row.get(study.metric)
             shown = f", {study.metric} {value:.4g}" if isinstance(value, float) else ""
             cost = row.get(f"{study.cost}_s")
             timing = f" in {cost:.3g} s ({study.cost})" if isinstance(cost, float) else ""
-            log(f"  [{done}/{n}] #{point.index} {point.label}: {row['status']}{timing}{shown}" + (f" - {row['message']}" if row["message"] else ""))
+            log(f"  [{len(rows)}/{n}] #{point.index} {point.label}: {row['status']}{timing}{shown}" + (f" - {row['message']}" if row["message"] else ""))
             write_reports(study, _ordered(study, rows), machine, started, partial=True)
-        return row
 
-    interrupted = False
-    pool = concurrent.futures.ThreadPoolExecutor(max_workers=study.workers)
-    try:
-        # largest particle counts first (longest-processing-time order shortens the whole study)
-        order = sorted(study.points, key=lambda p: -_particles(study, p))
-        futures = [pool.submit(one, p) for p in order]
-        for f in concurrent.futures.as_completed(futures):
-            f.result()
-    except KeyboardInterrupt:
-        interrupted = True
-        log("warpsph study: interrupted; waiting for the running points to stop")
-        pool.shutdown(wait=True, cancel_futures=True)
-    finally:
-        pool.shutdown(wait=True)
+        interrupted = False
+        try:
+            # largest particle counts first (longest-processing-time order shortens the whole study)
+            run_tasks(client, run_point, study, study.points, lambda p: (study.out / "points" / f"{p.index:03d}").resolve(),
+                      lambda p: _particles(study, p), one)
+        except KeyboardInterrupt:
+            interrupted = True
+            log("warpsph study: interrupted; the points not started are cancelled")
     ordered = _ordered(study, rows)
     write_reports(study, ordered, machine, started, partial=interrupted)
     if interrupted:
@@ -539,7 +525,7 @@ def rewrite_reports(study: Study) -> list[dict]:
     if not any(r["status"] != "not run" for r in rows):
         raise SceneError(f"{study.out}: no finished point to report (run the study first)")
     expanded = study.out / "study.yaml"
-    doc = yaml.safe_load(expanded.read_text()) if expanded.exists() else {}
+    doc = load_file(expanded, "expanded study") if expanded.exists() else {}
     machine = doc.get("machine") or {**_machine(), "load_at_start": None}
     started = doc.get("started") or (expanded.stat().st_mtime if expanded.exists() else time.time())
     write_reports(study, rows, machine, started)
@@ -596,6 +582,7 @@ def _parser():
     p.add_argument("study", help="study file (YAML), e.g. scenes/studies/lab_tube.yaml")
     p.add_argument("--out", help="study folder (default: the file's out, or out/studies/NAME)")
     p.add_argument("--workers", type=int, help="points run at once (default: the file's, or the machine's cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the points on this Dask scheduler's cluster (e.g. tcp://host:8786; default: a LocalCluster of --workers workers); see docs/studies.md")
     p.add_argument("--overwrite", action="store_true", help="replace the outputs of an existing study folder")
     p.add_argument("--list", action="store_true", help="print the expanded points and exit (nothing runs, nothing is written)")
     p.add_argument("--report", action="store_true", help="rewrite points.csv, table.md and pareto.png from the point folders of a finished study (nothing runs)")
@@ -617,10 +604,16 @@ def main(argv) -> int:
             rows = rewrite_reports(study)
             print(f"study {study.name}: reports rewritten from {study.out / 'points'}")
             return 0
-        rows = run_study(study, overwrite=args.overwrite)
+        rows = run_study(study, overwrite=args.overwrite, scheduler=args.scheduler)
     except SceneError as exc:
         print(f"warpsph: error: {exc}", file=sys.stderr)
         return 2
+    except OutputError as exc:
+        print(f"warpsph: error: {exc}", file=sys.stderr)
+        return 4
+    except OSError as exc:  # a study file (study.yaml, points/, reports) that cannot be written
+        print(f"warpsph: error: cannot write {exc.filename or args.out or 'the study folder'}: {exc.strerror or exc}", file=sys.stderr)
+        return 4
     except KeyboardInterrupt:
         print("warpsph study: interrupted (the points done so far are in the study folder)", file=sys.stderr)
         return 130

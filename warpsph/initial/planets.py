@@ -51,7 +51,7 @@ from ..units import Units, gravitational_units
 from . import Setup
 
 #: Bump when the relaxation or placement changes, so that old cached planets are not reused.
-RELAX_VERSION = 1
+RELAX_VERSION = 2
 
 
 @dataclass
@@ -191,11 +191,51 @@ def load_body(scene, k: int) -> Body:
     """Body k of the scene in SI units, before relaxation."""
     body = scene["initial"]["bodies"][k]
     source = body["source"]
-    if source == "polytrope":
-        return _polytrope_body(scene, k, body)
-    if source == "lab_file":
-        return _lab_body(scene, k, body)
-    return _snapshot_body(scene, k, body)
+    try:
+        with np.errstate(all="ignore"):  # overflow is reported by _check_body, not as a warning
+            if source == "polytrope":
+                loaded = _polytrope_body(scene, k, body)
+            elif source == "lab_file":
+                loaded = _lab_body(scene, k, body)
+            else:
+                loaded = _snapshot_body(scene, k, body)
+    except ArithmeticError as exc:  # e.g. a radius of 1e-300 m
+        what = f"mass {body['mass']:.3g} kg and radius {body['radius']:.3g} m" if source == "polytrope" else f"the values of {body['file']}"
+        raise SceneError(f"initial.bodies[{k}]: {what} leave floating-point range ({exc.__class__.__name__} while building the body)") from None
+    _check_body(scene, k, loaded)
+    return loaded
+
+
+#: Fewest particles of a body (as for the polytrope source's particles key).
+MIN_BODY_PARTICLES = 10
+
+
+def _check_body(scene, k: int, body: Body) -> None:
+    """Refuse a body that cannot be simulated: too few particles, particles at one point, or
+    values that leave floating-point range in the body's own units (length R, mass M, G = 1)."""
+    where = f"initial.bodies[{k}]" + ("" if body.key.get("source") == "polytrope" else ".file")
+    n = len(body.masses)
+    if n < MIN_BODY_PARTICLES:
+        raise SceneError(f"{where}: {n} particle(s); a body needs at least {MIN_BODY_PARTICLES}")
+    with np.errstate(all="ignore"):
+        arrays = {"position": body.positions, "velocity": body.velocities, "mass": body.masses, "smoothing length": body.smoothing_length}
+        for name, values in arrays.items():
+            if not np.all(np.isfinite(values)):
+                raise SceneError(f"{where}: a particle {name} is not finite in the centre-of-mass frame (the body's values leave floating-point range)")
+        distinct = len(np.unique(body.positions, axis=0))
+        if distinct < n:
+            raise SceneError(f"{where}: {n - distinct + 1} particles share one position; every particle needs its own")
+        radius, mass = body.radius, body.mass
+        u = _body_units(body, scene["gravity"]["G"]) if radius > 0 and mass > 0 and math.isfinite(radius * mass) else None
+        scales = (u.length, u.mass, u.time, u.velocity, u.specific_energy, u.density, u.pressure, u.energy) if u else (0.0,)
+        if not all(math.isfinite(f) and f > 0 and math.isfinite(1.0 / f) for f in scales):
+            raise SceneError(
+                f"{where}: radius {radius:.3g} m and mass {mass:.3g} kg put the body's units out of floating-point range "
+                "(its dynamical time, energy or pressure scale is 0 or infinite)"
+            )
+        internal = (body.positions / u.length, body.masses / u.mass, body.smoothing_length / u.length)
+        if not all(np.all(np.isfinite(a)) and np.all(np.abs(a) < 1e100) for a in internal):
+            raise SceneError(f"{where}: particle values are out of floating-point range in the body's own units (length {radius:.3g} m, mass {mass:.3g} kg)")
 
 
 # --------------------------------------------------------------------------- relaxation + cache
@@ -230,6 +270,9 @@ def cache_key(scene, body: Body) -> str:
         "courant": integ["courant"],
         "force_factor": integ["force_factor"],
         "dynamical_times": relax["dynamical_times"],
+        "max_dynamical_times": relax["max_dynamical_times"],
+        "settled_kinetic_energy": relax["settled_kinetic_energy"],
+        "settled_r90_change": relax["settled_r90_change"],
         "damping_time": relax["damping_time"],
         "precision": scene["scene"]["precision"],
     }
@@ -280,7 +323,8 @@ def _read_cached(path: Path, body: Body) -> Body | None:
     )
 
 
-def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> None:
+def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> bool:
+    """Save a relaxed body in the cache; False (with a notice) if it cannot be written."""
     from ..io.snapshot import write_snapshot
 
     particles = {
@@ -300,7 +344,7 @@ def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: U
             "key": digest,
             "from_scene": scene["scene"]["name"],
             "body": json.dumps(body.key, sort_keys=True),
-            "dynamical_times": scene["initial"]["relax"]["dynamical_times"],
+            "dynamical_times": report["dynamical_times"],
             "damping_time": scene["initial"]["relax"]["damping_time"],
             "steps": report["steps"],
         },
@@ -310,6 +354,8 @@ def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: U
         write_snapshot(path, particles, 0.0, 3, u, meta, None)
     except OSError as exc:
         _notice(f"could not cache the relaxed planet in {path.parent} ({exc.strerror or exc}); continuing without")
+        return False
+    return True
 
 
 def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = None) -> Body:
@@ -333,24 +379,28 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
             return cached
         _notice(f"ignoring unreadable cached planet {path}")
     from ..relax import relax_body
+    from ..relax_criterion import SettleCriterion
 
     particles = _to_internal(body, u, scene["hydro"]["smoothing"])
     entropy = _entropy_internal(body, u)
     t_dyn = 1.0  # sqrt(R^3/(G M)) in the body's own units
-    n_dyn = relax["dynamical_times"]
-    if n_dyn > 0:
-        _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} t_dyn = {n_dyn * u.time:.4g} s)")
+    n_dyn, n_max = relax["dynamical_times"], relax["max_dynamical_times"]
     if n_dyn == 0 and body.internal_energy is not None:
         return body  # a lab file taken as it is (its p, rho give e)
-    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device)
+    criterion = SettleCriterion(n_dyn, n_max, relax["settled_kinetic_energy"], relax["settled_r90_change"]) if n_dyn > 0 else None
+    if n_dyn > 0:
+        _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)")
+    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device, criterion)
     out = Body(
         relaxed.positions * u.length, np.zeros_like(relaxed.positions), relaxed.masses * u.mass,
         relaxed.internal_energy * u.specific_energy, relaxed.smoothing_length * u.length,
         body.entropy, body.gamma_poly, body.radius, False, body.key,
     )
+    if report.verdict is not None:
+        _notice(f"relaxed body {k} in {report.steps} steps, {report.verdict.reason}")
     if relax["cache"] and n_dyn > 0:
-        _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "density": report.density, "pressure": report.pressure})
-        _notice(f"relaxed body {k} in {report.steps} steps; cached as {path}")
+        if _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "dynamical_times": report.dynamical_times, "density": report.density, "pressure": report.pressure}):
+            _notice(f"cached the relaxed body {k} as {path}")
     return out
 
 
