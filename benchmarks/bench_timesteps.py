@@ -1,6 +1,7 @@
 """Individual against global time steps on the same collision, side by side in one process.
 
     python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12]
+    python benchmarks/bench_timesteps.py --bins [--particles 3000]
 
 Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) to ``--t-end``
 seconds (3000 s: first contact of the shipped impact) twice, ``integrator.timesteps: global``
@@ -8,6 +9,10 @@ then ``individual``, without frames, movie or stills, and prints for each: block
 steps), substeps, force evaluations per particle per unit simulated time, the energy error
 |dE|/|E_grav|, and the stepping and whole-run wall times; then the global / individual ratios.
 The relaxation runs before both (its cache is shared), so the runs differ only in their steps.
+
+``--bins`` instead prints, for one relaxed body, the quantiles of the particles' step limits at
+t = 0 and how many particles each bin holds after the first block: the gain individual steps
+can give before any shock.
 """
 
 from __future__ import annotations
@@ -42,12 +47,33 @@ def scene(particles: int, t_end: float, mode: str, bins: int):
     )
 
 
+def bin_occupancy(particles: int, bins: int) -> None:
+    import numpy as np
+
+    from warpsph.run import Simulation
+
+    sim = Simulation(warpsph.load_scene(ROOT / "scenes" / "planet.yaml", {"initial.bodies": [{"particles": particles}], "integrator.timesteps": "individual", "integrator.time_bins": bins}))
+    integ = sim.integrator
+    integ.start()
+    limits = sim.state.dt_limit.numpy()
+    q = np.quantile(limits, [0.0, 0.01, 0.1, 0.5, 0.9, 1.0])
+    print(f"step limits (internal time), min / 1% / 10% / 50% / 90% / max: {' / '.join(f'{v:.3g}' for v in q)}")
+    block = integ.dt_next
+    integ.step(block)
+    print(f"block {block:.3g} = {block / limits.min():.0f} x the smallest limit; particles per bin 0, 1, ...: {np.bincount(integ.time_bin.numpy()).tolist()}")
+    print(f"force evaluations per particle in the block: individual {integ.particle_evaluations / particles - 1:.2f}, global {block / limits.min():.0f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--particles", type=int, default=3000, help="particles per body")
     ap.add_argument("--t-end", type=float, default=3000.0, help="simulated seconds (3000: first contact)")
     ap.add_argument("--time-bins", type=int, default=12)
+    ap.add_argument("--bins", action="store_true", help="step limits and bin occupancy of one body after one block")
     args = ap.parse_args()
+    if args.bins:
+        bin_occupancy(args.particles, args.time_bins)
+        return
     from warpsph.initial.planets import planets_setup
 
     planets_setup(scene(args.particles, args.t_end, "global", args.time_bins))  # relaxed (or read) once, before either run
