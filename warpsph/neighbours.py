@@ -60,30 +60,24 @@ class NeighbourGrid:
         self.dims = None
         self.grid = None
         self.version = 0  # bumped whenever the grid is reallocated (captured graphs hold its id)
+        self.period = (0.0, 0.0, 0.0)  # box length per axis of the last fit (0 = open)
 
-    def fit(self, positions: np.ndarray, support_radius: float, period: float = 0.0) -> None:
+    def fit(self, positions: np.ndarray, support_radius: float, period=(0.0, 0.0, 0.0)) -> None:
         """Choose cell size and dims for the current extent (host positions, shape (N, 3)).
 
-        ``period`` > 0 makes x periodic: the cell is P / floor(P / support) >= the support and
-        dims_x x cell = P, so Warp's wrapping of cell coordinates modulo dims_x puts x and x + P
-        into the same cell and every neighbour across the boundary is a candidate (the pair
-        loops take minimum-image separations)."""
+        ``period``: the box length per axis (0 = open). With periodic axes the cell is
+        P_min / floor(P_min / support) >= the support (P_min the shortest period) and every
+        periodic axis gets dims_a x cell = P_a, so Warp's wrapping of cell coordinates modulo
+        dims_a puts x and x + P_a into the same cell and every neighbour across the boundary is
+        a candidate (the pair loops take minimum-image separations). That needs each period to
+        be a whole multiple of the shortest (ValueError otherwise)."""
         cell = float(support_radius)
         if not (cell > 0.0 and math.isfinite(cell)):
             raise ValueError(f"support radius must be positive and finite, got {support_radius}")
-        if period > 0.0:
-            n_cells = max(1, int(math.floor(period / cell)))
-            if self.dims is not None and self.cell_size is not None and math.isclose(self.dims[0] * self.cell_size, period, rel_tol=1e-12):
-                if 0.8 < (period / n_cells) / self.cell_size < 1.25:
-                    return  # close enough: keep the grid (and the captured graphs)
-            cell = period / n_cells
-            dims = (n_cells, 1, 1)
-            if self.dims != dims or self.cell_size != cell:
-                self.grid = wp.HashGrid(*dims, device=self.device, dtype=self.scalar_type)
-                self.grid.reserve(self.particle_count)
-                self.dims = dims
-                self.cell_size = cell
-                self._reallocated()
+        period = tuple(float(p) for p in period) + (0.0,) * (3 - len(tuple(period)))
+        self.period = period
+        if any(p > 0.0 for p in period):
+            self._fit_periodic(positions, cell, period)
             return
         if self.cell_size is not None and 0.8 < cell / self.cell_size < 1.25:
             cell = self.cell_size  # close enough: keep the grid (and the captured graphs)
@@ -116,6 +110,33 @@ class NeighbourGrid:
             self.cell_size = cell
             self._reallocated()
 
+    def _fit_periodic(self, positions: np.ndarray, support_radius: float, period: tuple) -> None:
+        shortest = min(p for p in period if p > 0.0)
+        n_cells = max(1, int(math.floor(shortest / support_radius)))
+        axis0 = next(a for a, p in enumerate(period) if p == shortest)
+        if self.cell_size is not None and self.dims is not None and math.isclose(self.dims[axis0] * self.cell_size, shortest, rel_tol=1e-12):
+            if 0.8 < (shortest / n_cells) / self.cell_size < 1.25:
+                n_cells = int(round(shortest / self.cell_size))  # close enough: keep the cell (and the captured graphs)
+        cell = shortest / n_cells
+        finite = positions[np.all(np.isfinite(positions), axis=1)]
+        extent = finite.max(axis=0) - finite.min(axis=0) if len(finite) else np.zeros(3)
+        dims = [1, 1, 1]
+        for axis in range(self.dimension):
+            if period[axis] > 0.0:
+                multiple = period[axis] / shortest
+                if abs(multiple - round(multiple)) > 1e-9 * multiple:
+                    raise ValueError(f"periodic lengths must be whole multiples of the shortest ({shortest:g}), got {period[axis]:g} along axis {axis}")
+                dims[axis] = int(round(multiple)) * n_cells
+            else:
+                dims[axis] = max(1, int(math.ceil(extent[axis] / cell)) + 1)
+        dims = tuple(dims)
+        if self.dims != dims or self.cell_size != cell:
+            self.grid = wp.HashGrid(*dims, device=self.device, dtype=self.scalar_type)
+            self.grid.reserve(self.particle_count)
+            self.dims = dims
+            self.cell_size = cell
+            self._reallocated()
+
     def restore(self, dims, cell_size: float) -> None:
         """Recreate the grid with given dims and cell (resuming: the neighbour order, and so the
         floating-point sums, then match the uninterrupted run bit for bit)."""
@@ -134,7 +155,7 @@ class NeighbourGrid:
         else:
             self.sorted_grid = self.grid
         if self.levels is not None:
-            self.levels.fit(self.dims, self.cell_size)
+            self.levels.fit(self.dims, self.cell_size, periodic=tuple(p > 0.0 for p in self.period))
 
     def build(self, points: wp.array) -> None:
         """Bucket the points (device vec3 array) into the grid, copy them into its cell order and
@@ -193,16 +214,31 @@ class LevelGrids:
         self.ids = wp.zeros(self.count, dtype=wp.uint64, device=device)
         self.caps = wp.zeros(self.count, dtype=scalar_type, device=device)
 
-    def fit(self, dims, cell: float) -> None:
-        """Allocate the level grids for an ordinary grid of ``dims`` x ``cell`` (support h_ref)."""
+    def fit(self, dims, cell: float, periodic=(False, False, False)) -> None:
+        """Allocate the level grids for an ordinary grid of ``dims`` x ``cell`` (support h_ref).
+
+        Along ``periodic`` axes a level grid must wrap where the box does (level dims x level
+        cell = dims x cell): the level cell is then cell x n / n_l >= cell x scale, with n the
+        fewest periodic dims (the others are whole multiples of it, see NeighbourGrid.fit) and
+        n_l = floor(n / scale)."""
         self.grids, self.cells, caps = [], [], []
+        periodic_dims = [d for d, p in zip(dims, periodic) if p]
         for level in range(self.count):
             scale = self.factor**level if level < self.count - 1 else self.factor ** (self.count - 1)
-            level_dims = tuple(max(1, int(math.ceil(d / scale))) if d > 1 else 1 for d in dims)
+            if periodic_dims:
+                n = min(periodic_dims)
+                n_level = max(1, int(n // scale))
+                level_cell = float(cell) * n / n_level
+                level_dims = tuple(
+                    (d // n) * n_level if p else (max(1, int(math.ceil(d * cell / level_cell))) if d > 1 else 1) for d, p in zip(dims, periodic)
+                )
+            else:
+                level_cell = float(cell) * scale
+                level_dims = tuple(max(1, int(math.ceil(d / scale))) if d > 1 else 1 for d in dims)
             grid = wp.HashGrid(*level_dims, device=self.device, dtype=self.scalar_type)
             grid.reserve(self.particle_count, with_groups=True)
             self.grids.append(grid)
-            self.cells.append(float(cell) * scale)
+            self.cells.append(level_cell)
             caps.append(float(cell) / self.support * self.factor**level if level < self.count - 1 else 1.0e30)
         self.ids.assign(np.array([g.id for g in self.grids], dtype=np.uint64))
         self.caps.assign(wp.array(caps, dtype=self.scalar_type, device="cpu"))

@@ -79,10 +79,15 @@ class ForceModel:
         self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])
         self.cond_signal = 0 if cond is None or cond["signal"] == "pressure" else 1
         init = scene["initial"]
-        self.x_lo, self.period = s(0.0), s(0.0)
+        # periodic box: its lower corner and length per axis (0 = open), as 3-vectors
+        box_lo, period = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if init["kind"] == "riemann_tube" and init.get("boundary", "free") == "periodic":
             lo, hi = init["x_range"]
-            self.x_lo, self.period = s(lo), s(2.0 * (hi - lo))
+            box_lo, period = (lo, 0.0, 0.0), (2.0 * (hi - lo), 0.0, 0.0)
+        if (internal or {}).get("periodic_box") is not None:
+            box_lo, period = internal["periodic_box"]
+        self.box_lo, self.period = state.vector(*box_lo), state.vector(*period)
+        self.periodic = any(p > 0.0 for p in period)
         # div v and v_signal come from the force loop (switches); the Balsara factor and the
         # Cullen & Dehnen limiter need a velocity-gradient pass before it, in 2-D and 3-D only
         # (both are identically 1 in 1-D)
@@ -154,14 +159,14 @@ class ForceModel:
         # surface) cells sized to h_max would make the many small-h particles scan thousands of
         # candidates; with the reach bound (adaptive h) the pair loops query only as far as the
         # particles around them reach, so the cell follows a typical h instead:
-        # the median in a periodic 1-D tube, the CELL_QUANTILE of h in 2-D and 3-D.
-        if self.period > 0.0:
+        # the median in a periodic box, the CELL_QUANTILE of h in 2-D and 3-D.
+        if self.periodic:
             h_cell = float(np.median(h))
         elif self.use_reach and self.dim > 1:
             h_cell = float(np.quantile(h, self.CELL_QUANTILE))
         else:
             h_cell = h_max
-        self.grid.fit(positions, self.support * h_cell, period=float(self.period))
+        self.grid.fit(positions, self.support * h_cell, period=tuple(float(p) for p in self.period))
         self.grid_arrays()
 
     def grid_arrays(self) -> None:
@@ -180,7 +185,7 @@ class ForceModel:
         span = self.grid.dims[0] * self.grid.cell_size  # the box (periodic) or the grid's extent
         width = max(self.support * self.h_max_host, self.grid.cell_size)
         self.bin_count = max(1, int(math.floor(span / width)))
-        self.bin_cell = span / self.bin_count if self.period > 0.0 else width
+        self.bin_cell = span / self.bin_count if self.periodic else width
         self.bin_h = wp.zeros(self.bin_count, dtype=s, device=self.device)
 
     def _reach_launches(self) -> None:
@@ -289,8 +294,8 @@ class ForceModel:
                 outputs=[self.alpha_particle, self.div_v_old],
                 device=self.device,
             )
-        if self.period > 0.0:
-            wp.launch(hydro.wrap_positions, dim=st.count, inputs=[Y, self.x_lo, self.period], device=self.device)
+        if self.periodic:
+            wp.launch(hydro.wrap_positions, dim=st.count, inputs=[Y, self.box_lo, self.period], device=self.device)
 
     def extra_state(self) -> dict:
         """Per-particle arrays beyond Y, F and h that a resumed run needs (checkpoints)."""

@@ -309,9 +309,19 @@ def run(
     if hasattr(integ, "rejected_steps"):
         summary["rejected_steps"] = integ.rejected_steps
     if scene["verification"] is not None:
-        from .verification import riemann_errors
+        exact = scene["verification"]["exact"]
+        if exact == "riemann":
+            from .verification import riemann_errors
 
-        summary["l1_errors"] = riemann_errors(scene, final, t * units.time)
+            summary["l1_errors"] = riemann_errors(scene, final, t * units.time)
+        elif exact == "sedov":
+            from .verification_spherical import sedov_errors
+
+            summary["sedov"] = sedov_errors(scene, final, t * units.time)
+        else:
+            from .verification_spherical import collapse_energies
+
+            summary["spherical_collapse"] = collapse_energies(scene, records)
     if records:
         first, last = records[0], records[-1]
         scale = max(abs(first["total_energy"]), 1e-300)

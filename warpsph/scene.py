@@ -137,6 +137,36 @@ SCHEMA = Section(
                     },
                     doc="one or two gas planets",
                 ),
+                "sedov_blast": Section(
+                    {
+                        "particles": Key("int", 32768, "particle count (a cubic lattice: the nearest cube)", ge=8),
+                        "box_size": Key("float", 1.0, "side of the cube, centred on the origin", gt=0.0),
+                        "density": Key("float", 1.0, "ambient density rho0", gt=0.0),
+                        "energy": Key("float", 1.0, "blast energy E, deposited kernel-weighted around the centre", gt=0.0),
+                        "ambient_pressure": Key("float", 1.0e-6, "pressure of the undisturbed gas (the exact solution assumes 0)", gt=0.0),
+                    },
+                    doc="3-D Sedov-Taylor point explosion in a uniform cube (initial/sedov_blast.py)",
+                ),
+                "sod_box": Section(
+                    {
+                        "x_range": Key("pair", [-0.5, 0.5], "tube ends [x_lo, x_hi]; with its mirror image the box is periodic over 2 (x_hi - x_lo)"),
+                        "interface": Key("float", 0.0, "position of the initial discontinuity (the mirror one at 2 x_hi - interface)"),
+                        "cross_section": Key("float", 0.1, "side L of the periodic box in y and z", gt=0.0),
+                        "particles": Key("int", 20000, "particle count in the box (about: both lattices must tile it)", ge=16),
+                        "left": _state_section(1.0, 1.0),
+                        "right": _state_section(0.125, 0.1),
+                    },
+                    doc="Riemann problem in a periodic 3-D box, equal masses on two cubic lattices (initial/sod_box.py)",
+                ),
+                "evrard_sphere": Section(
+                    {
+                        "particles": Key("int", 5000, "particle count (about; a stretched cubic lattice inside the sphere)", ge=8),
+                        "mass": Key("float", 1.0, "sphere mass M", gt=0.0),
+                        "radius": Key("float", 1.0, "sphere radius R", gt=0.0),
+                        "thermal_energy": Key("float", 0.05, "specific internal energy in units of G M / R", gt=0.0),
+                    },
+                    doc="Evrard (1988) collapse: rho = M / (2 pi R^2 r), at rest, cold (initial/evrard.py)",
+                ),
             },
             default_kind="riemann_tube",
         ),
@@ -250,8 +280,14 @@ SCHEMA = Section(
         ),
         "verification": Section(
             {
-                "exact": Key("choice", "riemann", "exact solution to compare with at t_end", choices=("riemann",)),
-                "window": Key("pair", [-0.4, 0.4], "x window of the L1 errors"),
+                "exact": Key(
+                    "choice", "riemann",
+                    "reference to compare with: riemann (tubes, at t_end), sedov (sedov_blast, at t_end), "
+                    "spherical_collapse (evrard_sphere: the 1-D Lagrangian solution, energies at every output)",
+                    choices=("riemann", "sedov", "spherical_collapse"),
+                ),
+                "window": Key("pair", [-0.4, 0.4], "riemann: x window of the L1 errors; sedov: radii [r_lo, r_hi] in shock radii"),
+                "shells": Key("int", 2000, "spherical_collapse: shells of the 1-D reference", ge=10),
             },
             optional=True,
         ),
@@ -398,7 +434,7 @@ def _check_scene(data: dict) -> None:
     init = data["initial"]
     smoothing = data["hydro"]["smoothing"]
     if smoothing["mode"] is None:
-        smoothing["mode"] = "adaptive" if init["kind"] == "planets" else "constant"
+        smoothing["mode"] = "constant" if init["kind"] == "riemann_tube" else "adaptive"
     if data["time"]["output_interval"] > data["time"]["t_end"]:
         _fail("time.output_interval", f"must be <= time.t_end ({data['time']['t_end']:g})")
     if init["kind"] == "riemann_tube":
@@ -426,8 +462,23 @@ def _check_scene(data: dict) -> None:
     integ = data["integrator"]
     if integ["method"] == "rk45" and integ["dt"] != "adaptive":
         _fail("integrator.dt", "rk45 chooses its own step by error control (set rtol/atol); a fixed dt needs leapfrog or rk4")
-    if data["verification"] is not None and init["kind"] != "riemann_tube":
-        _fail("verification", "the exact Riemann solution applies to initial.kind riemann_tube only")
+    if data["verification"] is not None:
+        applies = {"riemann": ("riemann_tube", "sod_box"), "sedov": ("sedov_blast",), "spherical_collapse": ("evrard_sphere",)}[data["verification"]["exact"]]
+        if init["kind"] not in applies:
+            _fail("verification.exact", f"{data['verification']['exact']} applies to initial.kind {' or '.join(applies)} only, got {init['kind']}")
+    if init["kind"] == "sod_box":
+        lo, hi = init["x_range"]
+        if not lo < init["interface"] < hi:
+            _fail("initial.interface", f"must lie inside initial.x_range ({lo:g}, {hi:g}), got {init['interface']:g}")
+        multiple = 2.0 * (hi - lo) / init["cross_section"]
+        if abs(multiple - round(multiple)) > 1e-9 * multiple:
+            _fail("initial.cross_section", f"the box length along x, 2 (x_hi - x_lo) = {2.0 * (hi - lo):g}, must be a whole multiple of it (the neighbour grid wraps with the box), got {init['cross_section']:g}")
+        if data["gravity"] is not None:
+            _fail("gravity", "self-gravity is not available in a periodic box (initial.kind sod_box)")
+    if init["kind"] in ("sedov_blast", "evrard_sphere", "sod_box") and smoothing["mode"] != "adaptive":
+        _fail("hydro.smoothing.mode", f"initial.kind {init['kind']} needs adaptive h (its density spans decades)")
+    if init["kind"] == "evrard_sphere" and data["gravity"] is None:
+        _fail("gravity", "initial.kind evrard_sphere needs a gravity section")
     if init["kind"] == "planets":
         bodies = init["bodies"]
         if not 1 <= len(bodies) <= 2:

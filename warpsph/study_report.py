@@ -42,25 +42,29 @@ from .io.atomic import atomic_path, atomic_write_text
 
 L1_METRICS = ("l1_density", "l1_velocity", "l1_pressure", "l1_internal_energy")
 PLANET_METRICS = ("angular_momentum_error", "r90_drift")
-METRICS = L1_METRICS + ("energy_error",) + PLANET_METRICS
+#: the 3-D verification scenes: |R_s / R_s,exact - 1| (sedov), the largest |E - E_1-D| of the
+#: kinetic, thermal and potential energies over the outputs in units of |E_pot(0)| (evrard)
+SPHERICAL_METRICS = ("shock_radius_error", "collapse_energy_error")
+METRICS = L1_METRICS + ("energy_error",) + PLANET_METRICS + SPHERICAL_METRICS
 TIMES = ("startup_s", "stepping_s", "output_s", "total_s", "startup_stepping_s", "process_s")
 RUN_COLUMNS = ("particles", "steps", "rhs_evaluations", "rejected_steps") + TIMES + ("particle_updates_per_s",)
 METRIC_NAMES = {
     "l1_density": "L1 ρ", "l1_velocity": "L1 v", "l1_pressure": "L1 p", "l1_internal_energy": "L1 e",
     "energy_error": "energy err", "angular_momentum_error": "L err", "r90_drift": "r90 drift",
+    "shock_radius_error": "R_s err", "collapse_energy_error": "E vs 1-D",
 }
 
 
 def default_metric(scene) -> str:
-    if scene["initial"]["kind"] == "riemann_tube" and scene["verification"] is not None:
-        return "l1_density"
+    if scene["verification"] is not None:
+        return {"riemann": "l1_density", "sedov": "shock_radius_error", "spherical_collapse": "collapse_energy_error"}[scene["verification"]["exact"]]
     return "energy_error"
 
 
 def metric_columns(study) -> tuple:
     if study.kind == "planets":
         return ("energy_error", "relative_energy_change") + PLANET_METRICS
-    return L1_METRICS + ("energy_error", "relative_energy_change")
+    return L1_METRICS + ("energy_error", "relative_energy_change") + SPHERICAL_METRICS
 
 
 def columns(study) -> list[str]:
@@ -109,10 +113,28 @@ def point_row(study, point, point_dir: Path, status: str, message: str, warnings
     )
     for q, v in (summary.get("l1_errors") or {}).items():
         row[f"l1_{q}"] = v
+    row.update(spherical_metrics(summary))
     rows = _diagnostics(point_dir / "diagnostics.csv")
     if rows:
         row.update(diagnostic_metrics(rows, study.scene.with_overrides(point.overrides)))
     return row
+
+
+def spherical_metrics(summary: dict) -> dict:
+    """The Sedov and Evrard figures of a summary (see SPHERICAL_METRICS); l1_velocity is the
+    radial velocity's for the blast."""
+    out = {}
+    sedov = summary.get("sedov")
+    if sedov:
+        l1 = sedov["l1_errors"]
+        out.update(l1_density=l1["density"], l1_velocity=l1["radial_velocity"], l1_pressure=l1["pressure"])
+        out["shock_radius_error"] = abs(sedov["shock_radius_relative_error"])
+    collapse = summary.get("spherical_collapse")
+    if collapse:
+        out["collapse_energy_error"] = max(
+            abs(row[q] - row[f"{q}_reference"]) for row in collapse["energies"] for q in ("kinetic", "thermal", "potential")
+        ) / collapse["energy_scale"]
+    return out
 
 
 def _diagnostics(path: Path) -> list[dict]:

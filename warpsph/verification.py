@@ -1,4 +1,5 @@
-"""Comparison of a Riemann-tube run with the exact solution (scene section ``verification``)."""
+"""Comparison of a Riemann-tube run (1-D, or the periodic 3-D box) with the exact solution (scene
+section ``verification``): particle means over the x window, so a 3-D box is scored by x alone."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from .exact.riemann import GasState, RiemannSolution, l1_errors
 def exact_solution(scene_data: dict) -> RiemannSolution | None:
     """The exact solution of a resolved scene's Riemann problem (None for other scenes)."""
     init = scene_data["initial"]
-    if init.get("kind") != "riemann_tube":
+    if init.get("kind") not in ("riemann_tube", "sod_box"):
         return None
     left = GasState(init["left"]["density"], init["left"]["velocity"], init["left"]["pressure"])
     right = GasState(init["right"]["density"], init["right"]["velocity"], init["right"]["pressure"])

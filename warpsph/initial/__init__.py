@@ -29,4 +29,19 @@ def build_initial(scene) -> Setup:
         from .planets import planets_setup
 
         return planets_setup(scene)
+    eta = scene["hydro"]["smoothing"]["eta"]
+    if init["kind"] == "sedov_blast":
+        from .sedov_blast import sedov_blast
+
+        return Setup(sedov_blast(init, scene["gas"]["gamma"], eta), Units())
+    if init["kind"] == "evrard_sphere":
+        from .evrard import evrard_sphere
+
+        G = scene["gravity"]["G"]
+        return Setup(evrard_sphere(init, G, eta), Units(), internal={"G": G})
+    if init["kind"] == "sod_box":
+        from .sod_box import sod_box
+
+        particles, box = sod_box(init, scene["gas"]["gamma"], eta)
+        return Setup(particles, Units(), internal={"periodic_box": box})
     raise AssertionError(init["kind"])

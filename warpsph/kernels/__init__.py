@@ -10,13 +10,14 @@ from typing import Any
 import warp as wp
 
 VECTOR_ARGUMENTS = ("points",)  # generic arrays of 3-vectors; every other generic array is scalar
+VECTOR_VALUES = ("period", "box_lo")  # generic (non-array) arguments that are 3-vectors: the periodic box
 PRECISIONS = ((wp.float32, wp.vec3f), (wp.float64, wp.vec3d))
 
 
 def _concrete(arg, scalar, vector, vectors=VECTOR_ARGUMENTS):
     t = arg.type
     if t is Any:
-        return scalar
+        return vector if arg.label in VECTOR_VALUES else scalar
     if isinstance(t, wp.array) and t.dtype is Any:
         dtype = vector if arg.label in vectors else scalar
         return wp.array(dtype=dtype, ndim=t.ndim)

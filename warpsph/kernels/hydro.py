@@ -71,7 +71,7 @@ def density_fixed_h(
     """Summation density rho_i = sum_j m_j W(r_ij, h_i), eq. (6), self term included; Omega_i = 1.
 
     ``kind`` is the kernel id (smoothing.KERNEL_IDS; 0 = the cubic spline of eq. 1), ``period``
-    the length of a periodic x axis (0: none; separations are then minimum images).
+    the periodic box's length along each axis (a 3-vector, 0 = open; separations are minimum images).
     ``grid`` is the cell-ordered grid (neighbours.NeighbourGrid): candidates k are read from
     ``sorted_points`` (contiguous per cell), j = order[k] indexes everything else."""
     i = split_index(wp.tid(), part, parts)
@@ -341,7 +341,7 @@ def hydro_forces(
         de_i/dt += sum_j m_j alpha_u v_sig^u (e_i - e_j) F_ij / rhobar,   F_ij = r_hat . gW (<= 0),
     v_sig^u = sqrt(|p_i - p_j| / rhobar) (cond_signal 0) or |v_ij . r_hat| (cond_signal 1); the pair
     term is antisymmetric, so total energy is conserved exactly.
-    ``kind``: kernel id (0 = cubic spline, eq. 1); ``period``: periodic x length (0: none).
+    ``kind``: kernel id (0 = cubic spline, eq. 1); ``period``: periodic length per axis (0: open).
     want_div = 1 (viscosity switches) also writes, from the same pair loop,
         div v_i = -1/(Omega_i rho_i) sum_j m_j v_ij . gW   (gW(h_i), or gW(h_ij) for constant h)
         v_signal_i = max_j (c_i + c_j)/2 - min(0, v_ij . r_hat)   (adiabatic c; Cullen & Dehnen 2010)
@@ -752,11 +752,15 @@ def copy_values(src: wp.array(dtype=Any), dst: wp.array(dtype=Any)):
 
 
 @wp.kernel
-def wrap_positions(Y: wp.array2d(dtype=Any), x_lo: Any, period: Any):
-    """Put x back into the periodic box [x_lo, x_lo + period) (after a drift)."""
+def wrap_positions(Y: wp.array2d(dtype=Any), box_lo: Any, period: Any):
+    """Put each periodic coordinate back into [box_lo_a, box_lo_a + period_a) (after a drift);
+    axes with period_a = 0 are open and left alone."""
     i = wp.tid()
-    x = Y[i, 0] - x_lo
-    Y[i, 0] = x_lo + (x - period * wp.floor(x / period))
+    for a in range(3):
+        p = period[a]
+        if p > type(p)(0.0):
+            x = Y[i, a] - box_lo[a]
+            Y[i, a] = box_lo[a] + (x - p * wp.floor(x / p))
 
 
 instantiate(globals(), vectors=("points", "sorted_points"))

@@ -329,8 +329,14 @@ def kernel_dw_dh_k(kind: int, r: Any, h: Any, dim: int):
 
 @wp.func
 def min_image(dx: Any, period: Any):
-    """Minimum-image separation along x for a periodic box of length ``period`` (0: not periodic)."""
-    if period > type(period)(0.0):
-        if wp.abs(dx[0]) > type(period)(0.5) * period:
-            return type(dx)(dx[0] - period * wp.floor(dx[0] / period + type(period)(0.5)), dx[1], dx[2])
-    return dx
+    """Minimum-image separation in a box periodic along each axis a with period[a] > 0 (a
+    3-vector; 0 = that axis is open). An open axis, or |dx_a| <= P_a / 2, keeps dx_a as it is."""
+    out = type(dx)(dx[0], dx[1], dx[2])
+    zero = type(dx[0])(0.0)
+    half = type(dx[0])(0.5)
+    for a in range(3):
+        p = period[a]
+        if p > zero:
+            if wp.abs(dx[a]) > half * p:
+                out[a] = dx[a] - p * wp.floor(dx[a] / p + half)
+    return out
