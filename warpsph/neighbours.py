@@ -209,6 +209,7 @@ class LevelGrids:
         self.scalar_type = scalar_type
         self.particle_count = particle_count
         self.grids = []
+        self.shapes = []  # each level grid's dims
         self.cells = []
         self.groups = wp.zeros(particle_count, dtype=wp.int32, device=device)
         self.ids = wp.zeros(self.count, dtype=wp.uint64, device=device)
@@ -221,7 +222,7 @@ class LevelGrids:
         cell = dims x cell): the level cell is then cell x n / n_l >= cell x scale, with n the
         fewest periodic dims (the others are whole multiples of it, see NeighbourGrid.fit) and
         n_l = floor(n / scale)."""
-        self.grids, self.cells, caps = [], [], []
+        self.grids, self.cells, self.shapes, caps = [], [], [], []
         periodic_dims = [d for d, p in zip(dims, periodic) if p]
         for level in range(self.count):
             scale = self.factor**level if level < self.count - 1 else self.factor ** (self.count - 1)
@@ -238,6 +239,7 @@ class LevelGrids:
             grid = wp.HashGrid(*level_dims, device=self.device, dtype=self.scalar_type)
             grid.reserve(self.particle_count, with_groups=True)
             self.grids.append(grid)
+            self.shapes.append(level_dims)
             self.cells.append(level_cell)
             caps.append(float(cell) / self.support * self.factor**level if level < self.count - 1 else 1.0e30)
         self.ids.assign(np.array([g.id for g in self.grids], dtype=np.uint64))

@@ -153,6 +153,8 @@ SCHEMA = Section(
                         "interface": Key("float", 0.0, "position of the initial discontinuity (the mirror one at 2 x_hi - interface)"),
                         "cross_section": Key("float", 0.1, "side L of the periodic box in y and z", gt=0.0),
                         "particles": Key("int", 20000, "particle count in the box (about: both lattices must tile it)", ge=16),
+                        "jitter": Key("float", 0.15, "random displacement of each lattice point, up to this fraction of its spacing per axis (the bare lattice stalls the rarefaction)", ge=0.0, le=0.5),
+                        "seed": Key("int", 0, "seed of the jitter", ge=0),
                         "left": _state_section(1.0, 1.0),
                         "right": _state_section(0.125, 0.1),
                     },

@@ -9,6 +9,12 @@ must tile the box exactly: L is a whole number of either spacing, and so are the
 two regions along x. For Sod's (1978) states (density ratio 8, spacings 1 : 2) and a cross
 section that is a whole number of right-hand spacings that holds by construction; other ratios
 are refused with a message naming what does not fit.
+
+Each particle is then displaced by a uniform random offset of up to ``jitter`` x its lattice
+spacing along each axis (seeded). On the perfect lattice, whose planes face the flow, the
+rarefaction stalls: measured at 5625 and 19 440 particles alike, the left star pressure comes
+out 29 % above p* and u* 9 % below (a lattice artefact, not resolution: it does not shrink with
+N); a jitter of 0.15 spacings gives p* and u* within 2-3 % at 5625 particles.
 """
 
 from __future__ import annotations
@@ -64,10 +70,14 @@ def sod_box(init: dict, gamma: float, eta: float) -> tuple[InitialParticles, tup
     P = lay["period"][0]
     left = _lattice(2.0 * hi - x0 - P, lay["along_left"], lay["across_left"], lay["d_left"])
     right = _lattice(x0, lay["along_right"], lay["across_right"], lay["d_right"])
-    left[:, 0] = lo + np.mod(left[:, 0] - lo, P)  # into the box [x_lo, x_lo + P)
     positions = np.concatenate([left, right])
     is_left = np.arange(len(positions)) < len(left)
     n = len(positions)
+    spacing = np.where(is_left, lay["d_left"], lay["d_right"])
+    rng = np.random.default_rng(init["seed"])
+    positions += init["jitter"] * rng.uniform(-1.0, 1.0, (n, 3)) * spacing[:, None]
+    box_lo, period = np.array(lay["box_lo"]), np.array(lay["period"])
+    positions = box_lo + np.mod(positions - box_lo, period)  # into the box [x_lo, x_lo + P) x [0, L)^2
     # velocities: +u in the tube, -u in its mirror image (x beyond x_hi)
     sign = np.where(positions[:, 0] > hi, -1.0, 1.0)
     velocities = np.zeros((n, 3))
