@@ -1,31 +1,37 @@
 """1-D spherically symmetric Lagrangian hydrodynamics with self-gravity: the reference for 3-D runs
 that are spherical (Evrard's collapse; a check on the Sedov blast).
 
-The classic staggered-mesh scheme of von Neumann & Richtmyer (1950) as written by Richtmyer &
-Morton (1967, sec. 10.4) and Bowers & Wilson (1991, ch. 4): shell interfaces (nodes) at radii
-r_i, i = 0..N, carry the velocities u_i; the N shells between them carry fixed masses dm_k,
-density, specific internal energy e_k and pressure p_k = (gamma - 1) rho_k e_k. With q_k the
-artificial viscosity, per step dt (n -> n+1, velocities at half steps):
+The staggered mesh of von Neumann & Richtmyer (1950; Richtmyer & Morton 1967, sec. 10.4;
+Bowers & Wilson 1991, ch. 4): shell interfaces (nodes) at radii r_i, i = 0..N, carry the
+velocities u_i; the N shells between them carry fixed masses dm_k, density, specific internal
+energy e_k and pressure p_k = (gamma - 1) rho_k e_k. With P_k = p_k + q_k, a node's acceleration is
 
-    u_i^{n+1/2} = u_i^{n-1/2} + dt [ -4 pi r_i^2 (P_{i+1/2} - P_{i-1/2}) / m_i - G M_i / r_i^2 ]
-    r_i^{n+1}   = r_i^n + dt u_i^{n+1/2}
+    a_i = -4 pi r_i^2 (P_{i+1/2} - P_{i-1/2}) / m_i - G M_i / r_i^2
+
+(m_i = (dm_{i-1/2} + dm_{i+1/2}) / 2 the node mass, M_i the mass inside r_i, a Lagrangian
+constant), and one step dt is kick-drift-kick with the time-centred energy update:
+
+    u_i^{n+1/2} = u_i^n + dt/2 a_i^n,      r_i^{n+1} = r_i^n + dt u_i^{n+1/2}
     rho_k^{n+1} = dm_k / (4 pi / 3 (r_{k+1}^3 - r_k^3))
-    e_k^{n+1}   = e_k^n - (p_k^n + p_k^{n+1}) / 2 + q_k) (1/rho_k^{n+1} - 1/rho_k^n)
+    e_k^{n+1}   = e_k^n - ((p_k^n + p_k^{n+1}) / 2 + q_k) (1/rho_k^{n+1} - 1/rho_k^n)
+    u_i^{n+1}   = u_i^{n+1/2} + dt/2 a_i^{n+1}
 
-with P = p + q, m_i = (dm_{i-1/2} + dm_{i+1/2}) / 2 the node mass, M_i the mass inside r_i
-(a Lagrangian constant), and the energy update solved exactly for e^{n+1} (p^{n+1} is linear in it).
-The viscosity is q_k = rho_k (c_q^2 du_k^2 + c_l c_k |du_k|) where du_k = u_{k+1} - u_k < 0 and the
-shell's volume shrinks, else 0
-(quadratic term of von Neumann & Richtmyer, linear term of Landshoff). The centre node is fixed
-(u_0 = 0); outside the last shell the pressure is zero (a free surface).
+the energy update solved exactly for e^{n+1} (p^{n+1} is linear in it). The viscosity is
+q_k = rho_k (c_q^2 du_k^2 + c_l c_k |du_k|) where du_k = u_{k+1} - u_k < 0 and the shell's volume
+shrinks, else 0 (quadratic term of von Neumann & Richtmyer, linear term of Landshoff). The centre
+node is fixed (u_0 = 0); outside the last shell the pressure is zero (a free surface).
 
-The time step is the Courant limit over shells, dt = C min_k dr_k / (c_k (1 + c_l) + 2 c_q^2 |du_k|_compressing
-+ |du_k|) with the viscous signal speed and the shell's rate of change of width, and the free-fall limit C_ff sqrt(r_i / |g_i|) (``free_fall``). Everything is vectorised over
-shells (numpy); 10^4 shells take a few thousand steps per free-fall time.
+The time step is the Courant limit over shells, dt = C min_k dr_k / (c_k (1 + c_l) +
+2 c_q^2 |du_k| (compressing) + |du_k|), with the viscous signal speed and the shell's own rate
+of change of width, and the free-fall limit C_ff sqrt(r_i / |g_i|) (``free_fall``). Everything is
+vectorised over shells (numpy); Evrard's sphere on N equal-mass shells takes about 45 N steps
+to t = 3 (its outer shells are thin).
 
-Conserved: with gravity from the potential energy W = -sum_i G m_i M_i / r_i (each node's term
-depends on its own r_i only, so the node accelerations are exactly -dW/dr_i / m_i), the total
-E_kin + E_th + W is conserved to the leapfrog's second order in dt.
+Conservation: gravity derives from W = -sum_i G m_i M_i / r_i (each node's term depends on its
+own r_i only, so the node accelerations are exactly -dW/dr_i / m_i). Without shocks the total
+E_kin + E_th + W is conserved to the integrator's second order in dt; the viscous heating's
+update is not the exact work of the viscous forces, so through shocks the total drifts at first
+order (tested: 0.5 % of |W(0)| over Evrard's t <= 3 at C = 0.25, halving with C).
 """
 
 from __future__ import annotations
@@ -76,7 +82,7 @@ class SphericalLagrangian:
         self.density = self._density(self.radii)
         self.pressure = (self.gamma - 1.0) * self.density * self.energy
         self.viscosity = np.zeros(n)
-        self._half_step_ready = False
+        self.steps = 0  # steps taken by the last run()
 
     # ------------------------------------------------------------------ pieces of a step
 
