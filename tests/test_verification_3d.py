@@ -121,8 +121,8 @@ def test_sod_3d_star_states_at_small_n():
     across): the star-region plateaus (x-means over 0.03 < x < 0.15 and 0.22 < x < 0.3) hold
     p* = 0.30313 and u* = 0.92745 (Toro Table 4.2) to 5 % (measured: p 2.0 % / 0.6 % low, u
     2.5 % high / 2.7 % low), rho*_L = 0.42632 to 5 % (2.6 % low); L1(rho) over |x| < 0.4 is at
-    most 0.0246 x 1.15 (measured 0.0246; first order in the spacing: 0.0314 x (d / d_20k) is
-    what the bare lattice would give, see docs/verification-3d.md)."""
+    most 0.0246 x 1.15 (measured 0.0246; 0.0128 at 19 440 and 0.0105 at 46 080 particles, see
+    docs/verification-3d.md). On the bare lattice (jitter 0) p* comes out 29 % high instead."""
     scene = load_scene(SCENES / "sod_3d.yaml", {**QUIET, "initial.cross_section": 0.2, "initial.particles": 5625})
     result = warpsph.run(scene)
     f = result.final
