@@ -78,12 +78,13 @@ class ViscositySwitch(Term):
 
 
 class PeriodicBox(Term):
-    """Positions wrapped back into the periodic box after every step (the tube and its mirror
-    image: x in [x_lo, x_lo + period))."""
+    """Positions wrapped back into the periodic box after every step: along each axis a with
+    period_a > 0, x_a into [box_lo_a, box_lo_a + period_a); open axes (period 0) are left alone.
+    The 1-D tube with its mirror image is periodic along x only, the 3-D Sod box along x, y, z."""
 
-    def __init__(self, state, x_lo: float, period: float):
+    def __init__(self, state, box_lo: tuple, period: tuple):
         self.state = state
-        self.x_lo, self.period = state.scalar(x_lo), state.scalar(period)
+        self.box_lo, self.period = state.vector(*box_lo), state.vector(*period)
 
     def end_of_step(self, Y, dt):
-        wp.launch(hydro.wrap_positions, dim=self.state.count, inputs=[Y, self.x_lo, self.period], device=self.state.device)
+        wp.launch(hydro.wrap_positions, dim=self.state.count, inputs=[Y, self.box_lo, self.period], device=self.state.device)
