@@ -93,7 +93,7 @@ def test_periodic_tube_has_no_end_rarefactions(report):
     sim.integrator.start()
     wp.synchronize()
     x0, rho0 = sim.state.Y.numpy()[:, 0].copy(), sim.state.density.numpy().copy()
-    assert sim.state.count == 800 and tuple(sim.model.period) == pytest.approx((2.4, 0.0, 0.0))
+    assert sim.state.count == 800 and sim.model.scheme.period == pytest.approx((2.4, 0.0, 0.0))
     result = warpsph.run(scene)
     rho = result.final["density"]
     for lo, hi in ((-0.6, -0.55), (0.55, 0.6)):

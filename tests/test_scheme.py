@@ -18,7 +18,7 @@ def test_scheme_of_sod_best():
     scene = load_scene(SCENES / "sod_best.yaml")
     scheme = HydroScheme.from_scene(scene, 800, scene.dimension)
     assert scheme.adaptive_h and scheme.fast_h and scheme.switch == 1 and not scheme.balsara
-    assert scheme.period == pytest.approx(2.4) and scheme.x_lo == pytest.approx(-0.6)
+    assert scheme.period == pytest.approx((2.4, 0.0, 0.0)) and scheme.box_lo == pytest.approx((-0.6, 0.0, 0.0))
     assert scheme.reach and scheme.levels == 0 and not scheme.marks  # 1-D: reach from bins
     assert not scheme.conductivity and not scheme.zeta and not scheme.velocity_gradients
     with pytest.raises(dataclasses.FrozenInstanceError):
