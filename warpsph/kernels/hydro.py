@@ -204,11 +204,15 @@ def fill_values(dst: wp.array(dtype=Any), value: Any):
 
 
 @wp.kernel
-def wrap_positions(Y: wp.array2d(dtype=Any), x_lo: Any, period: Any):
-    """Put x back into the periodic box [x_lo, x_lo + period) (after a drift)."""
+def wrap_positions(Y: wp.array2d(dtype=Any), box_lo: Any, period: Any):
+    """Put each periodic coordinate back into [box_lo_a, box_lo_a + period_a) (after a drift);
+    axes with period_a = 0 are open and left alone."""
     i = wp.tid()
-    x = Y[i, 0] - x_lo
-    Y[i, 0] = x_lo + (x - period * wp.floor(x / period))
+    for a in range(3):
+        p = period[a]
+        if p > type(p)(0.0):
+            x = Y[i, a] - box_lo[a]
+            Y[i, a] = box_lo[a] + (x - p * wp.floor(x / p))
 
 
 instantiate(globals(), vectors=("points", "sorted_points"))

@@ -158,7 +158,7 @@ def forces_kernel(scheme, scalar):
                     acc.dedt += conductivity(c, me, j, vdotx, r, gw, dx, rhoj, mj)
         return acc
 
-    loop = neighbour_loop(pair, cell_ordered=True, levels=LEVELS, periodic=scheme.period > 0.0, with_h=True)
+    loop = neighbour_loop(pair, cell_ordered=True, levels=LEVELS, periodic=scheme.periodic, with_h=True)
 
     @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def hydro_forces(part: int, parts: int, count: int, nb: neighbours(scalar), c: force_context(scalar), F: wp.array2d(dtype=scalar)):
