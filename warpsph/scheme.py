@@ -4,8 +4,9 @@
 the force model (physics.py) reads its options from; values come from the resolved scene, whose
 defaults the schema (scene.py) fills, so no default is repeated here. Continuous parameters
 (gamma, alpha, beta, eta, ...) are not part of the scheme: they are launch arguments. The box
-(period, x_lo) is recorded here too; the kernels generated for a scheme depend only on whether
-the box is periodic, so boxes of every size share them.
+(period and box_lo, one value per axis; period 0 = open axis) is recorded here too; the kernels
+generated for a scheme depend only on whether the box is periodic, so boxes of every size and
+shape share them.
 
 Smoothing kernels: the id is the kernels' (kernels/smoothing.py) number for the kernel, the
 support its radius in units of h.
@@ -26,6 +27,20 @@ def support_radius_factor(kernel_name: str) -> float:
     return SMOOTHING_KERNELS[kernel_name][1]
 
 
+def periodic_box(init: dict) -> tuple[tuple, tuple]:
+    """(box_lo, period) of a scene's initial conditions, per axis (period 0 = open): the periodic
+    tube with its mirror image along x; the 3-D Sod box, that along x and the cross section L in
+    y and z (initial/sod_box.py); every other kind is open."""
+    open_box = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    if init["kind"] not in ("riemann_tube", "sod_box"):
+        return open_box
+    if init["kind"] == "riemann_tube" and init["boundary"] != "periodic":
+        return open_box
+    lo, hi = init["x_range"]
+    across = float(init["cross_section"]) if init["kind"] == "sod_box" else 0.0
+    return (float(lo), 0.0, 0.0), (2.0 * (hi - lo), across, across)
+
+
 @dataclass(frozen=True)
 class HydroScheme:
     """Discrete options of one scene's force evaluation (see the module docstring)."""
@@ -40,8 +55,8 @@ class HydroScheme:
     balsara: bool
     conductivity: bool  # artificial conductivity (Price 2008)
     conductivity_signal: int  # CONDUCTIVITY_SIGNALS
-    period: float  # length of the periodic x axis (0: open)
-    x_lo: float  # lower end of the periodic box
+    period: tuple  # the periodic box's length along x, y, z (0: that axis is open)
+    box_lo: tuple  # the box's lower corner (x, y, z)
     velocity_gradients: bool  # a gradient pass before the forces (Balsara, Cullen & Dehnen; 2-D/3-D)
     reach: bool  # per-particle neighbour reach instead of h_max
     levels: int  # h-level grids (2-D/3-D adaptive h; 0: none)
@@ -49,10 +64,16 @@ class HydroScheme:
     zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h)
     individual: bool  # individual time steps: the pair kernels evaluate only the active particles
 
+    @property
+    def periodic(self) -> bool:
+        """Whether any axis is periodic (separations are then minimum images, positions wrapped)."""
+        return any(p > 0.0 for p in self.period)
+
     @classmethod
-    def from_scene(cls, scene, particle_count: int, dimension: int, reach: bool = True, levels: int = 5, levels_above: int = 500) -> "HydroScheme":
+    def from_scene(cls, scene, particle_count: int, dimension: int, reach: bool = True, levels: int = 5, levels_above: int = 500, box=None) -> "HydroScheme":
         """The scheme of ``scene`` for ``particle_count`` particles in ``dimension`` dimensions
-        (the particles', which tests may choose apart from the scene's). ``reach``, ``levels`` and
+        (the particles', which tests may choose apart from the scene's). ``box`` = (box_lo,
+        period), two 3-tuples, replaces the scene's periodic box (``periodic_box``). ``reach``, ``levels`` and
         ``levels_above`` are the force model's neighbour-search policy (physics.ForceModel):
         with adaptive h the per-particle reach is used if ``reach`` (2-D/3-D: from
         ``levels_above`` particles on, with ``levels`` h-level grids); they change the cost,
@@ -64,10 +85,7 @@ class HydroScheme:
         smoothing = hydro["smoothing"]
         adaptive = smoothing["mode"] == "adaptive"
         init = scene["initial"]
-        period, x_lo = 0.0, 0.0
-        if init["kind"] == "riemann_tube" and init["boundary"] == "periodic":
-            lo, hi = init["x_range"]
-            x_lo, period = float(lo), 2.0 * (hi - lo)  # the tube and its mirror image
+        box_lo, period = periodic_box(init) if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1])))
         individual = scene["integrator"]["timesteps"] == "individual"
         reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
         return cls(
@@ -82,7 +100,7 @@ class HydroScheme:
             conductivity=cond is not None,
             conductivity_signal=0 if cond is None else CONDUCTIVITY_SIGNALS[cond["signal"]],
             period=period,
-            x_lo=x_lo,
+            box_lo=box_lo,
             # div v and v_signal come from the force loop; the Balsara factor and the Cullen &
             # Dehnen limiter need a velocity-gradient pass before it, in 2-D and 3-D only (both
             # are identically 1 in 1-D)

@@ -81,7 +81,7 @@ def velocity_gradients_kernel(scheme, scalar):
                 acc.V -= mj * wp.outer(vij, kernel_grad_w_k(KIND, dx, r, me.hi, DIM))
         return acc
 
-    loop = neighbour_loop(pair, cell_ordered=False, periodic=scheme.period > 0.0)
+    loop = neighbour_loop(pair, cell_ordered=False, periodic=scheme.periodic)
 
     @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def velocity_gradients(part: int, parts: int, count: int, nb: neighbours(scalar), c: gradient_context(scalar)):

@@ -60,7 +60,7 @@ def limiter_kernel(scheme, scalar):
     KIND, REACH, LEVELS = scheme.kernel, scheme.reach, scheme.levels
     Particle = _particle_i(scalar)
     Context = limiter_context(scalar)
-    periodic = scheme.period > 0.0
+    periodic = scheme.periodic
 
     @wp.func
     def finest(c: Context, me: Particle, acc: int, j: int, dx: wp.types.vector(3, scalar), hj: scalar):
