@@ -2,6 +2,7 @@
 
     python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12]
     python benchmarks/bench_timesteps.py --bins [--particles 3000]
+    python benchmarks/bench_timesteps.py --sedov [--particles 8000]
 
 Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) to ``--t-end``
 seconds (3000 s: first contact of the shipped impact) twice, ``integrator.timesteps: global``
@@ -13,6 +14,11 @@ The relaxation runs before both (its cache is shared), so the runs differ only i
 ``--bins`` instead prints, for one relaxed body, the quantiles of the particles' step limits at
 t = 0 and how many particles each bin holds after the first block: the gain individual steps
 can give before any shock.
+
+``--sedov`` runs scenes/sedov.yaml (viscosity switch off) with ``--particles`` particles three
+times: global steps, individual with the limiter, individual without it; for each the force
+evaluations per particle, the energy error, the shock radius and kinetic energy against the
+exact solution, and the stepping time.
 """
 
 from __future__ import annotations
@@ -64,15 +70,42 @@ def bin_occupancy(particles: int, bins: int) -> None:
     print(f"force evaluations per particle in the block: individual {integ.particle_evaluations / particles - 1:.2f}, global {block / limits.min():.0f}")
 
 
+def sedov(particles: int, bins: int) -> None:
+    print(f"Sedov blast, {particles} particles, viscosity switch off, time_bins {bins}")
+    print("| timesteps | limiter | force evaluations / particle | abs(dE)/E | shock radius error | E_kin / exact | stepping s |")
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for mode, limiter in (("global", True), ("individual", True), ("individual", False)):
+            sc = warpsph.load_scene(
+                ROOT / "scenes" / "sedov.yaml",
+                {"initial.particles": particles, "hydro.viscosity.switch": "none", "integrator.timesteps": mode,
+                 "integrator.time_bins": bins, "integrator.limiter": limiter},
+            )
+            out = Path(tmp) / f"{mode}_{limiter}"
+            warpsph.run(sc, out_dir=out)
+            s = load_results(out)["summary"]
+            sd = s["sedov"]
+            evals = s.get("force_evaluations_per_particle", s["rhs_evaluations"])
+            print(
+                f"| {mode} | {'on' if limiter else 'off'} | {evals:.3g} | {abs(s['relative_energy_change']):.2e} | "
+                f"{sd['shock_radius_relative_error']:+.2%} | {sd['kinetic_energy'] / sd['kinetic_energy_exact']:.3f} | {s['wall_time_s']['stepping']:.1f} |",
+                flush=True,
+            )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--particles", type=int, default=3000, help="particles per body")
     ap.add_argument("--t-end", type=float, default=3000.0, help="simulated seconds (3000: first contact)")
     ap.add_argument("--time-bins", type=int, default=12)
+    ap.add_argument("--sedov", action="store_true", help="the Sedov blast: global, individual with and without the limiter")
     ap.add_argument("--bins", action="store_true", help="step limits and bin occupancy of one body after one block")
     args = ap.parse_args()
     if args.bins:
         bin_occupancy(args.particles, args.time_bins)
+        return
+    if args.sedov:
+        sedov(args.particles, args.time_bins)
         return
     from warpsph.initial.planets import planets_setup
 

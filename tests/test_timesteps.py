@@ -141,12 +141,13 @@ def test_resume_is_bitwise_identical(tmp_path):
         ("integrator.dt=10.0", "remove integrator.dt"),
         ("hydro.viscosity.switch=morris_monaghan", "viscosity switch"),
         ("integrator.time_bins=1", "integrator.time_bins"),
+        ("integrator.timesteps=global --set integrator.limiter=false", "acts on individual time steps only"),
     ],
 )
 def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "warpsph", str(SCENES / "planet.yaml"), "--quiet", "--out", str(tmp_path / "o"),
-         "--set", "integrator.timesteps=individual", "--set", override],
+         "--set", "integrator.timesteps=individual", *sum((["--set", o] for o in override.split(" --set ")), [])],
         cwd=ROOT, capture_output=True, text=True,
     )
     assert proc.returncode == 2, proc.stderr
@@ -220,3 +221,23 @@ def test_a_bin_count_that_cannot_reach_t_end_is_refused(tmp_path):
     assert "integrator.time_bins: 2 bins" in proc.stderr and "integrator.max_steps 5" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "o" / "snapshots").exists()
+
+
+def test_sedov_blast_needs_the_limiter(tmp_path):
+    """A 12^3 Sedov blast (scenes/sedov.yaml, switch off): the ambient gas, at 1e-6 of the blast's
+    pressure, has step limits thousands of times longer than the hot centre, so without the
+    limiter it sits in coarse bins and is hit by the shock between its evaluations. With the
+    limiter the energy error stays at the global leapfrog's level (global 4e-4, measured 9e-4;
+    asserted 2e-3); without, it is 8x larger (7e-3; asserted > 4x). At 8000 particles the gap
+    is 1.3e-3 against 0.19 (docs/timesteps.md)."""
+    errors = {}
+    for limiter in (True, False):
+        scene = warpsph.load_scene(
+            SCENES / "sedov.yaml",
+            {"initial.particles": 1728, "hydro.viscosity.switch": "none", "integrator.timesteps": "individual", "integrator.limiter": limiter},
+        )
+        out = tmp_path / f"limiter_{limiter}"
+        warpsph.run(scene, out_dir=out)
+        errors[limiter] = abs(load_results(out)["summary"]["relative_energy_change"])
+    assert errors[True] < 2e-3, errors
+    assert errors[False] > 4 * errors[True], errors

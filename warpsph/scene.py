@@ -251,6 +251,7 @@ SCHEMA = Section(
                     choices=("global", "individual"),
                 ),
                 "time_bins": Key("int", 12, "individual time steps: bins dt_block/2^k, k = 0 .. time_bins (the finest step is dt_block/2^time_bins)", ge=2, le=24),
+                "limiter": Key("bool", True, "individual time steps: the time-step limiter with wake-up (neighbours at most 2 bins apart); false only to show what it prevents"),
             }
         ),
         "time": Section(
@@ -504,6 +505,8 @@ def _check_scene(data: dict) -> None:
     integ = data["integrator"]
     if integ["method"] == "rk45" and integ["dt"] != "adaptive":
         _fail("integrator.dt", "rk45 chooses its own step by error control (set rtol/atol); a fixed dt needs leapfrog or rk4")
+    if integ["timesteps"] == "global" and not integ["limiter"]:
+        _fail("integrator.limiter", "the time-step limiter acts on individual time steps only (integrator.timesteps: individual)")
     if integ["timesteps"] == "individual":
         if integ["method"] != "leapfrog":
             _fail("integrator.timesteps", f"individual time steps need method leapfrog (kick-drift-kick per time bin), got {integ['method']}")

@@ -69,7 +69,7 @@ class IndividualLeapfrog(Integrator):
         self.tick_dt = wp.zeros(1, dtype=self.scalar, device=dev)
         self.bin_floor = wp.zeros(n, dtype=wp.int32, device=dev)  # limiter: the finest bin of i's neighbours - 2
         self.wake = wp.full(n, -1, dtype=wp.int32, device=dev)  # limiter: the bin an inactive particle is woken into
-        self.limiter = limiter_kernel(model.scheme, self.scalar)
+        self.limiter = limiter_kernel(model.scheme, self.scalar) if scene["integrator"]["limiter"] else None
         # adaptive h: h and density of each particle's last evaluation, and its div v
         self.h_eval, self.density_eval, self.div_v = st.zeros(), st.zeros(), model.div_v
         self._limiter_ctx = None
@@ -134,8 +134,9 @@ class IndividualLeapfrog(Integrator):
             outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval],
             device=dev,
         )
-        nb, ctx, n = model.neighbour_struct(), self._limiter_context(), st.count
-        model.launcher.split("time_step_limiter", lambda part, parts, dim: wp.launch(self.limiter, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
+        if self.limiter is not None:  # without it bin_floor stays 0 and no particle is woken
+            nb, ctx, n = model.neighbour_struct(), self._limiter_context(), st.count
+            model.launcher.split("time_step_limiter", lambda part, parts, dim: wp.launch(self.limiter, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
         wp.launch(
             tb.reopen,
             dim=st.count,
