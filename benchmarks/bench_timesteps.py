@@ -87,7 +87,7 @@ def sedov(particles: int, bins: int) -> None:
             sd = s["sedov"]
             evals = s.get("force_evaluations_per_particle", s["rhs_evaluations"])
             print(
-                f"| {mode} | {'on' if limiter else 'off'} | {evals:.3g} | {abs(s['relative_energy_change']):.2e} | "
+                f"| {mode} | {'–' if mode == 'global' else 'on' if limiter else 'off'} | {evals:.3g} | {abs(s['relative_energy_change']):.2e} | "
                 f"{sd['shock_radius_relative_error']:+.2%} | {sd['kinetic_energy'] / sd['kinetic_energy_exact']:.3f} | {s['wall_time_s']['stepping']:.1f} |",
                 flush=True,
             )
