@@ -86,7 +86,7 @@ def test_crash_mid_output_resumes_identically(reference, tmp_path, monkeypatch):
     output and ends identical to the uninterrupted one."""
     import warpsph.io.outputs as outputs
 
-    real = outputs.write_snapshot
+    real = outputs.SnapshotWriter.write
     calls = {"n": 0}
 
     def failing(*args, **kwargs):
@@ -96,10 +96,10 @@ def test_crash_mid_output_resumes_identically(reference, tmp_path, monkeypatch):
         return real(*args, **kwargs)
 
     out = tmp_path / "run"
-    monkeypatch.setattr(outputs, "write_snapshot", failing)
+    monkeypatch.setattr(outputs.SnapshotWriter, "write", failing)
     with pytest.raises(RuntimeError, match="simulated crash"):
         warpsph.run(scene(), out_dir=out)
-    monkeypatch.setattr(outputs, "write_snapshot", real)
+    monkeypatch.setattr(outputs.SnapshotWriter, "write", real)
     assert len(list((out / "checkpoints").glob("*.hdf5"))) >= 1
     warpsph.resume(out)
     assert files_of(out) == files_of(reference["rk45"])
@@ -150,12 +150,12 @@ def test_full_disk_names_the_path_and_keeps_the_checkpoint(tmp_path, monkeypatch
     real = outputs.atomic_write_text
     calls = {"n": 0}
 
-    def full(path, text):
+    def full(path, text, *options):
         if str(path).endswith("diagnostics.csv"):
             calls["n"] += 1
             if calls["n"] == 4:
                 raise OSError(errno.ENOSPC, "No space left on device", str(path))
-        return real(path, text)
+        return real(path, text, *options)
 
     monkeypatch.setattr(outputs, "atomic_write_text", full)
     out = tmp_path / "run"

@@ -40,11 +40,11 @@ class FullDisk:
         self.k, self.count = k, 0
         self.real = atomic._commit
 
-    def __call__(self, tmp, path):
+    def __call__(self, tmp, path, **options):
         self.count += 1
         if self.count == self.k:
             raise OSError(errno.ENOSPC, "No space left on device")
-        return self.real(tmp, path)
+        return self.real(tmp, path, **options)
 
 
 def writes_of_a_run(tmp_path, monkeypatch):

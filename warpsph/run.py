@@ -18,7 +18,7 @@ import warp as wp
 
 from . import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
-from .io.checkpoint import Checkpoint, latest_valid, write_checkpoint
+from .io.checkpoint import Checkpoint, latest_valid
 from .initial import build_initial
 from .integrators import make_integrator
 from .physics import ForceModel
@@ -232,7 +232,7 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
             return None
         elapsed = timers["stepping_before"] + (clock.perf_counter() - t_step0) - (timers["output"] - timers["output_before_loop"]) - timers["first_step"]
         ckpt = make_checkpoint(sim, scene, t, step, k_out, writer.index, records, elapsed)
-        return _guard_io(writer, lambda: write_checkpoint(writer.out_dir / "checkpoints", ckpt, ck_cfg["keep"]))
+        return _guard_io(writer, lambda: writer.write_checkpoint(ckpt, ck_cfg["keep"]))
 
     steps_this_session = 0
     last_ck_wall = clock.perf_counter()

@@ -5,33 +5,82 @@ write (full disk, I/O error) removes its temporary file and raises OSError namin
 HDF5 files are built in memory (:func:`atomic_hdf5`) and written as plain bytes: HDF5's own
 writes, flushes and closes never meet a full disk (which otherwise ends in errors from its
 destructors, or a crash).
+
+A write may defer its fsync to a :class:`DeferredSync` (a run's per-output files): it is still
+renamed into place complete (atomic against a crash of the process), and made durable against
+a crash of the machine when the batch is synced, all files at once (one fsync costs ~9 ms on
+this machine's disk; a batch of 80 synced side by side ~50 ms).
 """
 
 from __future__ import annotations
 
 import contextlib
-import io
+import itertools
 import os
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 #: Temporary files are named .<name>.<random>.tmp next to their target.
 TEMP_GLOB = ".*.tmp"
 
 
-def _commit(tmp: str, path: Path) -> None:
-    """fsync the finished temporary file and rename it onto ``path`` (the one place every
-    atomic write passes; tests inject disk faults here)."""
-    with open(tmp, "rb+") as f:
-        os.fsync(f.fileno())
+def _commit(tmp: str, path: Path, durable: bool = True) -> None:
+    """fsync the finished temporary file (unless its sync is deferred: ``durable=False``) and
+    rename it onto ``path`` (the one place every atomic write passes; tests inject disk faults
+    here)."""
+    if durable:
+        _fsync(tmp)
     os.replace(tmp, path)
 
 
+def _fsync(path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+class DeferredSync:
+    """Files written with their fsync deferred; :meth:`sync` makes them (and the folders that
+    name them) durable together. Sync before anything that vouches for them is written: a
+    checkpoint, a summary."""
+
+    def __init__(self):
+        self._pending: dict[str, None] = {}  # ordered set of paths
+
+    def add(self, path) -> None:
+        self._pending[os.fspath(path)] = None
+
+    def sync(self) -> None:
+        """fsync every pending file and its folder, side by side (the file system merges the
+        flushes); an OSError names the file it was for."""
+        if not self._pending:
+            return
+        paths = list(self._pending)
+        folders = list(dict.fromkeys(os.path.dirname(p) or "." for p in paths))
+
+        def sync_one(path):
+            try:
+                _fsync(path)
+            except OSError as exc:
+                exc.filename = exc.filename or path
+                raise
+
+        with ThreadPoolExecutor(max_workers=min(32, len(paths))) as pool:
+            list(pool.map(sync_one, paths))
+        for folder in folders:  # the renames themselves
+            sync_one(folder)
+        self._pending.clear()
+
+
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike):
+def atomic_path(path: str | os.PathLike, defer: DeferredSync | None = None):
     """Yield a temporary path next to ``path``; on success it is renamed onto ``path``.
 
     Use for writers that want a file name (VTK, images): ``with atomic_path(p) as tmp: write(tmp)``.
+    With ``defer``, the file's fsync is left to ``defer.sync()``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -42,7 +91,11 @@ def atomic_path(path: str | os.PathLike):
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs get the usual permissions
         yield Path(tmp)
-        _commit(tmp, path)
+        if defer is None:
+            _commit(tmp, path)
+        else:
+            _commit(tmp, path, durable=False)
+            defer.add(path)
     except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
@@ -51,30 +104,56 @@ def atomic_path(path: str | os.PathLike):
         raise
 
 
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+def atomic_write_text(path: str | os.PathLike, text: str, defer: DeferredSync | None = None) -> None:
     """Write ``text`` to ``path`` atomically."""
-    with atomic_path(path) as tmp:
+    with atomic_path(path, defer) as tmp:
         Path(tmp).write_text(text)
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, defer: DeferredSync | None = None) -> None:
     """Write ``data`` to ``path`` atomically."""
-    with atomic_path(path) as tmp:
+    with atomic_path(path, defer) as tmp:
         Path(tmp).write_bytes(data)
 
 
+def memory_hdf5(**options):
+    """An empty h5py.File held in memory (HDF5's core driver, no backing file); its bytes are
+    ``f.id.get_file_image()`` after ``f.flush()``. ``options`` go to h5py.File."""
+    import h5py
+
+    return h5py.File(memory_name(), "w", driver="core", backing_store=False, **options)
+
+
+_memory_names = itertools.count()
+
+
+def memory_name() -> str:
+    """A name for a file held in memory (HDF5 needs the names of open files to differ)."""
+    return f"in-memory-{os.getpid()}-{next(_memory_names)}.hdf5"
+
+
+def hdf5_image(f) -> bytes:
+    """The bytes of an in-memory h5py.File (see :func:`memory_hdf5`), which is closed."""
+    try:
+        f.flush()
+        return f.id.get_file_image()
+    finally:
+        f.close()
+
+
 @contextlib.contextmanager
-def atomic_hdf5(path: str | os.PathLike, **options):
+def atomic_hdf5(path: str | os.PathLike, defer: DeferredSync | None = None, **options):
     """Yield an h5py.File built in memory; on success its bytes are written to ``path`` atomically.
 
     ``options`` go to h5py.File (e.g. track_order=True).
     """
-    import h5py
-
-    buffer = io.BytesIO()
-    with h5py.File(buffer, "w", **options) as f:
+    f = memory_hdf5(**options)
+    try:
         yield f
-    atomic_write_bytes(path, buffer.getbuffer())
+    except BaseException:
+        f.close()
+        raise
+    atomic_write_bytes(path, hdf5_image(f), defer)
 
 
 def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:

@@ -3,6 +3,13 @@
     OUT/scene.yaml, OUT/summary.json, OUT/diagnostics.csv,
     OUT/frames.pvd + OUT/frames/frame_NNNNN.vtp, OUT/snapshots/snapshot_NNNNN.hdf5
 Every file is written atomically; an existing non-empty folder is refused unless overwrite.
+The per-output files are made durable (fsync) in batches, by :meth:`OutputWriter.sync`: before
+every checkpoint and before the summary, so that a checkpoint or a summary on disk vouches for
+every output before it. The two index files that grow with every output (frames.pvd,
+diagnostics.csv) are rewritten at the first output, then at most once per INDEX_INTERVAL_S of
+wall time and at every sync: each is valid at any moment and lists only files that exist.
+Replacing an existing file costs 1-3 ms on this machine's ext4 disk (it flushes the new
+file's data before the rename), about as much as everything else an output writes.
 """
 
 from __future__ import annotations
@@ -12,14 +19,19 @@ import io
 import json
 import math
 import shutil
+import time as clock
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import OutputError, SceneError
-from .atomic import atomic_write_text, remove_stale_temporaries
+from .atomic import DeferredSync, atomic_write_text, remove_stale_temporaries
 from .lock import FolderLock
-from .snapshot import write_snapshot
+from .snapshot import SnapshotWriter
+
+
+#: wall seconds between rewrites of frames.pvd and diagnostics.csv (see the module docstring)
+INDEX_INTERVAL_S = 1.0
 
 
 def check_output_dir(out_dir: Path, overwrite: bool) -> None:
@@ -44,6 +56,11 @@ class OutputWriter:
         self.rows: list[dict] = []
         self.last_snapshot: Path | None = None
         self.pvd = None
+        self.deferred = DeferredSync()
+        self.snapshots = SnapshotWriter(self.deferred)
+        self.csv_lines: list[str] = []  # diagnostics.csv, one formatted line per row
+        self.index_written_at: float | None = None  # wall clock of the last index rewrite
+        self.index_stale = False  # outputs written since
         self.lock = None  # a new folder's FolderLock; a resumed run's caller holds its own
         if resume is not None:
             self._reopen(resume)
@@ -63,7 +80,7 @@ class OutputWriter:
         if self.write_vtk:
             from .vtk import PvdWriter
 
-            self.pvd = PvdWriter(self.out_dir / "frames.pvd")
+            self.pvd = PvdWriter(self.out_dir / "frames.pvd", defer=self.deferred)
         atomic_write_text(self.out_dir / "scene.yaml", scene.to_yaml())
 
     def _reopen(self, ckpt) -> None:
@@ -83,7 +100,7 @@ class OutputWriter:
         if self.write_vtk:
             from .vtk import PvdWriter
 
-            self.pvd = PvdWriter(self.out_dir / "frames.pvd", keep_existing=True)
+            self.pvd = PvdWriter(self.out_dir / "frames.pvd", keep_existing=True, defer=self.deferred)
             self.pvd.truncate(t_ck)
         if self.rows:
             self._write_csv()
@@ -107,27 +124,63 @@ class OutputWriter:
             }
             if particles.get("body") is not None:
                 point_data["body"] = particles["body"]
-            write_vtp(frame, particles["positions"], point_data, time)
-            self.pvd.add(time, frame)
+            write_vtp(frame, particles["positions"], point_data, time, defer=self.deferred)
+            self.pvd.add(time, frame, write=False)
         if self.write_snapshots:
             path = self.out_dir / "snapshots" / f"snapshot_{name}.hdf5"
-            write_snapshot(path, particles, time, self.dimension, self.units, self.scene.data, diagnostics)
+            self.snapshots.write(path, particles, time, self.dimension, self.units, self.scene.data, diagnostics)
             self.last_snapshot = path
         self.rows.append({"time": time, **diagnostics})
-        self._write_csv()
         self.index += 1
+        self.index_stale = True
+        if self.index_written_at is None or clock.perf_counter() - self.index_written_at >= INDEX_INTERVAL_S:
+            self._write_index()
+
+    def _write_index(self) -> None:
+        """Rewrite frames.pvd and diagnostics.csv with every output so far."""
+        if self.pvd is not None:
+            self.pvd.write()
+        self._write_csv()
+        self.index_written_at = clock.perf_counter()
+        self.index_stale = False
 
     def _write_csv(self) -> None:
-        buffer = io.StringIO()
+        """Rewrite diagnostics.csv whole (atomically); the rows formatted before are kept."""
         fields = list(self.rows[0].keys())
-        writer = csv.DictWriter(buffer, fieldnames=fields, extrasaction="ignore")
-        writer.writeheader()
-        for row in self.rows:
-            writer.writerow({k: (f"{v:.12e}" if isinstance(v, float) else v) for k, v in row.items()})
-        atomic_write_text(self.out_dir / "diagnostics.csv", buffer.getvalue())
+        if not self.csv_lines:
+            self.csv_lines.append(_csv_line(fields))
+        for row in self.rows[len(self.csv_lines) - 1:]:
+            self.csv_lines.append(_csv_line([_csv_value(row.get(k, "")) for k in fields]))
+        atomic_write_text(self.out_dir / "diagnostics.csv", "".join(self.csv_lines), self.deferred)
+
+    def sync(self) -> None:
+        """Bring the index files up to date and make every output written so far durable
+        (see the module docstring)."""
+        if self.index_stale:
+            self._write_index()
+        self.deferred.sync()
+
+    def write_checkpoint(self, ckpt, keep: int):
+        """Sync the outputs, then write checkpoint ``ckpt`` (io/checkpoint.py); returns its path."""
+        from .checkpoint import write_checkpoint
+
+        self.sync()
+        return write_checkpoint(self.out_dir / "checkpoints", ckpt, keep)
 
     def write_summary(self, summary: dict) -> None:
+        self.sync()
         atomic_write_text(self.out_dir / "summary.json", json.dumps(_plain(summary), indent=2, allow_nan=False) + "\n")
+
+
+def _csv_value(value):
+    return f"{value:.12e}" if isinstance(value, float) else value
+
+
+def _csv_line(values) -> str:
+    """One CSV record as csv.writer writes it (quoting where needed, \\r\\n ended)."""
+    buffer = io.StringIO()
+    csv.writer(buffer).writerow(values)
+    return buffer.getvalue()
 
 
 def _plain(value):

@@ -24,7 +24,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from warpsph.io.atomic import atomic_path, atomic_write_text
+from warpsph.io.atomic import DeferredSync, atomic_path, atomic_write_text
 
 __all__ = ["write_vtp", "PvdWriter", "read_pvd"]
 
@@ -79,7 +79,7 @@ def _positions(positions) -> np.ndarray:
     return pos
 
 
-def write_vtp(path, positions, point_data: Mapping[str, np.ndarray], time: float) -> None:
+def write_vtp(path, positions, point_data: Mapping[str, np.ndarray], time: float, defer: DeferredSync | None = None) -> None:
     """Write particles as a VTK XML PolyData file (``.vtp``), atomically.
 
     Parameters
@@ -89,6 +89,7 @@ def write_vtp(path, positions, point_data: Mapping[str, np.ndarray], time: float
     point_data : name -> (N,) or (N, k) array; float32/float64/int8..int64/uint8..uint64 are
         written in their own type, bool as UInt8.
     time : simulated time, stored as the FieldData array ``TimeValue`` (Float64).
+    defer : leave the file's fsync to ``defer.sync()`` (io/atomic.py).
     """
     pos = _positions(positions)
     n = pos.shape[0]
@@ -150,7 +151,7 @@ def write_vtp(path, positions, point_data: Mapping[str, np.ndarray], time: float
     ]
     head = "".join(lines).encode("utf-8")
 
-    with atomic_path(path) as tmp:
+    with atomic_path(path, defer) as tmp:
         with open(tmp, "wb") as f:
             f.write(head)
             for arr in blocks:
@@ -171,8 +172,9 @@ class PvdWriter:
     file (for a resumed run; see :meth:`truncate`).
     """
 
-    def __init__(self, pvd_path, *, keep_existing: bool = False):
+    def __init__(self, pvd_path, *, keep_existing: bool = False, defer: DeferredSync | None = None):
         self.path = Path(pvd_path)
+        self.defer = defer
         self._entries: list[tuple[float, str]] = []
         if keep_existing and self.path.exists():
             root = self.path.parent.resolve()
@@ -183,8 +185,9 @@ class PvdWriter:
         """(time, file relative to the .pvd folder) for every frame, in the order added."""
         return list(self._entries)
 
-    def add(self, time: float, frame_path) -> None:
-        """Add a frame at ``time`` and rewrite the ``.pvd`` atomically.
+    def add(self, time: float, frame_path, write: bool = True) -> None:
+        """Add a frame at ``time`` and rewrite the ``.pvd`` atomically (later, with
+        ``write=False``: by :meth:`write`).
 
         ``frame_path`` is an ordinary path (absolute, or relative to the current directory);
         it is stored relative to the ``.pvd`` folder, with forward slashes.
@@ -195,14 +198,16 @@ class PvdWriter:
         root = self.path.parent.resolve()
         rel = Path(os.path.relpath(Path(frame_path).resolve(), root)).as_posix()
         self._entries.append((time, rel))
-        self._write()
+        if write:
+            self.write()
 
     def truncate(self, after_time: float) -> None:
         """Drop the entries with time > ``after_time`` (resuming from an earlier snapshot)."""
         self._entries = [(t, f) for t, f in self._entries if t <= after_time]
-        self._write()
+        self.write()
 
-    def _write(self) -> None:
+    def write(self) -> None:
+        """Rewrite the ``.pvd`` (atomically) with every entry added so far."""
         body = "".join(
             f'    <DataSet timestep="{_format_time(t)}" group="" part="0" file={quoteattr(f)}/>\n'
             for t, f in self._entries
@@ -212,6 +217,7 @@ class PvdWriter:
             '<?xml version="1.0"?>\n'
             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
             "  <Collection>\n" + body + "  </Collection>\n</VTKFile>\n",
+            self.defer,
         )
 
 
