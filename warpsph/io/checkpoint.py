@@ -20,7 +20,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from ..errors import SceneError
@@ -95,6 +94,8 @@ def _dataset(group, name, data):
 
 def read_checkpoint(path) -> Checkpoint:
     """Read one checkpoint; a bad file raises SceneError naming the file and what is wrong."""
+    import h5py
+
     path = Path(path)
     try:
         f = h5py.File(path, "r")

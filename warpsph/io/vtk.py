@@ -17,10 +17,8 @@ from __future__ import annotations
 
 import math
 import os
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -44,6 +42,18 @@ _VTK_TYPES = {
 }
 
 _HEADER = np.dtype("<u8")  # header_type="UInt64": byte count before each appended block
+
+
+def quoteattr(text: str) -> str:
+    """``text`` escaped and quoted as an XML attribute value, as xml.sax.saxutils.quoteattr
+    does (that module imports urllib, ssl and http.client: 15 ms of a 400-particle run)."""
+    text = text.replace("&", "&amp;").replace(">", "&gt;").replace("<", "&lt;")
+    text = text.replace("\n", "&#10;").replace("\r", "&#13;").replace("\t", "&#9;")
+    if '"' not in text:
+        return f'"{text}"'
+    if "'" not in text:
+        return f"'{text}'"
+    return '"{}"'.format(text.replace('"', "&quot;"))
 
 
 def _as_vtk_array(name: str, values, n_points: int | None) -> tuple[np.ndarray, int, str]:
@@ -227,6 +237,8 @@ def read_pvd(pvd_path) -> list[tuple[float, Path]]:
     Frame paths are resolved against the ``.pvd`` folder. Raises FileNotFoundError if the file
     is missing and ValueError if it is not a readable collection.
     """
+    import xml.etree.ElementTree as ET
+
     pvd_path = Path(pvd_path)
     try:
         root = ET.parse(pvd_path).getroot()
