@@ -114,6 +114,16 @@ def _run(scene_file, threads, monkeypatch, overrides):
                 "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
             },
         ),
+        (
+            "collision.yaml",
+            {
+                "initial.bodies": [{"particles": 150}, {"particles": 150}],
+                "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
+                "initial.separation": 1.3e8, "gravity.method": "direct",
+                "time.t_end": 400.0, "time.output_interval": 400.0,
+                "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+            },
+        ),
     ],
 )
 def test_two_threads_change_no_bit(scene_file, overrides, monkeypatch):
@@ -158,6 +168,14 @@ def test_thread_count_from_the_environment(monkeypatch):
     monkeypatch.setenv("WARPSPH_THREADS", "2")
     assert parallel.Launcher("cpu", parallel.SPLIT_ABOVE - 1).parts == 1
     assert parallel.Launcher("cpu", parallel.SPLIT_ABOVE).parts == 2
+    # ... counted in pair candidates: a 3-D gas (~380 per particle) or a direct gravity sum
+    # (N - 1) is split from a few hundred particles on
+    assert parallel.Launcher("cpu", 100, candidates=380).parts == 1
+    assert parallel.Launcher("cpu", 300, candidates=380).parts == 2
+    collision = warpsph.load_scene(SCENES / "collision.yaml")
+    assert ForceModel.pair_candidates(collision, type("S", (), {"dimension": 3, "count": 600})) == 599
+    tree = warpsph.load_scene(SCENES / "collision.yaml", {"gravity.method": "tree"})
+    assert ForceModel.pair_candidates(tree, type("S", (), {"dimension": 3, "count": 600})) == ForceModel.CANDIDATES[3]
 
 
 @pytest.mark.parametrize("fast", [False, True])

@@ -14,8 +14,9 @@ graphs in order and the parts of a split segment side by side, waiting for all o
 barrier between phases) before the next segment.
 
 Threads: ``WARPSPH_THREADS`` (default: the cores this process may use); 1 on a GPU, where one
-launch already fills the device, and below SPLIT_ABOVE particles, where the per-phase hand-off
-(about 60 us on this project's CPU) takes most of what splitting saves.
+launch already fills the device, and where a pair loop visits fewer than SPLIT_ABOVE x
+TUBE_CANDIDATES pair candidates, where the per-phase hand-off (about 60 us on this project's CPU) takes most of what
+splitting saves.
 """
 
 from __future__ import annotations
@@ -27,10 +28,16 @@ import warp as wp
 
 from .kernels.split import SPLIT_BLOCK
 
-#: Split pair loops from this many particles on. A split phase costs about 60 us of hand-off on
-#: this project's CPU; a density pass of the lab tube gains 1.09x at 400 particles, 1.59x at
-#: 2048 and 1.95x at 20 000 (benchmarks/bench_threads.py).
+#: Split pair loops from this many particles on, for a 1-D tube's ~21 pair candidates per
+#: particle. A split phase costs about 60 us of hand-off on this project's CPU; a density pass
+#: of the lab tube gains 1.09x at 400 particles, 1.59x at 2048 and 1.95x at 20 000
+#: (benchmarks/bench_threads.py).
 SPLIT_ABOVE = 2048
+#: ... that is, from SPLIT_ABOVE x TUBE_CANDIDATES pair candidates per pass on (particles x
+#: candidates per particle): a 3-D gas visits ~380 candidates per particle
+#: (benchmarks/bench_neighbours.py), a direct gravity sum N - 1, so their loops are split from
+#: a few hundred particles on (the 2 x 300 collision, benchmarks/bench_small_runs.py).
+TUBE_CANDIDATES = 21
 
 
 def available_threads() -> int:
@@ -52,11 +59,13 @@ def available_threads() -> int:
 class Launcher:
     """Issues split launches for ``count`` particles on ``device`` and records captured steps."""
 
-    def __init__(self, device, count: int, threads: int | None = None):
+    def __init__(self, device, count: int, threads: int | None = None, candidates: int = TUBE_CANDIDATES):
+        """``candidates``: pair candidates per particle of the heaviest pair loop (sets whether
+        splitting pays, see SPLIT_ABOVE)."""
         self.device = wp.get_device(device)
         self.count = int(count)
         if threads is None:
-            threads = available_threads() if self.device.is_cpu and self.count >= SPLIT_ABOVE else 1
+            threads = available_threads() if self.device.is_cpu and self.count * candidates >= SPLIT_ABOVE * TUBE_CANDIDATES else 1
         self.parts = max(1, min(int(threads), (self.count + SPLIT_BLOCK - 1) // SPLIT_BLOCK))
         self.max_parts = self.parts
         self._pool = ThreadPoolExecutor(self.parts - 1, thread_name_prefix="warpsph") if self.parts > 1 else None
