@@ -4,6 +4,9 @@ tube's gain from a second thread, each side by side with its reference in one ru
     python benchmarks/bench_small_runs.py                  # tube process + outputs + threads
     python benchmarks/bench_small_runs.py --collision      # ... and scenes/collision.yaml with its movie
     python benchmarks/bench_small_runs.py --only tube      # one part: tube | outputs | threads | collision
+    python benchmarks/bench_small_runs.py --before /tmp/old   # ... each warpsph figure also for the source
+                                                              # tree at /tmp/old (git archive REV | tar -x -C /tmp/old),
+                                                              # the two alternated in one run
 
 Parts:
 
@@ -41,11 +44,12 @@ ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 
 
-def timed(cmd: list[str], env: dict | None = None) -> tuple[float, float, str]:
-    """(wall s, CPU s of the child, stdout) of one process."""
+def timed(cmd: list[str], env: dict | None = None, tree: Path = ROOT) -> tuple[float, float, str]:
+    """(wall s, CPU s of the child, stdout) of one process running the warpsph of ``tree``."""
     before = os.times()
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, env={**os.environ, **(env or {})}, capture_output=True, text=True)
+    env = {**os.environ, "PYTHONPATH": str(tree), **(env or {})}
+    proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     after = os.times()
     if proc.returncode != 0:
@@ -57,16 +61,19 @@ def load() -> str:
     return "load average %.1f %.1f %.1f" % os.getloadavg()
 
 
-def part_tube(repeats: int, workdir: Path) -> list[dict]:
+def part_tube(repeats: int, workdir: Path, trees: dict) -> dict:
     print("## Lab tube (scenes/sod.yaml, 400 particles, 41 outputs): whole process\n")
     print(f"({load()})\n")
-    runs = {"warpsph": [], "dense numpy + scipy RK45": [], "import warpsph": [], "import warp": []}
-    summaries = []
-    timed([PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(workdir / "warm"), "--overwrite", "--quiet"])  # kernels cached
+    runs = {f"warpsph ({label})": [] for label in trees}
+    runs.update({"dense numpy + scipy RK45": [], "import warpsph": [], "import warp": []})
+    summaries = {label: [] for label in trees}
+    for label, tree in trees.items():  # kernels compiled and cached before the timed runs
+        timed([PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(workdir / f"warm_{label}"), "--quiet"], tree=tree)
     for k in range(repeats):
-        out = workdir / f"sod{k}"
-        runs["warpsph"].append(timed([PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(out), "--quiet"])[:2])
-        summaries.append(json.loads((out / "summary.json").read_text()))
+        for label, tree in trees.items():
+            out = workdir / f"sod_{label}_{k}"
+            runs[f"warpsph ({label})"].append(timed([PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(out), "--quiet"], tree=tree)[:2])
+            summaries[label].append(json.loads((out / "summary.json").read_text()))
         runs["dense numpy + scipy RK45"].append(timed([PYTHON, "benchmarks/baseline_numpy.py", "400"])[:2])
         runs["import warpsph"].append(timed([PYTHON, "-c", "import warpsph"])[:2])
         runs["import warp"].append(timed([PYTHON, "-c", "import warp"])[:2])
@@ -76,24 +83,28 @@ def part_tube(repeats: int, workdir: Path) -> list[dict]:
     for label, values in runs.items():
         wall, cpu = min(w for w, _ in values), min(c for _, c in values)
         print(f"| {label} | {wall:.3f} | {cpu:.3f} | {dense / wall:.1f}x |")
-    best = min(summaries, key=lambda s: s["wall_time_s"]["total"])
-    w = best["wall_time_s"]
-    print(f"\nwarpsph's own split (best run): start-up {w['startup']:.3f} s, stepping {w['stepping']:.3f} s, "
-          f"output {w['output']:.3f} s, run total {w['total']:.3f} s\n")
+    print()
+    for label, runs_of_tree in summaries.items():
+        best = min(runs_of_tree, key=lambda s: s["wall_time_s"]["total"])
+        w = best["wall_time_s"]
+        print(f"warpsph ({label}), its own split (best run): start-up {w['startup']:.3f} s, stepping {w['stepping']:.3f} s, "
+              f"output {w['output']:.3f} s, run total {w['total']:.3f} s")
+    print()
     return summaries
 
 
-def part_outputs(summaries: list[dict]) -> None:
-    print("## Outputs of the lab tube (400 particles): per output\n")
-    print("| run | outputs | output s | ms per output |")
-    print("|---|---|---|---|")
-    for k, s in enumerate(summaries):
-        n_out = round(s["t_end"] / 0.005) + 1
-        print(f"| {k} | {n_out} | {s['wall_time_s']['output']:.3f} | {s['wall_time_s']['output'] / n_out * 1e3:.2f} |")
+def part_outputs(summaries: dict) -> None:
+    print("## Outputs of the lab tube (400 particles): per output (frame, snapshot, diagnostics row)\n")
+    print("| code | outputs | output s (best) | ms per output (best) | ms per output (all runs) |")
+    print("|---|---|---|---|---|")
+    for label, runs_of_tree in summaries.items():
+        n_out = round(runs_of_tree[0]["t_end"] / 0.005) + 1
+        per = [s["wall_time_s"]["output"] / n_out * 1e3 for s in runs_of_tree]
+        print(f"| warpsph ({label}) | {n_out} | {min(per) * n_out / 1e3:.3f} | {min(per):.2f} | {', '.join(f'{p:.1f}' for p in per)} |")
     print()
 
 
-def part_threads(repeats: int, t_end: float) -> None:
+def part_threads(repeats: int, t_end: float, trees: dict) -> None:
     print(f"## Both cores on the tube: sod_best.yaml, 6400 particles per interface (12 800), t_end {t_end}\n")
     print(f"({load()})\n")
     code = (
@@ -102,35 +113,44 @@ def part_threads(repeats: int, t_end: float) -> None:
         f"'time.t_end': {t_end!r}, 'time.output_interval': {t_end!r}}}); "
         "r = warpsph.run(s); print(json.dumps(r.summary))"
     )
-    stepping = {"1": [], "default": []}
+    stepping = {(label, threads): [] for label in trees for threads in ("1", "default")}
     for _ in range(repeats):
-        for label, threads in (("1", {"WARPSPH_THREADS": "1"}), ("default", {})):
-            env = {k: v for k, v in os.environ.items() if k != "WARPSPH_THREADS"}
-            proc = subprocess.run([PYTHON, "-c", code], cwd=ROOT, env={**env, **threads}, capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise SystemExit(proc.stderr[-2000:])
-            summary = json.loads(proc.stdout.strip().splitlines()[-1])
-            stepping[label].append((summary["wall_time_s"]["stepping"], summary["steps"]))
-    one, two = min(s for s, _ in stepping["1"]), min(s for s, _ in stepping["default"])
-    steps = stepping["1"][0][1]
-    print("| threads | stepping s (best) | ms per step | speed-up |")
-    print("|---|---|---|---|")
-    print(f"| 1 (WARPSPH_THREADS=1) | {one:.3f} | {one / steps * 1e3:.3f} | 1 |")
-    print(f"| default ({os.cpu_count()} cores) | {two:.3f} | {two / steps * 1e3:.3f} | {one / two:.2f}x |")
-    print(f"\nall runs (s): 1 thread {[round(s, 3) for s, _ in stepping['1']]}, default {[round(s, 3) for s, _ in stepping['default']]}\n")
+        for label, tree in trees.items():
+            for threads, extra in (("1", {"WARPSPH_THREADS": "1"}), ("default", {})):
+                env = {k: v for k, v in os.environ.items() if k != "WARPSPH_THREADS"}
+                proc = subprocess.run([PYTHON, "-c", code], cwd=tree, env={**env, "PYTHONPATH": str(tree), **extra}, capture_output=True, text=True)
+                if proc.returncode != 0:
+                    raise SystemExit(proc.stderr[-2000:])
+                summary = json.loads(proc.stdout.strip().splitlines()[-1])
+                stepping[(label, threads)].append((summary["wall_time_s"]["stepping"], summary["steps"]))
+    print("| code | threads | stepping s (best) | ms per step | speed-up | all runs s |")
+    print("|---|---|---|---|---|---|")
+    for label in trees:
+        one = min(s for s, _ in stepping[(label, "1")])
+        steps = stepping[(label, "1")][0][1]
+        for threads in ("1", "default"):
+            best = min(s for s, _ in stepping[(label, threads)])
+            name = "1 (WARPSPH_THREADS=1)" if threads == "1" else f"default ({os.cpu_count()} cores)"
+            runs = ", ".join(f"{s:.2f}" for s, _ in stepping[(label, threads)])
+            print(f"| warpsph ({label}) | {name} | {best:.3f} | {best / steps * 1e3:.3f} | {one / best:.2f}x | {runs} |")
+    print()
 
 
-def part_collision(workdir: Path) -> None:
+def part_collision(workdir: Path, trees: dict) -> None:
     print("## scenes/collision.yaml (2 x 300 particles, direct gravity, movie): whole process\n")
     print(f"({load()})\n")
-    out = workdir / "collision"
-    wall, cpu, _ = timed([PYTHON, "-m", "warpsph", "scenes/collision.yaml", "--out", str(out), "--quiet"])
-    s = json.loads((out / "summary.json").read_text())
-    w = s["wall_time_s"]
-    print("| process wall s | CPU s | start-up s | stepping s | steps | ms per step | output s | after the run (plots, movie) s |")
-    print("|---|---|---|---|---|---|---|---|")
-    print(f"| {wall:.1f} | {cpu:.1f} | {w['startup']:.2f} | {w['stepping']:.2f} | {s['steps']} | {w['stepping'] / s['steps'] * 1e3:.2f} | {w['output']:.2f} | {wall - w['total']:.1f} |")
-    print(f"\nmovie: {(out / 'movie.mp4').is_file()}, stills: {len(list((out / 'stills').glob('*.png')))}\n")
+    print("| code | process wall s | CPU s | start-up s | stepping s | steps | ms per step | output s | after the run (plot, movie) s | movie |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for label, tree in trees.items():
+        out = workdir / f"collision_{label}"
+        wall, cpu, _ = timed([PYTHON, "-m", "warpsph", "scenes/collision.yaml", "--out", str(out), "--quiet"], tree=tree)
+        s = json.loads((out / "summary.json").read_text())
+        w = s["wall_time_s"]
+        movie = (out / "movie.mp4").is_file() and len(list((out / "stills").glob("*.png")))
+        print(f"| warpsph ({label}) | {wall:.1f} | {cpu:.1f} | {w['startup']:.2f} | {w['stepping']:.2f} | {s['steps']} | "
+              f"{w['stepping'] / s['steps'] * 1e3:.2f} | {w['output']:.2f} | {wall - w['total']:.1f} | {'yes' if movie else 'no'} |")
+        sys.stdout.flush()
+    print()
 
 
 def main() -> int:
@@ -139,16 +159,22 @@ def main() -> int:
     ap.add_argument("--collision", action="store_true", help="also run scenes/collision.yaml (minutes)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--tube-t-end", type=float, default=0.02, help="simulated time of the 12 800-particle tube runs")
+    ap.add_argument("--before", type=Path, help="a source tree of an earlier revision, timed alternately with this one")
     args = ap.parse_args()
+    trees = {"this": ROOT}
+    if args.before is not None:
+        trees["before"] = args.before.resolve()
     with tempfile.TemporaryDirectory(prefix="bench_small_") as tmp:
         workdir = Path(tmp)
         if args.only in (None, "tube", "outputs"):
-            summaries = part_tube(args.repeats, workdir)
+            summaries = part_tube(args.repeats, workdir, trees)
             part_outputs(summaries)
+            sys.stdout.flush()
         if args.only in (None, "threads"):
-            part_threads(args.repeats, args.tube_t_end)
+            part_threads(args.repeats, args.tube_t_end, trees)
+            sys.stdout.flush()
         if args.only == "collision" or args.collision:
-            part_collision(workdir)
+            part_collision(workdir, trees)
     return 0
 
 
