@@ -173,9 +173,10 @@ def test_thread_count_from_the_environment(monkeypatch):
     assert parallel.Launcher("cpu", 100, candidates=380).parts == 1
     assert parallel.Launcher("cpu", 300, candidates=380).parts == 2
     collision = warpsph.load_scene(SCENES / "collision.yaml")
-    assert ForceModel.pair_candidates(collision, type("S", (), {"dimension": 3, "count": 600})) == 599
+    assert parallel.pair_candidates(collision, 600, 3) == 599
     tree = warpsph.load_scene(SCENES / "collision.yaml", {"gravity.method": "tree"})
-    assert ForceModel.pair_candidates(tree, type("S", (), {"dimension": 3, "count": 600})) == ForceModel.CANDIDATES[3]
+    assert parallel.pair_candidates(tree, 600, 3) == parallel.CANDIDATES[3]
+    assert parallel.pair_candidates(warpsph.load_scene(SCENES / "sod.yaml"), 400, 1) == parallel.TUBE_CANDIDATES
 
 
 @pytest.mark.parametrize("fast", [False, True])

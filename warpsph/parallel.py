@@ -40,6 +40,24 @@ SPLIT_ABOVE = 2048
 TUBE_CANDIDATES = 21
 
 
+#: pair candidates per particle of a density or force pass, by dimension (measured: the 1-D
+#: tube 21, a 3-D planet ~380 (benchmarks/bench_neighbours.py); 2-D between them)
+CANDIDATES = {1: TUBE_CANDIDATES, 2: 90, 3: 380}
+
+
+def pair_candidates(scene, count: int, dimension: int) -> int:
+    """Pair candidates per particle of a scene's heaviest pair loop: the hydro passes', or the
+    direct gravity sum's N - 1 (what decides whether splitting pays, see SPLIT_ABOVE)."""
+    candidates = CANDIDATES[dimension]
+    gravity = scene["gravity"]
+    if gravity is not None:
+        from .gravity import resolve_method
+
+        if resolve_method(gravity.get("method", "direct"), count) == "direct":
+            candidates = max(candidates, count - 1)
+    return candidates
+
+
 def available_threads() -> int:
     env = os.environ.get("WARPSPH_THREADS")
     if env:

@@ -32,7 +32,7 @@ from .kernels import hydro
 from .kernels import reduce as reduce_kernels
 from .kernels.smoothing import KERNEL_IDS, SUPPORT_FACTORS
 from .neighbours import NeighbourGrid
-from .parallel import Launcher
+from .parallel import Launcher, pair_candidates
 from .reduction import Reducer
 from .state import ParticleState
 
@@ -111,7 +111,7 @@ class ForceModel:
         integ = scene["integrator"]
         self.c_courant = s(integ["courant"])
         self.c_force = s(integ["force_factor"])
-        self.launcher = Launcher(self.device, state.count, candidates=self.pair_candidates(scene, state))
+        self.launcher = Launcher(self.device, state.count, candidates=pair_candidates(scene, state.count, state.dimension))
         # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
         self.marks = self.use_reach and self.dim > 1
         rows = self.launcher.parts if self.marks else 1
@@ -140,23 +140,6 @@ class ForceModel:
         self.refit_grid()
 
     # ------------------------------------------------------------------ set-up and bookkeeping
-
-    #: pair candidates per particle of a density or force pass, by dimension (measured: the
-    #: 1-D tube 21, a 3-D planet ~380 (benchmarks/bench_neighbours.py); 2-D between them)
-    CANDIDATES = {1: 21, 2: 90, 3: 380}
-
-    @classmethod
-    def pair_candidates(cls, scene, state) -> int:
-        """Pair candidates per particle of the heaviest pair loop: the hydro passes', or the
-        direct gravity sum's N - 1 (parallel.Launcher splits loops when this pays)."""
-        candidates = cls.CANDIDATES[state.dimension]
-        gravity = scene["gravity"]
-        if gravity is not None:
-            from .gravity import resolve_method
-
-            if resolve_method(gravity.get("method", "direct"), state.count) == "direct":
-                candidates = max(candidates, state.count - 1)
-        return candidates
 
     def refit_grid(self) -> None:
         """Fit the grid to the current extent and h_max (host copy: call at outputs only)."""
