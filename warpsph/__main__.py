@@ -1,5 +1,17 @@
+import gc
+import os
 import sys
 
 from .cli import main
 
-sys.exit(main())
+# The objects made by the imports (Warp's builtins and kernels: most of the process's) live as
+# long as the process: keep the garbage collector from scanning them again and again during the
+# run (0.07 s of a 400-particle tube).
+gc.freeze()
+code = main()
+# Every file of the run is written, closed and synced by now: leave without the interpreter's
+# teardown, which frees Warp's modules and kernels object by object (0.2-0.5 s on this machine,
+# a quarter of a 400-particle tube's whole process).
+sys.stdout.flush()
+sys.stderr.flush()
+os._exit(code)
