@@ -232,24 +232,57 @@ class SnapshotWriter:
     """A run's snapshots, written fast: the first is built from its layout; each later one
     starts from the previous file's bytes and overwrites in place only the attributes and
     datasets whose values changed (same type and shape; anything else is built afresh).
-    HDF5 takes about 0.1 ms to create an attribute and a snapshot has about 80 (most of them
-    the scene's parameters, the same in every snapshot), against a few microseconds to
-    overwrite one. An overwritten file holds the same bytes as one built afresh
-    (tests/test_vtk_io.py)."""
+    HDF5 takes 0.1-0.3 ms to create an attribute and a snapshot has about 250 (most of them
+    the scene's parameters and units, the same in every snapshot). A dataset's values are
+    copied straight into the bytes at its data's offset in the file (contiguous, as h5py
+    stores them); the changed attributes go through HDF5. An overwritten file holds the same
+    bytes as one built afresh (tests/test_snapshot_writer.py)."""
 
     def __init__(self, defer: DeferredSync | None = None):
         self.defer = defer
-        self._last: tuple[Layout, bytes] | None = None
+        self._last: tuple[Layout, bytes, dict] | None = None
 
     def write(self, path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
         layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics)
         image = None
         if self._last is not None:
-            image = layout.refill(*self._last)
+            before, before_image, offsets = self._last
+            image = layout.refill(before, before_image, offsets)
         if image is None:
             image = layout.image()
+            offsets = data_offsets(image, layout)
         atomic_write_bytes(path, image, self.defer)
-        self._last = (layout, image)
+        self._last = (layout, image, offsets)
+
+
+def data_offsets(image: bytes, layout: "Layout") -> dict:
+    """{member path: byte offset} of every dataset of ``layout`` whose data lie contiguous in
+    ``image`` exactly as the array's bytes (same dtype, little-endian); the others are left
+    out (their values are written through HDF5)."""
+    import h5py
+
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    fapl.set_fapl_core(backing_store=False)
+    fapl.set_file_image(image)
+    fid = h5py.h5f.open(memory_name().encode(), h5py.h5f.ACC_RDONLY, fapl=fapl)
+    offsets = {}
+
+    def visit(gid, group, path):
+        for name, member in group.members.items():
+            here = path + ((name, isinstance(member, Layout)),)
+            if isinstance(member, Layout):
+                visit(h5py.h5g.open(gid, name.encode()), member, here)
+                continue
+            dataset = h5py.h5d.open(gid, name.encode())
+            offset, data = dataset.get_offset(), member.data
+            if offset is not None and dataset.dtype == data.dtype and data.dtype.byteorder in "<=|" and dataset.get_storage_size() == data.nbytes:
+                offsets[here] = offset
+
+    try:
+        visit(h5py.h5g.open(fid, b"/"), layout, ())
+    finally:
+        fid.close()
+    return offsets
 
 
 class Attributes(dict):
@@ -308,17 +341,31 @@ class Layout:
                 for key, value in member.attrs.items():
                     dataset.attrs.create(key, value)
 
-    def refill(self, before: "Layout", image: bytes) -> bytes | None:
+    def refill(self, before: "Layout", image: bytes, offsets: dict | None = None) -> bytes | None:
         """The bytes of this layout made from ``image`` (the bytes of layout ``before``) by
-        overwriting what changed; None where anything differs in more than its values."""
+        overwriting what changed; None where anything differs in more than its values.
+        ``offsets`` (see :func:`data_offsets`): datasets whose new values are copied into the
+        bytes directly."""
         changes: list = []
         if self.options != before.options or not _changes(self, before, (), changes):
             return None
+        offsets = offsets or {}
+        patched = bytearray(image)
+        through_hdf5 = []
+        for path, attribute, value in changes:
+            if attribute is None and path in offsets:
+                start = offsets[path]
+                patched[start:start + value.nbytes] = value.tobytes()
+            else:
+                through_hdf5.append((path, attribute, value))
+        if not through_hdf5:
+            return bytes(patched)
+        changes = through_hdf5
         import h5py
 
         fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
         fapl.set_fapl_core(backing_store=False)
-        fapl.set_file_image(image)
+        fapl.set_file_image(bytes(patched))
         fid = h5py.h5f.open(memory_name().encode(), h5py.h5f.ACC_RDWR, fapl=fapl)
         try:  # h5py's low-level calls: its File and Group objects cost ~0.1 ms per access
             root = h5py.h5g.open(fid, b"/")
