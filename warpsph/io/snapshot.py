@@ -132,8 +132,14 @@ def _unit_system(group, cgs: dict) -> None:
         _array_attr(group, _UNIT_ATTR[key], cgs[key], np.float64)
 
 
-def _dataset(part, name, data, exponents, a_exponent, description, cgs) -> None:
+def _dataset(part, name, data, exponents, a_exponent, description, cgs, cache: dict | None = None) -> None:
     ds = part.create_dataset(name, data=np.asarray(data), track_times=False)
+    key = ("dataset attributes", name, exponents, a_exponent, description, tuple(sorted(cgs.items())))
+    if cache is not None and key in cache:
+        ds.attrs = cache[key]
+        return
+    if cache is not None:
+        cache[key] = ds.attrs
     for symbol, exponent in zip(_BASE, exponents):
         _array_attr(ds, f"{symbol} exponent", exponent, np.float32)
     _array_attr(ds, "h-scale exponent", 0.0, np.float32)
@@ -146,11 +152,43 @@ def _dataset(part, name, data, exponents, a_exponent, description, cgs) -> None:
     _string_attr(ds, "Description", description)
 
 
-def snapshot_layout(particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> "Layout":
-    """What one snapshot holds (groups, attributes, datasets), before it is written;
-    ``particles`` holds host arrays in scene units (keys of DATASETS)."""
+def _run_groups(scene_data: dict, dimension: int, gamma: float, periodic: bool, internal_cgs: dict, scene_cgs: dict) -> "Layout":
+    """The groups that are the same in every snapshot of a run (Code ... Parameters), in order."""
     from .. import __version__
 
+    f = Layout()
+    code = f.create_group("Code")
+    _string_attr(code, "Code", "warpsph")
+    _string_attr(code, "Code Version", __version__)
+    _unit_system(f.create_group("Units"), scene_cgs)
+    _unit_system(f.create_group("InternalCodeUnits"), internal_cgs)
+    cosmology = f.create_group("Cosmology")
+    _array_attr(cosmology, "Cosmological run", 0, np.int32)
+    _array_attr(cosmology, "Redshift", 0.0, np.float64)
+    _array_attr(cosmology, "Scale-factor", 1.0, np.float64)
+    policy = f.create_group("Policy")
+    for name, on in (("hydro", True), ("self gravity", scene_data.get("gravity") is not None),
+                     ("external gravity", False), ("cosmological integration", False)):
+        _array_attr(policy, name, int(on), np.int32)
+    hydro = f.create_group("HydroScheme")
+    _array_attr(hydro, "Adiabatic index", gamma, np.float32)
+    _array_attr(hydro, "Dimension", dimension, np.int32)
+    _string_attr(hydro, "Kernel function", str((scene_data.get("hydro") or {}).get("kernel", "cubic_spline")))
+    _string_attr(hydro, "Scheme", "warpsph SPH (density-energy, artificial viscosity)")
+    f.create_group("SubgridScheme")
+    params = f.create_group("Parameters")
+    flat: dict = {}
+    _flatten("", scene_data, flat)
+    flat["InitialConditions:periodic"] = "1" if periodic else "0"
+    for key, value in flat.items():
+        _string_attr(params, key, value)
+    return f
+
+
+def snapshot_layout(particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None, cache: dict | None = None) -> "Layout":
+    """What one snapshot holds (groups, attributes, datasets), before it is written;
+    ``particles`` holds host arrays in scene units (keys of DATASETS). ``cache`` (a dict kept
+    over a run's snapshots): the parts that do not change are built once and shared."""
     n = len(particles["masses"])
     positions = np.asarray(particles["positions"])
     box, shift, periodic = snapshot_box(scene_data, positions)
@@ -181,41 +219,24 @@ def snapshot_layout(particles: dict, time: float, dimension: int, units, scene_d
     _array_attr(header, "CanHaveTypes", counts > 0, np.int32)
     _string_attr(header, "OutputType", "FullVolume")
     _string_attr(header, "SelectOutput", "Default")
-    code = f.create_group("Code")
-    _string_attr(code, "Code", "warpsph")
-    _string_attr(code, "Code Version", __version__)
-    _unit_system(f.create_group("Units"), scene_cgs)
-    _unit_system(f.create_group("InternalCodeUnits"), internal_cgs)
-    cosmology = f.create_group("Cosmology")
-    _array_attr(cosmology, "Cosmological run", 0, np.int32)
-    _array_attr(cosmology, "Redshift", 0.0, np.float64)
-    _array_attr(cosmology, "Scale-factor", 1.0, np.float64)
-    policy = f.create_group("Policy")
-    for name, on in (("hydro", True), ("self gravity", scene_data.get("gravity") is not None),
-                     ("external gravity", False), ("cosmological integration", False)):
-        _array_attr(policy, name, int(on), np.int32)
-    hydro = f.create_group("HydroScheme")
-    _array_attr(hydro, "Adiabatic index", gamma, np.float32)
-    _array_attr(hydro, "Dimension", dimension, np.int32)
-    _string_attr(hydro, "Kernel function", str((scene_data.get("hydro") or {}).get("kernel", "cubic_spline")))
-    _string_attr(hydro, "Scheme", "warpsph SPH (density-energy, artificial viscosity)")
-    f.create_group("SubgridScheme")
-    params = f.create_group("Parameters")
-    flat: dict = {}
-    _flatten("", scene_data, flat)
-    flat["InitialConditions:periodic"] = "1" if periodic else "0"
-    for key, value in flat.items():
-        _string_attr(params, key, value)
+    # keyed on the objects themselves, which the entry keeps alive (so their ids stay theirs)
+    key = ("run groups", id(scene_data), id(units), dimension, periodic)
+    entry = None if cache is None else cache.get(key)
+    if entry is None:
+        entry = (scene_data, units, _run_groups(scene_data, dimension, gamma, periodic, internal_cgs, scene_cgs))
+        if cache is not None:
+            cache[key] = entry
+    f.members.update(entry[2].members)
     part = f.create_group("PartType0")
     _array_attr(part, "NumberOfParticles", n, np.int64)
     _array_attr(part, "TotalNumberOfParticles", n, np.int64)
     for name, (key, exponents, a_exp, description) in DATASETS.items():
         data = positions + shift[: positions.shape[1]] if name == "Coordinates" else particles[key]
         a_exp = a_exponents.get(a_exp, a_exp)
-        _dataset(part, name, data, exponents, a_exp, description, scene_cgs)
+        _dataset(part, name, data, exponents, a_exp, description, scene_cgs, cache)
     if particles.get("body") is not None:
         key, exponents, a_exp, description = BODY_IDS
-        _dataset(part, "BodyIDs", np.asarray(particles["body"], dtype=np.int32), exponents, a_exp, description, scene_cgs)
+        _dataset(part, "BodyIDs", np.asarray(particles["body"], dtype=np.int32), exponents, a_exp, description, scene_cgs, cache)
     if diagnostics:
         diag = f.create_group("Diagnostics")
         for key, value in diagnostics.items():
@@ -241,9 +262,10 @@ class SnapshotWriter:
     def __init__(self, defer: DeferredSync | None = None):
         self.defer = defer
         self._last: tuple[Layout, bytes, dict] | None = None
+        self._cache: dict = {}  # snapshot_layout's unchanging parts
 
     def write(self, path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
-        layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics)
+        layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics, self._cache)
         image = None
         if self._last is not None:
             before, before_image, offsets = self._last
@@ -388,9 +410,11 @@ def _changes(new, old, path: tuple, out: list) -> bool:
     """Append to ``out`` the (member path, attribute name or None for a dataset's data, value)
     in which layout (or dataset) ``new`` differs from ``old``; False where one differs in more
     than values (members, order, shapes, types), so that overwriting cannot make it."""
+    if new is old:  # a part shared by the two (snapshot_layout's cache)
+        return True
     if type(new) is not type(old) or new.attrs.keys() != old.attrs.keys():
         return False
-    for name, value in new.attrs.items():
+    for name, value in (() if new.attrs is old.attrs else new.attrs.items()):
         before = old.attrs[name]
         if not _same_value(value, before):
             if not _overwritable(value, before):
