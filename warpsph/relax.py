@@ -17,9 +17,9 @@ the planet has settled or its cap is reached. At the end the velocities are set 
 zero, the body is recentred on its centre of mass, the density is evaluated once more and
 e_i = A_i rho_i^(Gamma-1) / (gamma-1) is set from it, so the run starts from a consistent state.
 
-Time steps are leapfrog steps with the scene's Courant and force factors (the stepping itself is
-the captured step graph of :class:`warpsph.integrators.Leapfrog`; the damping and the adiabat are
-one extra launch after each step).
+Time steps are leapfrog steps with the scene's Courant and force factors, taken by the run's own
+time loop (:class:`warpsph.stepper.Stepper`): the damping and the adiabat are its per-step hook
+(one extra launch after each step), the neighbour grid is refitted every 0.1 t_dyn.
 """
 
 from __future__ import annotations
@@ -31,12 +31,12 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from .errors import NumericalError
 from .integrators import Leapfrog
 from .kernels import instantiate
 from .physics import ForceModel
 from .preflight import check_steps
 from .state import InitialParticles, ParticleState
+from .stepper import RefitEvery, Stepper
 
 
 @wp.kernel
@@ -116,33 +116,34 @@ def relax_body(
     integ.start()
     t_end = (criterion.max_dynamical_times if criterion is not None else dynamical_times) * t_dyn
     t_damp = damping_time * t_dyn
-    refit_every = 0.1 * t_dyn
     max_steps = scene["integrator"]["max_steps"]
     check_steps("relaxation (initial.relax.dynamical_times)", t_end, integ.dt_next, max_steps)
-    t, steps, t_refit = 0.0, 0, 0.0
-    t_check, verdict = t_dyn, None  # the stop rule is asked at every whole t_dyn
-    while t < t_end * (1.0 - 1e-12):
-        if steps >= max_steps:
-            raise NumericalError(f"relaxation step {steps}, t = {t / t_dyn:.3g} t_dyn: reached integrator.max_steps ({max_steps}) before {t_end / t_dyn:g} t_dyn")
-        dt = min(integ.dt_next, t_end - t, t_check - t) if criterion is not None else min(integ.dt_next, t_end - t)
-        if not (dt > 0.0 and math.isfinite(dt)):
-            raise NumericalError(f"relaxation step {steps}: the time step is {dt!r}")
-        _, scalars = integ.step(dt)
-        if scalars["bad"] != 0.0:
-            raise NumericalError(f"relaxation step {steps}, t = {t / t_dyn:.3g} t_dyn: non-finite or negative-energy state")
-        set_adiabat(math.exp(-dt / t_damp))
-        t += dt
-        steps += 1
-        if t - t_refit >= refit_every:
-            model.refit_grid()
-            t_refit = t
-        if criterion is not None and t >= t_check * (1.0 - 1e-12):
-            now = state.host()
-            kinetic = 0.5 * float(np.sum(now["masses"] * np.sum(now["velocities"] ** 2, axis=1)))
-            verdict = criterion.update(round(t / t_dyn, 9), kinetic, _mass_radii(now["positions"], now["masses"])[1])
-            if verdict.stop:
-                break
-            t_check += t_dyn
+    # with a stop rule, the loop lands on every whole t_dyn and asks the rule there
+    if criterion is not None:
+        targets = [k * t_dyn for k in range(1, int(math.ceil(t_end / t_dyn - 1e-9)) + 1)]
+        targets[-1] = t_end
+    else:
+        targets = [t_end] if t_end > 0.0 else []
+    verdict = None
+
+    def ask_criterion(t: float) -> None:
+        nonlocal verdict
+        now = state.host()
+        kinetic = 0.5 * float(np.sum(now["masses"] * np.sum(now["velocities"] ** 2, axis=1)))
+        verdict = criterion.update(round(t / t_dyn, 9), kinetic, _mass_radii(now["positions"], now["masses"])[1])
+
+    stepper = Stepper(
+        integ,
+        targets,
+        max_steps=max_steps,
+        on_step=lambda t, dt: set_adiabat(math.exp(-dt / t_damp)),
+        on_output=ask_criterion if criterion is not None else None,
+        refit=RefitEvery(0.1 * t_dyn),
+        should_stop=(lambda: verdict.reason if verdict is not None and verdict.stop else None) if criterion is not None else None,
+        label="relaxation step",
+    )
+    stepper.run()
+    t, steps = stepper.t, stepper.step
     host = state.host()
     v = host["velocities"]
     m = host["masses"]
