@@ -76,7 +76,8 @@ class ForceModel:
         self.dim = state.dimension
         s = state.scalar
         n = state.count
-        scheme = self.scheme = HydroScheme.from_scene(scene, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE)
+        box = (internal or {}).get("periodic_box")  # (box_lo, period) of the initial conditions, if they set one
+        scheme = self.scheme = HydroScheme.from_scene(scene, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE, box=box)
         gas, hydro_cfg = scene["gas"], scene["hydro"]
         visc = hydro_cfg["viscosity"]
         self.gamma = s(gas["gamma"])
@@ -90,7 +91,7 @@ class ForceModel:
         self.balsara = scheme.balsara
         cond = hydro_cfg["conductivity"]
         self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])
-        self.period = s(scheme.period)
+        self.periodic = scheme.periodic
         self.gradients = scheme.velocity_gradients
         # velocity-gradient quantities where the scheme has them (None otherwise: no kernel of
         # the scheme reads them); without the gradient pass (1-D) the Balsara factor and the
@@ -108,8 +109,8 @@ class ForceModel:
             # the switch's arrays, read (alpha_i) and written (div v_i, v_signal_i) by the force loop
             self.alpha_particle = self.viscosity_switch.alpha
             self.div_v, self.v_signal = self.viscosity_switch.div_v, self.viscosity_switch.v_signal
-        if self.period > 0.0:
-            self.terms.append(PeriodicBox(state, scheme.x_lo, scheme.period))
+        if self.periodic:
+            self.terms.append(PeriodicBox(state, scheme.box_lo, scheme.period))
         smoothing = hydro_cfg["smoothing"]
         self.adaptive_h = scheme.adaptive_h
         self.use_reach = scheme.reach
@@ -166,14 +167,14 @@ class ForceModel:
         # surface) cells sized to h_max would make the many small-h particles scan thousands of
         # candidates; with the reach bound (adaptive h) the pair loops query only as far as the
         # particles around them reach, so the cell follows a typical h instead:
-        # the median in a periodic 1-D tube, the CELL_QUANTILE of h in 2-D and 3-D.
-        if self.period > 0.0:
+        # the median in a periodic box, the CELL_QUANTILE of h in 2-D and 3-D.
+        if self.periodic:
             h_cell = float(np.median(h))
         elif self.use_reach and self.dim > 1:
             h_cell = float(np.quantile(h, self.CELL_QUANTILE))
         else:
             h_cell = h_max
-        self.grid.fit(positions, self.support * h_cell, period=float(self.period))
+        self.grid.fit(positions, self.support * h_cell, period=self.scheme.period)
         self.grid_arrays()
 
     def grid_arrays(self) -> None:
@@ -192,7 +193,7 @@ class ForceModel:
         span = self.grid.dims[0] * self.grid.cell_size  # the box (periodic) or the grid's extent
         width = max(self.support * self.h_max_host, self.grid.cell_size)
         self.bin_count = max(1, int(math.floor(span / width)))
-        self.bin_cell = span / self.bin_count if self.period > 0.0 else width
+        self.bin_cell = span / self.bin_count if self.periodic else width
         self.bin_h = wp.zeros(self.bin_count, dtype=s, device=self.device)
 
     def _reach_launches(self) -> None:
@@ -227,7 +228,7 @@ class ForceModel:
         nb.order = g.order
         nb.sorted_points = g.sorted_points
         nb.sorted_h = g.sorted_h
-        nb.periods = self.state.vector(float(self.period), 0.0, 0.0)
+        nb.periods = self.state.vector(*self.scheme.period)
         nb.reduced = self.reducer.slots
         nb.h_max_slot = self.h_max_slot
         if self.use_reach:

@@ -103,7 +103,7 @@ def density_fixed_h_kernel(scheme, scalar):
     """rho_i at the particles' own (constant) h_i; Omega_i = 1."""
     KIND, DIM = scheme.kernel, scheme.dimension
     Particle, Sums = _particle_i(scalar), _sums(scalar)
-    loop = neighbour_loop(_pair(scalar, KIND, DIM, False, False, False), periodic=scheme.period > 0.0)
+    loop = neighbour_loop(_pair(scalar, KIND, DIM, False, False, False), periodic=scheme.periodic)
 
     @wp.kernel(module="unique", module_options=NO_ADJOINT)
     def density_fixed_h(part: int, parts: int, count: int, nb: neighbours(scalar), c: density_context(scalar)):
@@ -135,7 +135,7 @@ def density_adaptive_h_kernel(scheme, scalar):
     """h_i, rho_i, Omega_i (and the marks, zeta_i) by the Newton solve of the module docstring."""
     KIND, DIM, FAST, MARK, ZETA = scheme.kernel, scheme.dimension, scheme.fast_h, scheme.marks, scheme.zeta
     Particle, Sums = _particle_i(scalar), _sums(scalar)
-    periodic = scheme.period > 0.0
+    periodic = scheme.periodic
     # zeta is summed on the pass whose h is kept: the extra final pass, or with fast every pass
     # (the converged one is the last)
     trial_loop = neighbour_loop(_pair(scalar, KIND, DIM, MARK, ZETA and FAST, True), periodic=periodic)
