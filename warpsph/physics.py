@@ -31,7 +31,7 @@ import warp as wp
 from .kernels import hydro, pairs
 from .kernels import reduce as reduce_kernels
 from .neighbours import NeighbourGrid
-from .parallel import Launcher
+from .parallel import Launcher, pair_candidates
 from .reduction import Reducer
 from .scheme import HydroScheme
 from .terms import PeriodicBox, ViscositySwitch
@@ -127,7 +127,7 @@ class ForceModel:
         integ = scene["integrator"]
         self.c_courant = s(integ["courant"])
         self.c_force = s(integ["force_factor"])
-        self.launcher = Launcher(self.device, state.count)
+        self.launcher = Launcher(self.device, state.count, candidates=pair_candidates(scene, state.count, state.dimension))
         # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
         self.marks = scheme.marks
         self.reach_parts = wp.zeros((self.launcher.parts, n), dtype=s, device=self.device) if self.marks else None

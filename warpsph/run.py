@@ -18,7 +18,7 @@ import warp as wp
 
 from . import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
-from .io.checkpoint import latest_valid, make_checkpoint, restore_checkpoint, write_checkpoint
+from .io.checkpoint import latest_valid, make_checkpoint, restore_checkpoint
 from .initial import build_initial
 from .integrators import make_integrator
 from .physics import ForceModel
@@ -198,7 +198,7 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
             return None
         elapsed = stepping_before + stepper.stepping_seconds()
         ckpt = make_checkpoint(sim, stepper.t, stepper.step, stepper.next_target, writer.index, records, elapsed)
-        return _guard_io(writer, lambda: write_checkpoint(writer.out_dir / "checkpoints", ckpt, scene["checkpoints"]["keep"]))
+        return _guard_io(writer, lambda: writer.write_checkpoint(ckpt, scene["checkpoints"]["keep"]))
 
     stepper = Stepper(
         integ,

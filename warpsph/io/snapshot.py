@@ -36,11 +36,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from ..errors import SceneError
-from .atomic import atomic_hdf5
+from .atomic import DeferredSync, atomic_write_bytes, hdf5_image, memory_hdf5, memory_name
 
 # SWIFT's particle types (swift_type_count); ours are all gas, PartType0
 PART_TYPES = 7
@@ -133,8 +132,14 @@ def _unit_system(group, cgs: dict) -> None:
         _array_attr(group, _UNIT_ATTR[key], cgs[key], np.float64)
 
 
-def _dataset(part, name, data, exponents, a_exponent, description, cgs) -> None:
+def _dataset(part, name, data, exponents, a_exponent, description, cgs, cache: dict | None = None) -> None:
     ds = part.create_dataset(name, data=np.asarray(data), track_times=False)
+    key = ("dataset attributes", name, exponents, a_exponent, description, tuple(sorted(cgs.items())))
+    if cache is not None and key in cache:
+        ds.attrs = cache[key]
+        return
+    if cache is not None:
+        cache[key] = ds.attrs
     for symbol, exponent in zip(_BASE, exponents):
         _array_attr(ds, f"{symbol} exponent", exponent, np.float32)
     _array_attr(ds, "h-scale exponent", 0.0, np.float32)
@@ -147,10 +152,43 @@ def _dataset(part, name, data, exponents, a_exponent, description, cgs) -> None:
     _string_attr(ds, "Description", description)
 
 
-def write_snapshot(path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
-    """Write one snapshot; ``particles`` holds host arrays in scene units (keys of DATASETS)."""
+def _run_groups(scene_data: dict, dimension: int, gamma: float, periodic: bool, internal_cgs: dict, scene_cgs: dict) -> "Layout":
+    """The groups that are the same in every snapshot of a run (Code ... Parameters), in order."""
     from .. import __version__
 
+    f = Layout()
+    code = f.create_group("Code")
+    _string_attr(code, "Code", "warpsph")
+    _string_attr(code, "Code Version", __version__)
+    _unit_system(f.create_group("Units"), scene_cgs)
+    _unit_system(f.create_group("InternalCodeUnits"), internal_cgs)
+    cosmology = f.create_group("Cosmology")
+    _array_attr(cosmology, "Cosmological run", 0, np.int32)
+    _array_attr(cosmology, "Redshift", 0.0, np.float64)
+    _array_attr(cosmology, "Scale-factor", 1.0, np.float64)
+    policy = f.create_group("Policy")
+    for name, on in (("hydro", True), ("self gravity", scene_data.get("gravity") is not None),
+                     ("external gravity", False), ("cosmological integration", False)):
+        _array_attr(policy, name, int(on), np.int32)
+    hydro = f.create_group("HydroScheme")
+    _array_attr(hydro, "Adiabatic index", gamma, np.float32)
+    _array_attr(hydro, "Dimension", dimension, np.int32)
+    _string_attr(hydro, "Kernel function", str((scene_data.get("hydro") or {}).get("kernel", "cubic_spline")))
+    _string_attr(hydro, "Scheme", "warpsph SPH (density-energy, artificial viscosity)")
+    f.create_group("SubgridScheme")
+    params = f.create_group("Parameters")
+    flat: dict = {}
+    _flatten("", scene_data, flat)
+    flat["InitialConditions:periodic"] = "1" if periodic else "0"
+    for key, value in flat.items():
+        _string_attr(params, key, value)
+    return f
+
+
+def snapshot_layout(particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None, cache: dict | None = None) -> "Layout":
+    """What one snapshot holds (groups, attributes, datasets), before it is written;
+    ``particles`` holds host arrays in scene units (keys of DATASETS). ``cache`` (a dict kept
+    over a run's snapshots): the parts that do not change are built once and shared."""
     n = len(particles["masses"])
     positions = np.asarray(particles["positions"])
     box, shift, periodic = snapshot_box(scene_data, positions)
@@ -159,67 +197,261 @@ def write_snapshot(path, particles: dict, time: float, dimension: int, units, sc
     scene_cgs, internal_cgs = units.cgs_factors(), units.internal_cgs_factors()
     counts = np.zeros(PART_TYPES, dtype=np.int64)
     counts[0] = n
-    with atomic_hdf5(path, track_order=True) as f:
-        header = f.create_group("Header")
-        _array_attr(header, "BoxSize", box, np.float64)
-        _array_attr(header, "Time", time, np.float64)
-        _array_attr(header, "Dimension", dimension, np.int32)
-        _array_attr(header, "Redshift", 0.0, np.float64)
-        _array_attr(header, "Scale-factor", 1.0, np.float64)
-        _string_attr(header, "Code", "SWIFT")
-        _string_attr(header, "RunName", str(scene_data["scene"]["name"]))
-        _array_attr(header, "Shift", shift, np.float64)
-        _array_attr(header, "NumPartTypes", PART_TYPES, np.int32)
-        _array_attr(header, "NumPart_ThisFile", counts, np.int64)
-        _array_attr(header, "NumPart_Total", counts & 0xFFFFFFFF, np.uint32)
-        _array_attr(header, "NumPart_Total_HighWord", counts >> 32, np.uint32)
-        _array_attr(header, "TotalNumberOfParticles", counts, np.int64)
-        _array_attr(header, "MassTable", np.zeros(PART_TYPES), np.float64)
-        _array_attr(header, "Flag_Entropy_ICs", np.zeros(PART_TYPES), np.uint32)
-        _array_attr(header, "NumFilesPerSnapshot", 1, np.int32)
-        _array_attr(header, "ThisFile", 0, np.int32)
-        _array_attr(header, "CanHaveTypes", counts > 0, np.int32)
-        _string_attr(header, "OutputType", "FullVolume")
-        _string_attr(header, "SelectOutput", "Default")
-        code = f.create_group("Code")
-        _string_attr(code, "Code", "warpsph")
-        _string_attr(code, "Code Version", __version__)
-        _unit_system(f.create_group("Units"), scene_cgs)
-        _unit_system(f.create_group("InternalCodeUnits"), internal_cgs)
-        cosmology = f.create_group("Cosmology")
-        _array_attr(cosmology, "Cosmological run", 0, np.int32)
-        _array_attr(cosmology, "Redshift", 0.0, np.float64)
-        _array_attr(cosmology, "Scale-factor", 1.0, np.float64)
-        policy = f.create_group("Policy")
-        for name, on in (("hydro", True), ("self gravity", scene_data.get("gravity") is not None),
-                         ("external gravity", False), ("cosmological integration", False)):
-            _array_attr(policy, name, int(on), np.int32)
-        hydro = f.create_group("HydroScheme")
-        _array_attr(hydro, "Adiabatic index", gamma, np.float32)
-        _array_attr(hydro, "Dimension", dimension, np.int32)
-        _string_attr(hydro, "Kernel function", str((scene_data.get("hydro") or {}).get("kernel", "cubic_spline")))
-        _string_attr(hydro, "Scheme", "warpsph SPH (density-energy, artificial viscosity)")
-        f.create_group("SubgridScheme")
-        params = f.create_group("Parameters")
-        flat: dict = {}
-        _flatten("", scene_data, flat)
-        flat["InitialConditions:periodic"] = "1" if periodic else "0"
-        for key, value in flat.items():
-            _string_attr(params, key, value)
-        part = f.create_group("PartType0")
-        _array_attr(part, "NumberOfParticles", n, np.int64)
-        _array_attr(part, "TotalNumberOfParticles", n, np.int64)
-        for name, (key, exponents, a_exp, description) in DATASETS.items():
-            data = positions + shift[: positions.shape[1]] if name == "Coordinates" else particles[key]
-            a_exp = a_exponents.get(a_exp, a_exp)
-            _dataset(part, name, data, exponents, a_exp, description, scene_cgs)
-        if particles.get("body") is not None:
-            key, exponents, a_exp, description = BODY_IDS
-            _dataset(part, "BodyIDs", np.asarray(particles["body"], dtype=np.int32), exponents, a_exp, description, scene_cgs)
-        if diagnostics:
-            diag = f.create_group("Diagnostics")
-            for key, value in diagnostics.items():
-                diag.attrs[key] = value
+    f = Layout(track_order=True)
+    header = f.create_group("Header")
+    _array_attr(header, "BoxSize", box, np.float64)
+    _array_attr(header, "Time", time, np.float64)
+    _array_attr(header, "Dimension", dimension, np.int32)
+    _array_attr(header, "Redshift", 0.0, np.float64)
+    _array_attr(header, "Scale-factor", 1.0, np.float64)
+    _string_attr(header, "Code", "SWIFT")
+    _string_attr(header, "RunName", str(scene_data["scene"]["name"]))
+    _array_attr(header, "Shift", shift, np.float64)
+    _array_attr(header, "NumPartTypes", PART_TYPES, np.int32)
+    _array_attr(header, "NumPart_ThisFile", counts, np.int64)
+    _array_attr(header, "NumPart_Total", counts & 0xFFFFFFFF, np.uint32)
+    _array_attr(header, "NumPart_Total_HighWord", counts >> 32, np.uint32)
+    _array_attr(header, "TotalNumberOfParticles", counts, np.int64)
+    _array_attr(header, "MassTable", np.zeros(PART_TYPES), np.float64)
+    _array_attr(header, "Flag_Entropy_ICs", np.zeros(PART_TYPES), np.uint32)
+    _array_attr(header, "NumFilesPerSnapshot", 1, np.int32)
+    _array_attr(header, "ThisFile", 0, np.int32)
+    _array_attr(header, "CanHaveTypes", counts > 0, np.int32)
+    _string_attr(header, "OutputType", "FullVolume")
+    _string_attr(header, "SelectOutput", "Default")
+    # keyed on the objects themselves, which the entry keeps alive (so their ids stay theirs)
+    key = ("run groups", id(scene_data), id(units), dimension, periodic)
+    entry = None if cache is None else cache.get(key)
+    if entry is None:
+        entry = (scene_data, units, _run_groups(scene_data, dimension, gamma, periodic, internal_cgs, scene_cgs))
+        if cache is not None:
+            cache[key] = entry
+    f.members.update(entry[2].members)
+    part = f.create_group("PartType0")
+    _array_attr(part, "NumberOfParticles", n, np.int64)
+    _array_attr(part, "TotalNumberOfParticles", n, np.int64)
+    for name, (key, exponents, a_exp, description) in DATASETS.items():
+        data = positions + shift[: positions.shape[1]] if name == "Coordinates" else particles[key]
+        a_exp = a_exponents.get(a_exp, a_exp)
+        _dataset(part, name, data, exponents, a_exp, description, scene_cgs, cache)
+    if particles.get("body") is not None:
+        key, exponents, a_exp, description = BODY_IDS
+        _dataset(part, "BodyIDs", np.asarray(particles["body"], dtype=np.int32), exponents, a_exp, description, scene_cgs, cache)
+    if diagnostics:
+        diag = f.create_group("Diagnostics")
+        for key, value in diagnostics.items():
+            diag.attrs[key] = value
+    return f
+
+
+def write_snapshot(path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
+    """Write one snapshot; ``particles`` holds host arrays in scene units (keys of DATASETS)."""
+    atomic_write_bytes(path, snapshot_layout(particles, time, dimension, units, scene_data, diagnostics).image())
+
+
+class SnapshotWriter:
+    """A run's snapshots, written fast: the first is built from its layout; each later one
+    starts from the previous file's bytes and overwrites in place only the attributes and
+    datasets whose values changed (same type and shape; anything else is built afresh).
+    HDF5 takes 0.1-0.3 ms to create an attribute and a snapshot has about 250 (most of them
+    the scene's parameters and units, the same in every snapshot). A dataset's values are
+    copied straight into the bytes at its data's offset in the file (contiguous, as h5py
+    stores them); the changed attributes go through HDF5. An overwritten file holds the same
+    bytes as one built afresh (tests/test_snapshot_writer.py)."""
+
+    def __init__(self, defer: DeferredSync | None = None):
+        self.defer = defer
+        self._last: tuple[Layout, bytes, dict] | None = None
+        self._cache: dict = {}  # snapshot_layout's unchanging parts
+
+    def write(self, path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
+        layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics, self._cache)
+        image = None
+        if self._last is not None:
+            before, before_image, offsets = self._last
+            image = layout.refill(before, before_image, offsets)
+        if image is None:
+            image = layout.image()
+            offsets = data_offsets(image, layout)
+        atomic_write_bytes(path, image, self.defer)
+        self._last = (layout, image, offsets)
+
+
+def data_offsets(image: bytes, layout: "Layout") -> dict:
+    """{member path: byte offset} of every dataset of ``layout`` whose data lie contiguous in
+    ``image`` exactly as the array's bytes (same dtype, little-endian); the others are left
+    out (their values are written through HDF5)."""
+    import h5py
+
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    fapl.set_fapl_core(backing_store=False)
+    fapl.set_file_image(image)
+    fid = h5py.h5f.open(memory_name().encode(), h5py.h5f.ACC_RDONLY, fapl=fapl)
+    offsets = {}
+
+    def visit(gid, group, path):
+        for name, member in group.members.items():
+            here = path + ((name, isinstance(member, Layout)),)
+            if isinstance(member, Layout):
+                visit(h5py.h5g.open(gid, name.encode()), member, here)
+                continue
+            dataset = h5py.h5d.open(gid, name.encode())
+            offset, data = dataset.get_offset(), member.data
+            if offset is not None and dataset.dtype == data.dtype and data.dtype.byteorder in "<=|" and dataset.get_storage_size() == data.nbytes:
+                offsets[here] = offset
+
+    try:
+        visit(h5py.h5g.open(fid, b"/"), layout, ())
+    finally:
+        fid.close()
+    return offsets
+
+
+class Attributes(dict):
+    """An object's attributes to be, in creation order, set as in h5py (``attrs[name] = value``
+    or ``attrs.create(name, value)``)."""
+
+    def create(self, name: str, data) -> None:
+        self[name] = data
+
+
+class DatasetLayout:
+    """A dataset to be: its data, h5py's create_dataset options, its attributes."""
+
+    def __init__(self, data, options: dict):
+        self.data = np.array(data)  # a copy: the next snapshot is compared with it
+        self.options = options
+        self.attrs = Attributes()
+
+
+class Layout:
+    """A group of an HDF5 file to be: attributes, subgroups and datasets in creation order
+    (``create_group``, ``attrs``, ``create_dataset`` as in h5py). The root's ``options`` go to
+    h5py.File (e.g. track_order=True)."""
+
+    def __init__(self, **options):
+        self.options = options
+        self.attrs = Attributes()
+        self.members: dict[str, Layout | DatasetLayout] = {}
+
+    def create_group(self, name: str) -> "Layout":
+        self.members[name] = group = Layout()
+        return group
+
+    def create_dataset(self, name: str, data, **options) -> DatasetLayout:
+        self.members[name] = dataset = DatasetLayout(data, options)
+        return dataset
+
+    def image(self) -> bytes:
+        """The bytes of an HDF5 file holding this layout, built in memory."""
+        f = memory_hdf5(**self.options)
+        try:
+            self._write(f)
+        except BaseException:
+            f.close()
+            raise
+        return hdf5_image(f)
+
+    def _write(self, group) -> None:
+        for name, value in self.attrs.items():
+            group.attrs.create(name, value)
+        for name, member in self.members.items():
+            if isinstance(member, Layout):
+                member._write(group.create_group(name))
+            else:
+                dataset = group.create_dataset(name, data=member.data, **member.options)
+                for key, value in member.attrs.items():
+                    dataset.attrs.create(key, value)
+
+    def refill(self, before: "Layout", image: bytes, offsets: dict | None = None) -> bytes | None:
+        """The bytes of this layout made from ``image`` (the bytes of layout ``before``) by
+        overwriting what changed; None where anything differs in more than its values.
+        ``offsets`` (see :func:`data_offsets`): datasets whose new values are copied into the
+        bytes directly."""
+        changes: list = []
+        if self.options != before.options or not _changes(self, before, (), changes):
+            return None
+        offsets = offsets or {}
+        patched = bytearray(image)
+        through_hdf5 = []
+        for path, attribute, value in changes:
+            if attribute is None and path in offsets:
+                start = offsets[path]
+                patched[start:start + value.nbytes] = value.tobytes()
+            else:
+                through_hdf5.append((path, attribute, value))
+        if not through_hdf5:
+            return bytes(patched)
+        changes = through_hdf5
+        import h5py
+
+        fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+        fapl.set_fapl_core(backing_store=False)
+        fapl.set_file_image(bytes(patched))
+        fid = h5py.h5f.open(memory_name().encode(), h5py.h5f.ACC_RDWR, fapl=fapl)
+        try:  # h5py's low-level calls: its File and Group objects cost ~0.1 ms per access
+            root = h5py.h5g.open(fid, b"/")
+            for path, attribute, value in changes:
+                target = root
+                for name, is_group in path:
+                    target = (h5py.h5g.open if is_group else h5py.h5d.open)(target, name.encode())
+                if attribute is None:
+                    target.write(h5py.h5s.ALL, h5py.h5s.ALL, np.ascontiguousarray(value))
+                else:
+                    attr = h5py.h5a.open(target, attribute.encode())
+                    attr.write(np.ascontiguousarray(value, dtype=attr.dtype))
+            h5py.h5f.flush(fid)
+            return fid.get_file_image()
+        finally:
+            fid.close()
+
+
+def _changes(new, old, path: tuple, out: list) -> bool:
+    """Append to ``out`` the (member path, attribute name or None for a dataset's data, value)
+    in which layout (or dataset) ``new`` differs from ``old``; False where one differs in more
+    than values (members, order, shapes, types), so that overwriting cannot make it."""
+    if new is old:  # a part shared by the two (snapshot_layout's cache)
+        return True
+    if type(new) is not type(old) or new.attrs.keys() != old.attrs.keys():
+        return False
+    for name, value in (() if new.attrs is old.attrs else new.attrs.items()):
+        before = old.attrs[name]
+        if not _same_value(value, before):
+            if not _overwritable(value, before):
+                return False
+            out.append((path, name, value))
+    if isinstance(new, DatasetLayout):
+        data, before = new.data, old.data
+        if data.shape != before.shape or data.dtype != before.dtype or new.options != old.options:
+            return False
+        if data.tobytes() != before.tobytes():
+            out.append((path, None, data))
+        return True
+    if list(new.members) != list(old.members):
+        return False
+    return all(
+        _changes(member, old.members[name], path + ((name, isinstance(member, Layout)),), out)
+        for name, member in new.members.items()
+    )
+
+
+def _same_value(a, b) -> bool:
+    """The same attribute value, bit for bit (a NaN equals itself)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    if isinstance(a, float):
+        return a == b or (a != a and b != b)
+    return a == b
+
+
+def _overwritable(a, b) -> bool:
+    """A changed attribute value that can be written over the old one: a number of the same
+    Python type or a numeric array of the same dtype and shape (strings change their storage)."""
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape and a.dtype.kind in "biuf"
+    return type(a) is type(b) and isinstance(a, (int, float, np.integer, np.floating)) and not isinstance(a, bool)
 
 
 def _first(value):
@@ -236,6 +468,8 @@ def read_snapshot(path) -> dict:
 
     Positions come back in warpsph's frame (Coordinates - Header/Shift); ``units`` holds the /Units
     cgs factors by attribute name; ``layout`` is "swift" or "warpsph-0" (files of the earlier layout)."""
+    import h5py
+
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such snapshot file")

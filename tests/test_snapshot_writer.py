@@ -1,0 +1,77 @@
+"""A run's outputs written fast: snapshots refilled from the previous one's bytes hold exactly
+the bytes of a snapshot built afresh, and the batched fsync makes every output durable before
+the checkpoint or summary that vouches for it."""
+
+import numpy as np
+
+import warpsph
+from warpsph.io import atomic
+from warpsph.io.snapshot import SnapshotWriter, read_snapshot, write_snapshot
+from warpsph.units import gravitational_units
+
+from conftest import SCENES
+
+
+def particles(n, seed):
+    rng = np.random.default_rng(seed)
+    return {
+        "positions": rng.normal(size=(n, 3)),
+        "velocities": rng.normal(size=(n, 3)),
+        "masses": np.full(n, 1.0 / n),
+        "smoothing_length": rng.uniform(0.1, 0.2, n),
+        "internal_energy": rng.uniform(1.0, 2.0, n),
+        "density": rng.uniform(0.5, 1.5, n),
+        "pressure": rng.uniform(0.5, 1.5, n),
+        "particle_id": np.arange(n, dtype=np.int64),
+        "body": (np.arange(n) >= n // 2).astype(np.int32),
+    }
+
+
+def test_refilled_snapshots_equal_fresh_ones_byte_for_byte(tmp_path):
+    scene = warpsph.load_scene(SCENES / "collision.yaml").data
+    units = gravitational_units(7.0e7, 1.7507e27, 6.674e-11)
+    writer = SnapshotWriter()
+    # new values, the same values again, then a new particle count (built afresh)
+    cases = [(50, 0, 0.0, {"kinetic_energy": 1.0}), (50, 1, 0.5, {"kinetic_energy": 2.0}), (50, 2, 1.0, {"kinetic_energy": 2.0}), (60, 3, 1.5, {"kinetic_energy": 3.0})]
+    for k, (n, seed, time, diagnostics) in enumerate(cases):
+        state = particles(n, seed)
+        refilled, fresh = tmp_path / f"refilled_{k}.hdf5", tmp_path / f"fresh_{k}.hdf5"
+        writer.write(refilled, state, time, 3, units, scene, diagnostics)
+        write_snapshot(fresh, state, time, 3, units, scene, diagnostics)
+        assert refilled.read_bytes() == fresh.read_bytes(), k
+        back = read_snapshot(refilled)
+        assert back["time"] == time and np.array_equal(back["density"], state["density"])
+        assert np.allclose(back["positions"], state["positions"], rtol=0, atol=1e-12)
+
+
+def test_outputs_are_synced_before_the_checkpoint_and_summary(tmp_path, monkeypatch):
+    """Every frame, snapshot and index file is fsynced before the next checkpoint is committed
+    and before summary.json (the files that vouch for them)."""
+    events = []
+    real_fsync, real_commit = atomic._fsync, atomic._commit
+
+    def fsync(path):
+        events.append(("fsync", str(path)))
+        real_fsync(path)
+
+    def commit(tmp, path, durable=True):
+        real_commit(tmp, path, durable)
+        events.append(("commit", str(path)))
+
+    monkeypatch.setattr(atomic, "_fsync", fsync)
+    monkeypatch.setattr(atomic, "_commit", commit)
+    out = tmp_path / "run"
+    scene = warpsph.load_scene(SCENES / "sod.yaml", {
+        "initial.particles": 60, "hydro.smoothing.length": 0.04, "time.t_end": 0.02,
+        "time.output_interval": 0.005, "checkpoints.interval": 0.01, "integrator.method": "leapfrog",
+    })
+    warpsph.run(scene, out_dir=out)
+    vouching = [i for i, (kind, path) in enumerate(events) if kind == "commit" and ("checkpoint_" in path or path.endswith("summary.json"))]
+    assert len(vouching) >= 2
+    for i in vouching:
+        outputs_before = {path for kind, path in events[:i] if kind == "commit" and ("frame_" in path or "snapshot_" in path or path.endswith((".pvd", ".csv")))}
+        synced_before = {path for kind, path in events[:i] if kind == "fsync"}
+        assert outputs_before and outputs_before <= synced_before, events[i]
+    # and the index files list every output at the end
+    assert (out / "diagnostics.csv").read_text().count("\n") == 1 + len(list((out / "snapshots").glob("*.hdf5")))
+    assert (out / "frames.pvd").read_text().count("<DataSet") == len(list((out / "frames").glob("*.vtp")))
