@@ -14,7 +14,8 @@ Estimates (per particle, float64; float32 halves the arrays but not the bookkeep
 * disk: ``OUTPUT_BYTES_PER_PARTICLE`` per output (an HDF5 snapshot and a VTK frame with about a
   dozen values each) plus ``checkpoints.keep`` checkpoints of ``CHECKPOINT_BYTES_PER_PARTICLE``;
 * steps: t_end over the largest step any explicit scheme here survives, ``STEP_STABILITY_LIMIT``
-  times h / c (c the largest sound speed plus flow speed of the initial state).
+  times h / c (c the largest sound speed plus flow speed of the initial state); with individual
+  time steps, t_end over the longest block the time bins allow (``check_time_bins``).
 """
 
 from __future__ import annotations
@@ -159,6 +160,22 @@ def check_steps(what: str, t_end: float, dt_limit: float, max_steps: int) -> Non
         raise SceneError(
             f"integrator.max_steps: {what}: the step limit at the start is {dt_limit:.3g} (of t_end {t_end:.3g}); "
             f"even {DT_GROWTH:g} times larger that is {steps:.3g} steps, more than integrator.max_steps {max_steps}"
+        )
+
+
+def check_time_bins(t_end: float, dt_limit: float, bins: int, spare_bins: int, max_steps: int) -> None:
+    """Individual time steps (timesteps.py): the time loop's steps are blocks of at most
+    2^(bins - spare_bins) times the smallest step limit. Refuse a run that, with that limit at the
+    start grown DT_GROWTH-fold, needs more than ``max_steps`` blocks to ``t_end``."""
+    if not (dt_limit > 0.0 and math.isfinite(dt_limit)):
+        return  # a non-finite limit is a numerical failure, reported by the time loop
+    block = 2.0 ** (bins - spare_bins) * dt_limit
+    blocks = t_end / (DT_GROWTH * block)
+    if blocks > max_steps:
+        raise SceneError(
+            f"integrator.time_bins: {bins} bins give blocks of at most 2^{bins - spare_bins} x the smallest step limit at t = 0 "
+            f"({dt_limit:.3g}) = {block:.3g} (of t_end {t_end:.3g}); even {DT_GROWTH:g} times larger that is {blocks:.3g} blocks, "
+            f"more than integrator.max_steps {max_steps} (raise integrator.time_bins or integrator.max_steps)"
         )
 
 

@@ -117,7 +117,7 @@ def run(
 def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, held: list) -> RunResult:
     """The body of :func:`run`; the lock of a new output folder is appended to ``held``."""
     t_wall0 = clock.perf_counter()
-    from .preflight import check_scene, check_steps
+    from .preflight import check_scene, check_steps, check_time_bins
 
     check_scene(scene.data, out_dir)  # memory, disk, outputs and steps, before any set-up
     if out_dir is not None and resume_from is None:
@@ -133,7 +133,10 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         if fixed_dt is not None:
             _check_fixed_dt(cfg, integ, fixed_dt, scalars["dt"], units)
         else:
-            check_steps("the Courant and force limits at t = 0", sim.t_end, scalars["dt"], cfg["max_steps"])
+            if cfg["timesteps"] == "individual":
+                check_time_bins(sim.t_end, scalars["dt"], cfg["time_bins"], integ.SPARE_BINS, cfg["max_steps"])
+            else:
+                check_steps("the Courant and force limits at t = 0", sim.t_end, scalars["dt"], cfg["max_steps"])
     else:
         if not resume_from.time < sim.t_end:
             raise SceneError(f"time.t_end: {scene['time']['t_end']:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})")
@@ -266,6 +269,9 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         summary["resumed_from"] = str(resume_from.path)
     if hasattr(integ, "rejected_steps"):
         summary["rejected_steps"] = integ.rejected_steps
+    if hasattr(integ, "particle_evaluations"):  # individual time steps (since this process started)
+        summary["substeps"] = integ.substeps
+        summary["force_evaluations_per_particle"] = integ.particle_evaluations / n
     if scene["verification"] is not None:
         exact = scene["verification"]["exact"]
         if exact == "riemann":

@@ -62,6 +62,7 @@ class HydroScheme:
     levels: int  # h-level grids (2-D/3-D adaptive h; 0: none)
     marks: bool  # the density pass marks the reach (2-D/3-D adaptive h)
     zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h)
+    individual: bool  # individual time steps: the pair kernels evaluate only the active particles
 
     @property
     def periodic(self) -> bool:
@@ -85,6 +86,7 @@ class HydroScheme:
         adaptive = smoothing["mode"] == "adaptive"
         init = scene["initial"]
         box_lo, period = periodic_box(init) if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1])))
+        individual = scene["integrator"]["timesteps"] == "individual"
         reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
         return cls(
             dimension=dimension,
@@ -105,6 +107,10 @@ class HydroScheme:
             velocity_gradients=(bool(visc["balsara"]) or switch == 2) and dimension > 1,
             reach=reach,
             levels=levels if reach and dimension > 1 else 0,
-            marks=reach and dimension > 1,
+            # the reach marks come from every particle's density pass; with individual time steps
+            # only the active particles run it, and the reach is h_max (the h levels still keep
+            # the queries of small-h particles small)
+            marks=reach and dimension > 1 and not individual,
             zeta=scene["gravity"] is not None and adaptive,
+            individual=individual,
         )

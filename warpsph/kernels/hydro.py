@@ -204,6 +204,13 @@ def fill_values(dst: wp.array(dtype=Any), value: Any):
 
 
 @wp.kernel
+def fill_from_slot(dst: wp.array(dtype=Any), slots: wp.array(dtype=Any), slot: int):
+    """dst_i = slots[slot] (a reduced value, e.g. h_max, without a host copy)."""
+    i = wp.tid()
+    dst[i] = slots[slot]
+
+
+@wp.kernel
 def wrap_positions(Y: wp.array2d(dtype=Any), box_lo: Any, period: Any):
     """Put each periodic coordinate back into [box_lo_a, box_lo_a + period_a) (after a drift);
     axes with period_a = 0 are open and left alone."""

@@ -1,0 +1,138 @@
+"""Individual against global time steps on the same collision, side by side in one process.
+
+    python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12]
+    python benchmarks/bench_timesteps.py --bins [--particles 3000]
+    python benchmarks/bench_timesteps.py --sedov [--particles 8000]
+
+Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) to ``--t-end``
+seconds (3000 s: first contact of the shipped impact) twice, ``integrator.timesteps: global``
+then ``individual``, without frames, movie or stills, and prints for each: blocks (time-loop
+steps), substeps, force evaluations per particle per unit simulated time, the energy error
+|dE|/|E_grav|, and the stepping and whole-run wall times; then the global / individual ratios.
+The relaxation runs before both (its cache is shared), so the runs differ only in their steps.
+
+``--bins`` instead prints, for one relaxed body, the quantiles of the particles' step limits at
+t = 0 and how many particles each bin holds after the first block: the gain individual steps
+can give before any shock.
+
+``--sedov`` runs scenes/sedov.yaml (viscosity switch off) with ``--particles`` particles three
+times: global steps, individual with the limiter, individual without it; for each the force
+evaluations per particle, the energy error, the shock radius and kinetic energy against the
+exact solution, and the stepping time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import warpsph  # noqa: E402
+from warpsph.results import load_results  # noqa: E402
+
+
+def scene(particles: int, t_end: float, mode: str, bins: int):
+    body = {"particles": particles}
+    return warpsph.load_scene(
+        ROOT / "scenes" / "collision.yaml",
+        {
+            "initial.bodies": [body, body],
+            "time.t_end": t_end,
+            "time.output_interval": t_end / 2,
+            "output.vtk": False,
+            "render.movie": False,
+            "render.stills": False,
+            "integrator.timesteps": mode,
+            "integrator.time_bins": bins,
+        },
+    )
+
+
+def bin_occupancy(particles: int, bins: int) -> None:
+    import numpy as np
+
+    from warpsph.run import Simulation
+
+    sim = Simulation(warpsph.load_scene(ROOT / "scenes" / "planet.yaml", {"initial.bodies": [{"particles": particles}], "integrator.timesteps": "individual", "integrator.time_bins": bins}))
+    integ = sim.integrator
+    integ.start()
+    limits = sim.state.dt_limit.numpy()
+    q = np.quantile(limits, [0.0, 0.01, 0.1, 0.5, 0.9, 1.0])
+    print(f"step limits (internal time), min / 1% / 10% / 50% / 90% / max: {' / '.join(f'{v:.3g}' for v in q)}")
+    block = integ.dt_next
+    integ.step(block)
+    print(f"block {block:.3g} = {block / limits.min():.0f} x the smallest limit; particles per bin 0, 1, ...: {np.bincount(integ.time_bin.numpy()).tolist()}")
+    print(f"force evaluations per particle in the block: individual {integ.particle_evaluations / particles - 1:.2f}, global {block / limits.min():.0f}")
+
+
+def sedov(particles: int, bins: int) -> None:
+    print(f"Sedov blast, {particles} particles, viscosity switch off, time_bins {bins}")
+    print("| timesteps | limiter | force evaluations / particle | abs(dE)/E | shock radius error | E_kin / exact | stepping s |")
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for mode, limiter in (("global", True), ("individual", True), ("individual", False)):
+            sc = warpsph.load_scene(
+                ROOT / "scenes" / "sedov.yaml",
+                {"initial.particles": particles, "hydro.viscosity.switch": "none", "integrator.timesteps": mode,
+                 "integrator.time_bins": bins, "integrator.limiter": limiter},
+            )
+            out = Path(tmp) / f"{mode}_{limiter}"
+            warpsph.run(sc, out_dir=out)
+            s = load_results(out)["summary"]
+            sd = s["sedov"]
+            evals = s.get("force_evaluations_per_particle", s["rhs_evaluations"])
+            print(
+                f"| {mode} | {'–' if mode == 'global' else 'on' if limiter else 'off'} | {evals:.3g} | {abs(s['relative_energy_change']):.2e} | "
+                f"{sd['shock_radius_relative_error']:+.2%} | {sd['kinetic_energy'] / sd['kinetic_energy_exact']:.3f} | {s['wall_time_s']['stepping']:.1f} |",
+                flush=True,
+            )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--particles", type=int, default=3000, help="particles per body")
+    ap.add_argument("--t-end", type=float, default=3000.0, help="simulated seconds (3000: first contact)")
+    ap.add_argument("--time-bins", type=int, default=12)
+    ap.add_argument("--sedov", action="store_true", help="the Sedov blast: global, individual with and without the limiter")
+    ap.add_argument("--bins", action="store_true", help="step limits and bin occupancy of one body after one block")
+    args = ap.parse_args()
+    if args.bins:
+        bin_occupancy(args.particles, args.time_bins)
+        return
+    if args.sedov:
+        sedov(args.particles, args.time_bins)
+        return
+    from warpsph.initial.planets import planets_setup
+
+    planets_setup(scene(args.particles, args.t_end, "global", args.time_bins))  # relaxed (or read) once, before either run
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for mode in ("global", "individual"):
+            wall = time.perf_counter()
+            warpsph.run(scene(args.particles, args.t_end, mode, args.time_bins), out_dir=Path(tmp) / mode)
+            wall = time.perf_counter() - wall
+            res = load_results(Path(tmp) / mode)
+            s, d = res["summary"], res["diagnostics"]
+            per_particle = s.get("force_evaluations_per_particle", s["rhs_evaluations"])
+            dE = abs(d[-1]["total_energy"] - d[0]["total_energy"]) / abs(d[0]["gravitational_energy"])
+            rows[mode] = dict(
+                blocks=s["steps"], substeps=s.get("substeps", s["steps"]), evals=per_particle / args.t_end,
+                dE=dE, stepping=s["wall_time_s"]["stepping"], total=wall,
+            )
+            print(f"{mode}: {rows[mode]}", flush=True)
+    print(f"\n2 x {args.particles} collision to t = {args.t_end:g} s, time_bins {args.time_bins}")
+    print("| timesteps | steps (blocks) | substeps | force evaluations / particle / s | abs(dE)/abs(E_grav) | stepping s | run s |")
+    print("|---|---|---|---|---|---|---|")
+    for mode, r in rows.items():
+        print(f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['dE']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |")
+    g, i = rows["global"], rows["individual"]
+    print(f"\nglobal / individual: force evaluations {g['evals'] / i['evals']:.2f}x, stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,243 @@
+"""Individual time steps (warpsph/timesteps.py): the one-bin limit is the global leapfrog bit for
+bit, a resumed run equals an uninterrupted one, momentum and energy behave as the integrator's
+order says, and scenes the scheme cannot run are refused."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import warpsph
+from warpsph.errors import Interrupted
+from warpsph.io.snapshot import read_snapshot
+from warpsph.results import load_results
+
+from conftest import ROOT, SCENES
+
+QUIET = {"output.vtk": False, "render.movie": False, "render.stills": False}
+M_BODY, V_ESC = 1.7507e27, 5.78e4  # kg, m/s: the lab planet's mass and sqrt(2 G M / R)
+
+
+def planet(**extra):
+    return warpsph.load_scene(SCENES / "planet.yaml", {"time.t_end": 1000.0, "time.output_interval": 500.0, "output.vtk": False, **extra})
+
+
+def collision(**extra):
+    return warpsph.load_scene(SCENES / "collision.yaml", {"time.t_end": 1500.0, "time.output_interval": 750.0, **QUIET, **extra})
+
+
+def final_arrays(out):
+    final = load_results(out)["final"]
+    return {k: np.asarray(v) for k, v in final.items() if isinstance(v, np.ndarray)}
+
+
+def test_one_bin_is_the_global_leapfrog(tmp_path):
+    """time_bins 2 leaves no bin below the block (SPARE_BINS = 2): the block is the smallest limit,
+    every particle is in bin 0, and the step must be the global leapfrog's operation for operation.
+    Both runs start from the cached relaxed planet (a relaxation in the same process would give
+    the first run the unrounded state of the relaxation, the second the one read back)."""
+    from warpsph.initial.planets import planets_setup
+
+    planets_setup(planet())
+    outs = {}
+    for mode, bins in (("global", 12), ("individual", 2)):
+        outs[mode] = tmp_path / mode
+        warpsph.run(planet(**{"integrator.timesteps": mode, "integrator.time_bins": bins}), out_dir=outs[mode])
+    a, b = final_arrays(outs["global"]), final_arrays(outs["individual"])
+    assert a.keys() == b.keys() and len(a) >= 4
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    sa, sb = (load_results(outs[m])["summary"] for m in ("global", "individual"))
+    assert sa["steps"] == sb["steps"] and sb["substeps"] == sb["steps"]
+
+
+@pytest.fixture(scope="module")
+def collision_runs(tmp_path_factory):
+    """The first 1500 s of the shipped 2 x 300 collision (bodies approaching, not yet touching):
+    global and individual steps at the scene's Courant factor, individual also at half of it."""
+    runs = {}
+    for mode, c in (("global", 0.3), ("individual", 0.3), ("individual", 0.15)):
+        out = tmp_path_factory.mktemp(f"{mode}_{c}") / "run"
+        warpsph.run(collision(**{"integrator.timesteps": mode, "integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3}), out_dir=out)
+        runs[mode, c] = load_results(out)
+    return runs
+
+
+def _drifts(results):
+    rows = results["diagnostics"]
+    P = np.array([[r[f"momentum_{a}"] for a in "xyz"] for r in rows])
+    E = np.array([r["total_energy"] for r in rows])
+    return np.abs(P[-1] - P[0]).max() / (2 * M_BODY * V_ESC), abs(E[-1] - E[0]) / abs(rows[0]["gravitational_energy"])
+
+
+def test_individual_steps_use_several_bins(collision_runs):
+    s = collision_runs["individual", 0.3]["summary"]
+    assert s["substeps"] > s["steps"]  # blocks with more than one substep
+    assert s["force_evaluations_per_particle"] < s["substeps"]  # not every particle every substep
+
+
+def test_momentum_at_synchronisation(collision_runs):
+    """Gather forms are antisymmetric pair by pair only when i and j are evaluated at the same
+    tick with the same step. Over a block, the impulse pair (i, j) exchanges is
+    m_i sum_n a_ij(t_n) dt_i on i's timeline and m_j sum_m a_ji(t_m) dt_j on j's: two
+    leapfrog quadratures of the same integral, which differ by O(dt^2 d^2(m a_ij)/dt^2) per unit
+    time. So total momentum is exact (round-off) only where the pair forces do not change within
+    a step; here the two bodies are each in equilibrium and accelerate as wholes in each other's
+    slowly varying field, the quadratures agree to round-off, and a kick with a wrong step or a
+    missing half kick would show at the 1e-6 level (the bodies' own momenta are 0.3 M v_esc)."""
+    for key, results in collision_runs.items():
+        dP, _ = _drifts(results)
+        assert dP < 1e-13, (key, dP)
+
+
+def test_energy_error_against_the_global_run(collision_runs):
+    """Second order: halving the Courant and force factors cuts the energy error by about 4
+    (at least 2.5 asserted, first order would give 2); at the scene's factors the individual
+    steps' error stays within the same order as the global run's (measured 5x, bound 20x)."""
+    _, e_global = _drifts(collision_runs["global", 0.3])
+    _, e_coarse = _drifts(collision_runs["individual", 0.3])
+    _, e_fine = _drifts(collision_runs["individual", 0.15])
+    assert e_fine < e_coarse / 2.5, (e_coarse, e_fine)
+    assert e_coarse < 20 * e_global, (e_coarse, e_global)
+    assert e_coarse < 1e-4
+
+
+def stop_at(step_wanted):
+    count = {"n": 0}
+
+    def should_stop():
+        count["n"] += 1
+        return "SIGINT" if count["n"] == step_wanted else None
+
+    return should_stop
+
+
+def test_resume_is_bitwise_identical(tmp_path):
+    """Stopped between outputs (after a checkpoint, which is taken at a block end where every
+    particle is synchronised) and resumed: the snapshots and diagnostics are the uninterrupted
+    run's, so the bins and the inactive particles' last evaluations came back from the checkpoint."""
+    scene = collision(**{"integrator.timesteps": "individual", "checkpoints.interval": 200.0})
+    ref = tmp_path / "ref"
+    warpsph.run(scene, out_dir=ref)
+    out = tmp_path / "run"
+    with pytest.raises(Interrupted):
+        warpsph.run(scene, out_dir=out, should_stop=stop_at(13))
+    warpsph.resume(out)
+    assert (out / "diagnostics.csv").read_bytes() == (ref / "diagnostics.csv").read_bytes()
+    paths = sorted((ref / "snapshots").glob("*.hdf5"))
+    assert len(paths) == 3
+    for path in paths:
+        a, b = read_snapshot(path), read_snapshot(out / "snapshots" / path.name)
+        for name, values in a.items():
+            if isinstance(values, np.ndarray):
+                assert np.array_equal(values, b[name]), (path.name, name)
+
+
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("integrator.method=rk4", "need method leapfrog"),
+        ("integrator.dt=10.0", "remove integrator.dt"),
+        ("hydro.viscosity.switch=morris_monaghan", "viscosity switch"),
+        ("integrator.time_bins=1", "integrator.time_bins"),
+        ("integrator.timesteps=global --set integrator.limiter=false", "acts on individual time steps only"),
+    ],
+)
+def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "warpsph", str(SCENES / "planet.yaml"), "--quiet", "--out", str(tmp_path / "o"),
+         "--set", "integrator.timesteps=individual", *sum((["--set", o] for o in override.split(" --set ")), [])],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert words in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_limiter_wakes_the_cold_neighbours_of_a_blast():
+    """A planet at rest whose central particles get a 30x hotter energy (a blast): their limits
+    drop by about 5x, so without the limiter they would sit 2-3 bins below the cold gas around
+    them (measured by their own limits alone). After every substep, for every particle active at
+    it and each neighbour j (r < support max(h_i, h_j)), i never sits more than 2 bins coarser
+    than j (Saitoh & Makino 2009), and an inactive j is updated within 4 of i's new steps (woken,
+    its step cut short, where it would wait longer: Durier & Dalla Vecchia 2012). Some cold particle must have been
+    woken (its step cut short) for the test to mean anything."""
+    from scipy.spatial import cKDTree
+
+    from warpsph.kernels.pairs.limiter import LIMITER_BINS
+    from warpsph.run import Simulation
+
+    sim = Simulation(planet(**{"integrator.timesteps": "individual"}))
+    st, integ = sim.state, sim.integrator
+    Y = st.Y.numpy()
+    r = np.linalg.norm(Y[:, :3] - np.average(Y[:, :3], axis=0, weights=st.mass.numpy()), axis=1)
+    hot = r < np.quantile(r, 0.05)
+    Y[hot, 6] *= 30.0
+    st.Y.assign(Y)
+    integ.start()
+    support = sim.model.support
+    seen = {"substeps": 0, "woken": 0}
+    replay = integ.graphs.run
+
+    def checked(name, launches):
+        ends_before = integ.tick_end.numpy().copy()
+        replay(name, launches)
+        if name != "substep":
+            return
+        seen["substeps"] += 1
+        active = st.active.numpy() > 0
+        t, ends = int(integ.ticks.numpy()[1]), integ.tick_end.numpy()
+        if t == 1 << integ.bins:
+            return  # the block's end: every particle is synchronised, new bins come with the next block
+        k = integ.time_bin.numpy()
+        seen["woken"] += int(np.sum(~active & (ends < ends_before)))
+        x, h = integ.Y_pred.numpy()[:, :3], st.smoothing_length.numpy()
+        tree = cKDTree(x)
+        for i in np.flatnonzero(active):
+            for j in tree.query_ball_point(x[i], support * h.max()):
+                if j == i or np.linalg.norm(x[i] - x[j]) >= support * max(h[i], h[j]):
+                    continue
+                assert k[j] - k[i] <= LIMITER_BINS, (i, j, k[i], k[j])
+                if not active[j]:
+                    # j is updated within 2^LIMITER_BINS of i's new steps
+                    assert ends[j] - t <= (1 << LIMITER_BINS) * (1 << (integ.bins - k[i])), (i, j, k[i], k[j], t, ends[j])
+
+    integ.graphs.run = checked
+    for _ in range(3):
+        integ.step(integ.dt_next)
+    assert seen["substeps"] > 3 and seen["woken"] > 0, seen
+
+
+def test_a_bin_count_that_cannot_reach_t_end_is_refused(tmp_path):
+    """Blocks are at most 2^(time_bins - 2) times the smallest limit at t = 0 (about 12 s for the
+    lab planet): with 2 bins, 20 000 s need more than 5 blocks even at 100x that limit."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "warpsph", str(SCENES / "planet.yaml"), "--quiet", "--out", str(tmp_path / "o"),
+         "--set", "integrator.timesteps=individual", "--set", "integrator.time_bins=2", "--set", "integrator.max_steps=5"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "integrator.time_bins: 2 bins" in proc.stderr and "integrator.max_steps 5" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "o" / "snapshots").exists()
+
+
+def test_sedov_blast_needs_the_limiter(tmp_path):
+    """A 12^3 Sedov blast (scenes/sedov.yaml, switch off): the ambient gas, at 1e-6 of the blast's
+    pressure, has step limits thousands of times longer than the hot centre, so without the
+    limiter it sits in coarse bins and is hit by the shock between its evaluations. With the
+    limiter the energy error stays at the global leapfrog's level (global 4e-4, measured 9e-4;
+    asserted 2e-3); without, it is 8x larger (7e-3; asserted > 4x). At 8000 particles the gap
+    is 1.3e-3 against 0.19 (docs/timesteps.md)."""
+    errors = {}
+    for limiter in (True, False):
+        scene = warpsph.load_scene(
+            SCENES / "sedov.yaml",
+            {"initial.particles": 1728, "hydro.viscosity.switch": "none", "integrator.timesteps": "individual", "integrator.limiter": limiter},
+        )
+        out = tmp_path / f"limiter_{limiter}"
+        warpsph.run(scene, out_dir=out)
+        errors[limiter] = abs(load_results(out)["summary"]["relative_energy_change"])
+    assert errors[True] < 2e-3, errors
+    assert errors[False] > 4 * errors[True], errors
