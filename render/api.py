@@ -11,7 +11,6 @@ four-panel profile figure (OUT/profiles.png). Existing files are never replaced 
 from __future__ import annotations
 
 import contextlib
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -224,7 +223,7 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
 
     todo = indices if want_movie else [indices[p] for p in still_pos]
     still_at = {indices[p]: path for p, path in still_paths.items()}
-    from tqdm import tqdm
+    from .progress import frame_bar
 
     renderer = FrameRenderer(
         opts.size, camera, scale, bar_title, mode=opts.mode, sphere_scale=opts.sphere_scale,
@@ -232,7 +231,7 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     )
     try:
         movie = MovieWriter(movie_path, opts.fps, opts.size, fmt) if want_movie else None
-        bar = tqdm(todo, desc="render", unit="frame", disable=not opts.progress, file=sys.stderr)
+        bar = frame_bar(todo, opts.progress)
         with movie if movie is not None else contextlib.nullcontext():
             for i in bar:
                 f = source.get(i)

@@ -9,7 +9,6 @@ frame's maps (render/maps.py), writes them, colours them (render/map_view.py) an
 from __future__ import annotations
 
 import contextlib
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -152,7 +151,7 @@ class MapMovie:
         return out
 
     def render(self, want_movie: bool, want_stills: bool, movie_path, fmt) -> None:
-        from tqdm import tqdm
+        from .progress import frame_bar
 
         from render.map_scene import MapFrameDrawer, layout
         from render.movie import MovieWriter, save_png
@@ -215,7 +214,7 @@ class MapMovie:
         in_view = 1.0
         try:
             movie = MovieWriter(movie_path, opts.fps, opts.size, fmt) if want_movie else None
-            bar = tqdm(todo, desc="render", unit="frame", disable=not opts.progress, file=sys.stderr)
+            bar = frame_bar(todo, opts.progress)
             with movie if movie is not None else contextlib.nullcontext():
                 for i in bar:
                     f = self.frame(i)

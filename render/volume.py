@@ -9,7 +9,6 @@ that rises with density, seen obliquely. Stills as in the map style.
 from __future__ import annotations
 
 import contextlib
-import sys
 
 import numpy as np
 
@@ -28,7 +27,7 @@ class VolumeMovie(MapMovie):
     """Renders ``run`` as volume renderings (reuses the map style's frame reading and stills)."""
 
     def render(self, want_movie: bool, want_stills: bool, movie_path, fmt) -> None:
-        from tqdm import tqdm
+        from .progress import frame_bar
 
         from render.movie import MovieWriter, save_png
         from render.scene3d import pv
@@ -78,7 +77,7 @@ class VolumeMovie(MapMovie):
         try:
             movie = MovieWriter(movie_path, opts.fps, opts.size, fmt) if want_movie else None
             with movie if movie is not None else contextlib.nullcontext():
-                for i in tqdm(todo, desc="render", unit="frame", disable=not opts.progress, file=sys.stderr):
+                for i in frame_bar(todo, opts.progress):
                     f = self.frame(i)
                     image.point_data["log_density"][:] = np.clip(grid_of(i), clim[0], clim[1]).ravel(order="F")
                     edge_label.input = f"cube edge {scale_text(cubes[i][1] * VOXELS, units.length)}"
