@@ -1,12 +1,13 @@
 """Individual against global time steps on the same collision, side by side in one process.
 
-    python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12] [--courant C] [--keep DIR]
+    python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12] [--courant C] [--keep DIR] [--modes ...]
     python benchmarks/bench_timesteps.py --bins [--particles 3000]
     python benchmarks/bench_timesteps.py --sedov [--particles 8000]
 
 Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) to ``--t-end``
-seconds (3000 s: first contact of the shipped impact) twice, ``integrator.timesteps: global``
-then ``individual``, without frames, movie or stills, and prints for each: blocks (time-loop
+seconds (3000 s: first contact of the shipped impact) once per ``--modes`` entry (default:
+``integrator.timesteps: global`` then ``individual``; ``individual-particle-gravity`` is
+individual steps with ``integrator.gravity_steps: particle``), without frames, movie or stills, and prints for each: blocks (time-loop
 steps), substeps, force evaluations per particle per unit simulated time, the energy error
 |dE|/|E_grav|, and the stepping and whole-run wall times; then the global / individual ratios.
 The relaxation runs before both (its cache is shared), so the runs differ only in their steps.
@@ -41,8 +42,14 @@ from warpsph.results import load_results  # noqa: E402
 L_UNIT = 1.7507e27 * 7.0e7 * 5.78e4  # kg m^2 / s
 
 
+#: --modes: name -> (integrator.timesteps, integrator.gravity_steps)
+MODES = {"global": ("global", None), "individual": ("individual", "block"), "individual-particle-gravity": ("individual", "particle")}
+
+
 def scene(particles: int, t_end: float, mode: str, bins: int, courant: float | None = None):
     body = {"particles": particles}
+    mode, gravity_steps = MODES[mode]
+    extra = {} if gravity_steps is None else {"integrator.gravity_steps": gravity_steps}
     # the scene's Courant and force factors (0.3, 0.25), or both scaled by courant / 0.3
     factors = {} if courant is None else {"integrator.courant": courant, "integrator.force_factor": courant * 0.25 / 0.3}
     return warpsph.load_scene(
@@ -56,6 +63,7 @@ def scene(particles: int, t_end: float, mode: str, bins: int, courant: float | N
             "render.stills": False,
             "integrator.timesteps": mode,
             "integrator.time_bins": bins,
+            **extra,
             **factors,
         },
     )
@@ -110,6 +118,8 @@ def main() -> None:
     ap.add_argument("--keep", type=Path, default=None, help="keep both runs' output folders under this folder (global/, individual/)")
     ap.add_argument("--sedov", action="store_true", help="the Sedov blast: global, individual with and without the limiter")
     ap.add_argument("--bins", action="store_true", help="step limits and bin occupancy of one body after one block")
+    ap.add_argument("--modes", nargs="+", choices=tuple(MODES), default=["global", "individual"],
+                    help="runs to make (individual: gravity once per block; individual-particle-gravity: gravity for the active particles at every substep)")
     args = ap.parse_args()
     if args.bins:
         bin_occupancy(args.particles, args.time_bins)
@@ -123,7 +133,7 @@ def main() -> None:
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         base = args.keep if args.keep is not None else Path(tmp)
-        for mode in ("global", "individual"):
+        for mode in args.modes:
             wall = time.perf_counter()
             warpsph.run(scene(args.particles, args.t_end, mode, args.time_bins, args.courant), out_dir=base / mode)
             wall = time.perf_counter() - wall
@@ -139,14 +149,18 @@ def main() -> None:
                 dL=float(np.max(np.linalg.norm(L - L[0], axis=1))) / L_UNIT,
                 stepping=s["wall_time_s"]["stepping"], total=wall,
             )
+            rows[mode]["gravity_evals"] = s.get("gravity_evaluations_per_particle", per_particle) / args.t_end
             print(f"{mode}: {rows[mode]}", flush=True)
     print(f"\n2 x {args.particles} collision to t = {args.t_end:g} s, time_bins {args.time_bins}")
-    print("| timesteps | steps (blocks) | substeps | force evaluations / particle / s | max abs(dE)/abs(E_grav) | max abs(dL) / (M R v_esc) | stepping s | run s |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| timesteps | steps (blocks) | substeps | force evaluations / particle / s | gravity evaluations / particle / s | max abs(dE)/abs(E_grav) | max abs(dL) / (M R v_esc) | stepping s | run s |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for mode, r in rows.items():
-        print(f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['dE']:.2e} | {r['dL']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |")
-    g, i = rows["global"], rows["individual"]
-    print(f"\nglobal / individual: force evaluations {g['evals'] / i['evals']:.2f}x, stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x")
+        print(f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['gravity_evals']:.4g} | {r['dE']:.2e} | {r['dL']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |")
+    if "global" in rows:
+        g = rows["global"]
+        for mode, i in rows.items():
+            if mode != "global":
+                print(f"\nglobal / {mode}: force evaluations {g['evals'] / i['evals']:.2f}x, stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x")
 
 
 if __name__ == "__main__":

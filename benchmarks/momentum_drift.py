@@ -1,6 +1,6 @@
 """Linear and angular momentum of the collision, block by block, with individual time steps.
 
-    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300]
+    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300] [--gravity-steps block|particle]
 
 Runs scenes/collision.yaml with ``integrator.timesteps: individual``, body 0 with 300 particles
 and body 1 with ``--second-body`` particles, for ``--blocks`` blocks (every particle is
@@ -31,10 +31,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--blocks", type=int, default=40)
     ap.add_argument("--second-body", type=int, default=300, help="particles of body 1 (body 0 has 300)")
+    ap.add_argument("--gravity-steps", choices=("block", "particle"), default="block", help="integrator.gravity_steps (docs/timesteps.md)")
     args = ap.parse_args()
     scene = warpsph.load_scene(
         ROOT / "scenes" / "collision.yaml",
-        {"integrator.timesteps": "individual", "initial.bodies": [{"particles": 300}, {"particles": args.second_body}],
+        {"integrator.timesteps": "individual", "integrator.gravity_steps": args.gravity_steps, "initial.bodies": [{"particles": 300}, {"particles": args.second_body}],
          "time.t_end": 1e9, "output.vtk": False, "output.snapshots": False},
     )
     sim = Simulation(scene)
@@ -47,13 +48,15 @@ def main() -> None:
         return (m[:, None] * v).sum(0), (m[:, None] * np.cross(x, v)).sum(0), np.abs(m[:, None] * v).sum()
 
     P0, L0, p_scale = momenta()
-    print("| block | particles per bin | max abs(dP) / sum abs(m v) | max abs(dL) / abs(L) |")
-    print("|---|---|---|---|")
+    print("| block | simulated s | particles per bin | max abs(dP) / sum abs(m v) | max abs(dL) / abs(L) |")
+    print("|---|---|---|---|---|")
+    t = 0.0
     for block in range(args.blocks):
-        integ.step(integ.dt_next)
+        dt, _ = integ.step(integ.dt_next)
+        t += dt
         if block % 5 == 0:
             P, L, _ = momenta()
-            print(f"| {block} | {np.bincount(integ.time_bin.numpy()).tolist()} | {np.abs(P - P0).max() / p_scale:.2e} | {np.abs(L - L0).max() / np.abs(L0).max():.2e} |", flush=True)
+            print(f"| {block} | {t * sim.units.time:.0f} | {np.bincount(integ.time_bin.numpy()).tolist()} | {np.abs(P - P0).max() / p_scale:.2e} | {np.abs(L - L0).max() / np.abs(L0).max():.2e} |", flush=True)
 
 
 if __name__ == "__main__":

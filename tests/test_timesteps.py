@@ -33,24 +33,57 @@ def final_arrays(out):
     return {k: np.asarray(v) for k, v in final.items() if isinstance(v, np.ndarray)}
 
 
-def test_one_bin_is_the_global_leapfrog(tmp_path):
-    """time_bins 2 leaves no bin below the block (SPARE_BINS = 2): the block is the smallest limit,
-    every particle is in bin 0, and the step must be the global leapfrog's operation for operation.
-    Both runs start from the cached relaxed planet (a relaxation in the same process would give
-    the first run the unrounded state of the relaxation, the second the one read back)."""
+@pytest.fixture(scope="module")
+def one_bin_planets(tmp_path_factory):
+    """The planet for 1000 s with global steps and with individual steps in one bin (time_bins 2
+    leaves no bin below the block, SPARE_BINS = 2: the block is the smallest limit and every
+    particle is in bin 0), gravity per particle step and once per block. All start from the
+    cached relaxed planet (a relaxation in the same process would give the first run the
+    unrounded state of the relaxation, the others the one read back)."""
     from warpsph.initial.planets import planets_setup
 
     planets_setup(planet())
     outs = {}
-    for mode, bins in (("global", 12), ("individual", 2)):
-        outs[mode] = tmp_path / mode
-        warpsph.run(planet(**{"integrator.timesteps": mode, "integrator.time_bins": bins}), out_dir=outs[mode])
-    a, b = final_arrays(outs["global"]), final_arrays(outs["individual"])
+    for key, extra in (("global", {}), ("particle", {"integrator.gravity_steps": "particle"}), ("block", {"integrator.gravity_steps": "block"})):
+        outs[key] = tmp_path_factory.mktemp(key) / "run"
+        timesteps = {"integrator.timesteps": "global"} if key == "global" else {"integrator.timesteps": "individual", "integrator.time_bins": 2}
+        warpsph.run(planet(**timesteps, **extra), out_dir=outs[key])
+    return outs
+
+
+def test_one_bin_is_the_global_leapfrog(one_bin_planets):
+    """With gravity for the active particles at every substep, the one-bin step must be the
+    global leapfrog's operation for operation."""
+    outs = one_bin_planets
+    a, b = final_arrays(outs["global"]), final_arrays(outs["particle"])
     assert a.keys() == b.keys() and len(a) >= 4
     for name in a:
         assert np.array_equal(a[name], b[name]), name
-    sa, sb = (load_results(outs[m])["summary"] for m in ("global", "individual"))
+    sa, sb = (load_results(outs[m])["summary"] for m in ("global", "particle"))
     assert sa["steps"] == sb["steps"] and sb["substeps"] == sb["steps"]
+
+
+def test_one_bin_with_gravity_once_per_block_is_the_global_leapfrog_to_round_off(one_bin_planets):
+    """With gravity kicked once per block (the default), a one-bin block is the global step with
+    each kick v + dt/2 (a_hydro + g) done as (v + dt/2 g) + dt/2 a_hydro and the predicted velocity
+    (v_1/2 + dt/2 a_hydro) + dt/2 g: the same terms, added in another order, so each kick differs
+    by a few units of round-off (1e-16 of |v| + dt |g|). Over these 28 steps of a planet in
+    equilibrium (under one sound crossing, nothing that amplifies differences) the states must
+    agree to 1e-12 of the planet's scales, the radius for positions and h and the escape speed for
+    velocities (measured: 3e-16 of R and 1e-15 of v_esc), and to 1e-12 relative in the thermal
+    state; a missing or doubled kick, or the velocity shift of the prediction left out, gives
+    1e-3 or more. Gravity is evaluated N times per block, once at each block's end."""
+    outs = one_bin_planets
+    a, b = final_arrays(outs["global"]), final_arrays(outs["block"])
+    R = 7.0e7
+    assert np.abs(a["positions"] - b["positions"]).max() < 1e-12 * R
+    assert np.abs(a["smoothing_length"] - b["smoothing_length"]).max() < 1e-12 * R
+    assert np.abs(a["velocities"] - b["velocities"]).max() < 1e-12 * V_ESC
+    for name in ("internal_energy", "density", "pressure"):
+        assert np.abs(a[name] - b[name]).max() < 1e-12 * np.abs(a[name]).max(), name
+    sa, sb = (load_results(outs[m])["summary"] for m in ("global", "block"))
+    assert sa["steps"] == sb["steps"] == sb["substeps"]
+    assert sb["gravity_evaluations_per_particle"] == sb["steps"] + 1
 
 
 def test_one_bin_with_a_viscosity_switch_is_the_global_leapfrog(tmp_path):
@@ -106,6 +139,8 @@ def test_individual_steps_use_several_bins(collision_runs):
     s = collision_runs["individual", 0.3]["summary"]
     assert s["substeps"] > s["steps"]  # blocks with more than one substep
     assert s["force_evaluations_per_particle"] < s["substeps"]  # not every particle every substep
+    # gravity once per block (the default): every particle at each block's end, and at the start
+    assert s["gravity_evaluations_per_particle"] == s["steps"] + 1 < s["force_evaluations_per_particle"]
 
 
 def test_momentum_at_synchronisation(collision_runs):
@@ -178,6 +213,7 @@ def test_resume_is_bitwise_identical(tmp_path):
         ("integrator.dt=10.0", "remove integrator.dt"),
         ("integrator.time_bins=1", "integrator.time_bins"),
         ("integrator.timesteps=global --set integrator.limiter=false", "acts on individual time steps only"),
+        ("integrator.timesteps=global --set integrator.gravity_steps=particle", "gravity_steps acts on individual time steps"),
     ],
 )
 def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):

@@ -290,8 +290,10 @@ class ForceModel:
         found = self._context_cache[key] = (dens, force, grad)
         return found
 
-    def rhs(self, Y: wp.array, F: wp.array) -> None:
-        """F = dY/dt at state Y (device arrays; Y and F shaped (N, 7)). No host copies."""
+    def rhs(self, Y: wp.array, F: wp.array, gravity: bool = True) -> None:
+        """F = dY/dt at state Y (device arrays; Y and F shaped (N, 7)). No host copies.
+        ``gravity=False`` leaves self-gravity out of F (individual steps kick it per block and
+        add it with :meth:`add_gravity`)."""
         st, dev, n = self.state, self.device, self.state.count
         kernels = self.kernels
         self.launcher.row_launch(hydro.positions_from_state, inputs=[Y, st.points])
@@ -317,7 +319,13 @@ class ForceModel:
             split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
         split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force, F], device=dev))
         for term in self.terms:
-            term.accumulate(F)
+            if gravity or term is not self.gravity:
+                term.accumulate(F)
+
+    def add_gravity(self, G: wp.array) -> None:
+        """G[:, 3:6] += the gravitational acceleration of the active particles at the positions
+        and h of the last rhs() (which must have run with the same active set)."""
+        self.gravity.accumulate(G)
 
     # ------------------------------------------------------------------ once per step
 

@@ -20,7 +20,7 @@ class Reducer:
     result (one array of partials per slot, so that several reductions can be in flight in one
     segment of a step), :meth:`final` folds the partials into the slot."""
 
-    SLOTS = ("dt", "error", "bad", "h_max", "dt_max", "next_tick", "active", "unfit")
+    SLOTS = ("dt", "error", "bad", "h_max", "dt_max", "next_tick", "active", "unfit", "dt_gravity")
 
     def __init__(self, length: int, scalar_type, device):
         self.length = length

@@ -272,6 +272,8 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     if hasattr(integ, "particle_evaluations"):  # individual time steps (since this process started)
         summary["substeps"] = integ.substeps
         summary["force_evaluations_per_particle"] = integ.particle_evaluations / n
+        if sim.model.gravity is not None:
+            summary["gravity_evaluations_per_particle"] = integ.gravity_evaluations / n
     if scene["verification"] is not None:
         exact = scene["verification"]["exact"]
         if exact == "riemann":

@@ -252,6 +252,10 @@ SCHEMA = Section(
                 ),
                 "time_bins": Key("int", 12, "individual time steps: bins dt_block/2^k, k = 0 .. time_bins (the finest step is dt_block/2^time_bins)", ge=2, le=24),
                 "limiter": Key("bool", True, "individual time steps: the time-step limiter with wake-up (neighbours at most 2 bins apart); false only to show what it prevents"),
+                "gravity_steps": Key(
+                    "choice", "block", "individual time steps with self-gravity: block: gravity for all particles once per block, kicked over the block (P and L of gravity exact); particle: for the active particles at every substep (docs/timesteps.md)",
+                    choices=("block", "particle"),
+                ),
             }
         ),
         "time": Section(
@@ -507,6 +511,8 @@ def _check_scene(data: dict) -> None:
         _fail("integrator.dt", "rk45 chooses its own step by error control (set rtol/atol); a fixed dt needs leapfrog or rk4")
     if integ["timesteps"] == "global" and not integ["limiter"]:
         _fail("integrator.limiter", "the time-step limiter acts on individual time steps only (integrator.timesteps: individual)")
+    if integ["gravity_steps"] == "particle" and (integ["timesteps"] == "global" or data["gravity"] is None):
+        _fail("integrator.gravity_steps", "gravity_steps acts on individual time steps (integrator.timesteps: individual) of a scene with a gravity section")
     if integ["timesteps"] == "individual":
         if integ["method"] != "leapfrog":
             _fail("integrator.timesteps", f"individual time steps need method leapfrog (kick-drift-kick per time bin), got {integ['method']}")

@@ -31,6 +31,17 @@ With every limit within a factor 2 of the smallest, T is the global leapfrog's d
 particle sits in bin 0: the step is then the global leapfrog's, operation for operation (the
 tests compare the two bitwise).
 
+Gravity (``integrator.gravity_steps``). ``block`` (the default) splits self-gravity off as the
+slow force of a multiple-time-step leapfrog (r-RESPA; Tuckerman, Berne & Martyna 1992): g_i is
+evaluated for every particle at the block's end (the last substep, where every particle is
+active) and kicked over the block, v_i += T/2 g_i in open_block and again in the last close; the
+bins carry the hydrodynamic derivative only (F; G holds g), the step limits see F + G, and T is
+also at most min_i C_force sqrt(h_i / |g_i|). The pair terms see the velocity without the part of
+the block's gravity kick not yet due, v_i - (T/2 - t) g_i (timebins.predict). One gravity
+evaluation per particle per block, and pairwise-symmetric (the direct sum conserves P and L to
+round-off); with one bin the global leapfrog up to the order of additions. ``particle`` gives the
+active particles new gravity at every substep like the other forces.
+
 The host reads the reducer's slots once per substep (the tick of the next step end, the count
 of active particles, the bad-state and unfit flags); everything else stays on the device, and a
 substep is one captured graph whose tick values are device arrays written before each replay.
@@ -43,6 +54,7 @@ import warp as wp
 
 from .errors import NumericalError
 from .integrators import Integrator
+from .kernels import reduce as rk
 from .kernels import timebins as tb
 from .kernels.pairs.limiter import limiter_context, limiter_kernel
 
@@ -78,9 +90,17 @@ class IndividualLeapfrog(Integrator):
         self.step_done = st.zeros()
         if model.viscosity_switch is not None:
             model.viscosity_switch.use_particle_steps(self.step_done)
+        # self-gravity kicked once per block (module docstring, "Gravity"): g of the block's start
+        # (columns 3-5; F holds the hydrodynamic derivative only), the total for the step limits
+        self.block_gravity = model.gravity is not None and scene["integrator"]["gravity_steps"] == "block"
+        self.G = self._zeros() if self.block_gravity else st.F  # never read without block gravity
+        self.F_total = self._zeros() if self.block_gravity else None
+        self.dt_gravity = st.zeros() if self.block_gravity else None
         self.substeps = 0
         #: single-particle force evaluations (sum of the active counts; N per global step)
         self.particle_evaluations = 0.0
+        #: single-particle gravity evaluations (N per block with block gravity)
+        self.gravity_evaluations = 0.0
 
     # ------------------------------------------------------------------ block length
 
@@ -91,19 +111,68 @@ class IndividualLeapfrog(Integrator):
             m += 1
         return dt_min * 2.0**m
 
+    def block_length_from(self, scalars: dict) -> float:
+        """The next block's length from the reducer's slots: block_length of the smallest and
+        largest limits, with block gravity also at most the gravity limit (kernels/timebins.
+        gravity_time_step): the largest dt_min 2^m under it, or the limit itself below dt_min."""
+        if not self.block_gravity:
+            return self.block_length(scalars["dt"], scalars["dt_max"])
+        cap = min(scalars["dt_max"], scalars["dt_gravity"])
+        if cap < scalars["dt"]:
+            return cap
+        return self.block_length(scalars["dt"], cap)
+
+    def _limit_launches(self, rows: bool) -> None:
+        """Step limits of the evaluated particles; with block gravity from F + G (the force limit
+        sees the whole acceleration), and the gravity limit of the next block (``rows``: inside a
+        row segment, parallel.Launcher.rows)."""
+        model, st = self.model, self.state
+        if not self.block_gravity:
+            model.stable_time_step(st.F)
+            return
+        launch = model.launcher.row_launch if rows else (lambda k, inputs, outputs=(): wp.launch(k, dim=st.count, inputs=inputs, outputs=outputs, device=self.device))
+        launch(tb.total_derivative, inputs=[st.F, self.G], outputs=[self.F_total])
+        model.stable_time_step(self.F_total)
+        launch(tb.gravity_time_step, inputs=[st.smoothing_length, self.G, self.scalar(model.c_force)], outputs=[self.dt_gravity])
+        if rows:
+            model.launcher.row_reduce(model.reducer, self.dt_gravity, rk.OP_MIN, "dt_gravity")
+        else:
+            model.reducer.min(self.dt_gravity, "dt_gravity")
+
+    def _gravity_launches(self) -> None:
+        """g_i of every particle at the block's end (all active, just evaluated) into G."""
+        wp.launch(tb.clear_gravity, dim=self.state.count, inputs=[self.G], device=self.device)
+        self.model.add_gravity(self.G)
+
     def _finish_launches(self):
-        super()._finish_launches()
+        if self.block_gravity:
+            model, st = self.model, self.state
+            with model.launcher.rows():
+                model.end_of_step(st.Y, self.dt_device)
+                self._limit_launches(rows=True)
+                model.flag_bad_state(st.Y)
+        else:
+            super()._finish_launches()
         self.model.reducer.max(self.state.dt_limit, "dt_max")
 
     def _read(self) -> dict:
         scalars = self.model.reducer.read()
-        self.dt_next = self.block_length(scalars["dt"], scalars["dt_max"])
+        self.dt_next = self.block_length_from(scalars)
         return scalars
 
     def start(self) -> dict:
         self.state.active.fill_(1.0)
-        scalars = super().start()
+        if self.block_gravity:
+            self.model.rhs(self.state.Y, self.state.F, gravity=False)
+            self._gravity_launches()
+            self.evaluations += 1
+            self._finish_launches()
+            scalars = self._read()
+        else:
+            scalars = super().start()
         self.particle_evaluations += self.state.count
+        if self.model.gravity is not None:
+            self.gravity_evaluations += self.state.count
         return scalars
 
     # ------------------------------------------------------------------ one block
@@ -114,29 +183,33 @@ class IndividualLeapfrog(Integrator):
             tb.open_block,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.bins],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, int(self.block_gravity), self.G],
             device=dev,
         )
         r.min(self.tick_end_value, "next_tick")
         r.sum(self.unfit, "unfit")
 
-    def _substep_launches(self):
+    def _substep_launches(self, last: bool = False):
+        """One substep (module docstring); ``last``: it ends the block (every particle active),
+        where block gravity is evaluated for all."""
         st, dev, model, r = self.state, self.device, self.model, self.model.reducer
         wp.launch(tb.drift_all, dim=st.count, inputs=[st.Y, self.ticks, self.tick_dt], device=dev)
         wp.launch(
             tb.predict,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end, int(model.adaptive_h), st.dimension, self.div_v],
-            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake],
+            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake, int(self.block_gravity), self.G, self.dt_device],
             device=dev,
         )
-        model.rhs(self.Y_pred, st.F)
-        model.stable_time_step(st.F)
+        model.rhs(self.Y_pred, st.F, gravity=not self.block_gravity)
+        if self.block_gravity and last:
+            self._gravity_launches()
+        self._limit_launches(rows=False)
         wp.launch(
             tb.close,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
-            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done],
+            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done, int(self.block_gravity), self.G],
             device=dev,
         )
         if self.limiter is not None:  # without it bin_floor stays 0 and no particle is woken
@@ -186,16 +259,21 @@ class IndividualLeapfrog(Integrator):
             next_tick = int(scalars["next_tick"])
             host_ticks[:] = (tick, next_tick)
             self.ticks.assign(host_ticks)
-            self.graphs.run("substep", self._substep_launches)
+            if self.block_gravity and next_tick == end:
+                self.graphs.run("last_substep", lambda: self._substep_launches(last=True))
+            else:
+                self.graphs.run("substep", self._substep_launches)
             scalars = self.model.reducer.read()
             self._check_fit(scalars, dt)
             self.substeps += 1
             self.evaluations += 1
             self.particle_evaluations += scalars["active"]
+            if self.model.gravity is not None and (not self.block_gravity or next_tick == end):
+                self.gravity_evaluations += self.state.count if self.block_gravity else scalars["active"]
             if scalars["bad"] > 0.0:
                 break  # the time loop names the bad quantity
             tick = next_tick
-        self.dt_next = self.block_length(scalars["dt"], scalars["dt_max"])
+        self.dt_next = self.block_length_from(scalars)
         return dt, scalars
 
     # ------------------------------------------------------------------ resumed runs
@@ -207,6 +285,8 @@ class IndividualLeapfrog(Integrator):
         out = {"TimeStepLimit": st.dt_limit, "Density": st.density, "Omega": st.omega, "LastVelocityDivergence": self.div_v}
         if model.want_zeta:
             out["Zeta"] = model.zeta
+        if self.block_gravity:
+            out["GravityAcceleration"] = self.G
         if model.gradients:
             out["BalsaraFactor"] = model.balsara_factor
             out["VelocityGradientLimiter"] = model.limiter

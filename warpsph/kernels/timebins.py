@@ -16,6 +16,10 @@ velocity and energy are predicted from the half-step values,
     v_i(t) = v_i,1/2 + (t - t_mid,i) a_i,   t_mid,i = (tick_begin_i + tick_end_i) / 2,
 which for an active particle (t = tick_end_i) is v_i,1/2 + dt_i/2 a_i, the global leapfrog's
 predicted velocity. Columns of Y and F: 0-2 position, 3-5 velocity, 6 internal energy.
+
+With gravity once per block (``block_gravity``; timesteps.py) F holds the hydrodynamic
+derivative only and G (columns 3-5) the gravitational acceleration of the block's start, kicked
+over the whole block: v_i += T/2 g_i at tick 0 (open_block) and at the block's end (close).
 """
 
 from typing import Any
@@ -55,9 +59,13 @@ def open_block(
     density: wp.array(dtype=Any),
     h_eval: wp.array(dtype=Any),
     density_eval: wp.array(dtype=Any),
+    block_gravity: int,
+    G: wp.array2d(dtype=Any),
 ):
     """Start of a block (all particles synchronised at tick 0, just evaluated): each particle's
-    bin from its limit, its h and density as the base of their prediction, its opening half kick."""
+    bin from its limit, its h and density as the base of their prediction, its opening half kick;
+    with ``block_gravity`` also the opening gravity kick of the block, v_i += T/2 g_i (G holds g_i
+    in columns 3-5; F then holds the hydrodynamic derivative only)."""
     i = wp.tid()
     h_eval[i] = h[i]
     density_eval[i] = density[i]
@@ -76,6 +84,9 @@ def open_block(
     half = type(T)(0.5) * step
     for c in range(3, 7):
         Y[i, c] = Y[i, c] + half * F[i, c]
+    if block_gravity != 0:
+        for c in range(3, 6):
+            Y[i, c] = Y[i, c] + type(T)(0.5) * T * G[i, c]
 
 
 @wp.kernel
@@ -105,6 +116,9 @@ def predict(
     Y_pred: wp.array2d(dtype=Any),
     active: wp.array(dtype=Any),
     wake: wp.array(dtype=wp.int32),
+    block_gravity: int,
+    G: wp.array2d(dtype=Any),
+    dt: wp.array(dtype=Any),
 ):
     """The state every particle has at t_next = ticks[1] (module docstring), active_i = 1 for
     the particles whose step ends there, and no wake-up request yet (wake_i = -1).
@@ -113,7 +127,13 @@ def predict(
     evaluation's div v (dh/dt = h div v / d, drho/dt = -rho div v; Springel 2005, sec. 4):
         h_i = h_i,eval exp(div v_i (t - t_eval) / d),  rho_i = rho_i,eval exp(-div v_i (t - t_eval))
     with t_eval = tick_begin_i, so its neighbours see its support and density where it is now;
-    an active particle starts its Newton solve for h from its last prediction."""
+    an active particle starts its Newton solve for h from its last prediction.
+
+    With ``block_gravity`` the velocity carries the whole block's opening gravity kick T/2 g_i
+    from tick 0 on, so the velocity at time t is v_i - (T/2 - t) g_i: that is the velocity the
+    pair terms (viscosity, the energy equation) see, so that a particle at rest under balanced
+    pressure and gravity shows no spurious compression within the block. With one bin it is the
+    global leapfrog's predicted velocity."""
     i = wp.tid()
     wake[i] = -1
     t = ticks[1]
@@ -131,6 +151,10 @@ def predict(
         Y_pred[i, c] = Y[i, c]
     for c in range(3, 7):
         Y_pred[i, c] = Y[i, c] + lag * F[i, c]
+    if block_gravity != 0:
+        since_mid = type(zero)(float(t)) * tick_dt[0] - type(zero)(0.5) * dt[0]
+        for c in range(3, 6):
+            Y_pred[i, c] = Y_pred[i, c] + since_mid * G[i, c]
 
 
 @wp.kernel
@@ -152,12 +176,16 @@ def close(
     h_eval: wp.array(dtype=Any),
     density_eval: wp.array(dtype=Any),
     step_done: wp.array(dtype=Any),
+    block_gravity: int,
+    G: wp.array2d(dtype=Any),
 ):
     """For each active particle: its new h and density as the base of their prediction, the
     closing half kick with its new derivative, then (unless the
     block ends here) its tentative next bin, the largest step its new limit allows that is
     synchronised at this tick (a step grows only where the coarser bin starts).
-    step_done[i]: the step that ended here (0 for the inactive particles)."""
+    step_done[i]: the step that ended here (0 for the inactive particles).
+    With ``block_gravity``, at the block's end (every particle active) also the closing gravity
+    kick v_i += T/2 g_i with g_i just evaluated there (G, columns 3-5)."""
     i = wp.tid()
     T = dt[0]
     if active[i] == type(T)(0.0):
@@ -173,6 +201,9 @@ def close(
         Y[i, c] = Y[i, c] + half * F[i, c]
     tick_begin[i] = t
     if t == (1 << bins):
+        if block_gravity != 0:
+            for c in range(3, 6):
+                Y[i, c] = Y[i, c] + type(T)(0.5) * T * G[i, c]
         return
     k, step = bin_step(T, dt_limit[i], t, bins)
     if k > bins:
@@ -238,6 +269,37 @@ def reopen(
     time_bin[i] = w
     tick_end[i] = new_end
     tick_end_value[i] = type(dt0)(float(new_end))
+
+
+@wp.kernel
+def clear_gravity(G: wp.array2d(dtype=Any)):
+    """g_i = 0 (columns 3-5 of G) before the gravity term adds into it."""
+    i = wp.tid()
+    for c in range(3, 6):
+        G[i, c] = type(G[i, 0])(0.0)
+
+
+@wp.kernel
+def total_derivative(F: wp.array2d(dtype=Any), G: wp.array2d(dtype=Any), total: wp.array2d(dtype=Any)):
+    """total = F + G: the hydrodynamic derivative plus the gravity of the block's start, for the
+    step limits (the force limit C_force sqrt(h / |a|) sees the whole acceleration)."""
+    i = wp.tid()
+    for c in range(7):
+        total[i, c] = F[i, c] + G[i, c]
+
+
+@wp.kernel
+def gravity_time_step(h: wp.array(dtype=Any), G: wp.array2d(dtype=Any), c_force: Any, dt_out: wp.array(dtype=Any)):
+    """The longest block gravity may be kicked over for particle i: C_force sqrt(h_i / |g_i|)
+    (the force limit of reduce.courant_time_step with the gravitational acceleration alone;
+    GADGET-2's criterion with the softening length h_i)."""
+    i = wp.tid()
+    hi = h[i]
+    dt = type(hi)(1.0e30)
+    g2 = G[i, 3] * G[i, 3] + G[i, 4] * G[i, 4] + G[i, 5] * G[i, 5]
+    if g2 > type(hi)(0.0):
+        dt = c_force * wp.sqrt(hi / wp.sqrt(g2))
+    dt_out[i] = dt
 
 
 instantiate(globals())
