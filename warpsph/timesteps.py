@@ -36,7 +36,7 @@ slow force of a multiple-time-step leapfrog (r-RESPA; Tuckerman, Berne & Martyna
 evaluated for every particle at the block's end (the last substep, where every particle is
 active) and kicked over the block, v_i += T/2 g_i in open_block and again in the last close; the
 bins carry the hydrodynamic derivative only (F; G holds g), the step limits see F + G, and T is
-also at most min_i C_force sqrt(h_i / |g_i|). The pair terms see the velocity without the part of
+also at most min_i C_grav sqrt(h_i / |g_i|) (``integrator.gravity_factor``). The pair terms see the velocity without the part of
 the block's gravity kick not yet due, v_i - (T/2 - t) g_i (timebins.predict). One gravity
 evaluation per particle per block, and pairwise-symmetric (the direct sum conserves P and L to
 round-off); with one bin the global leapfrog up to the order of additions. ``particle`` gives the
@@ -96,6 +96,7 @@ class IndividualLeapfrog(Integrator):
         self.G = self._zeros() if self.block_gravity else st.F  # never read without block gravity
         self.F_total = self._zeros() if self.block_gravity else None
         self.dt_gravity = st.zeros() if self.block_gravity else None
+        self.c_gravity = self.scalar(scene["integrator"]["gravity_factor"])
         self.substeps = 0
         #: single-particle force evaluations (sum of the active counts; N per global step)
         self.particle_evaluations = 0.0
@@ -133,7 +134,7 @@ class IndividualLeapfrog(Integrator):
         launch = model.launcher.row_launch if rows else (lambda k, inputs, outputs=(): wp.launch(k, dim=st.count, inputs=inputs, outputs=outputs, device=self.device))
         launch(tb.total_derivative, inputs=[st.F, self.G], outputs=[self.F_total])
         model.stable_time_step(self.F_total)
-        launch(tb.gravity_time_step, inputs=[st.smoothing_length, self.G, self.scalar(model.c_force)], outputs=[self.dt_gravity])
+        launch(tb.gravity_time_step, inputs=[st.smoothing_length, self.G, self.c_gravity], outputs=[self.dt_gravity])
         if rows:
             model.launcher.row_reduce(model.reducer, self.dt_gravity, rk.OP_MIN, "dt_gravity")
         else:

@@ -290,9 +290,10 @@ def total_derivative(F: wp.array2d(dtype=Any), G: wp.array2d(dtype=Any), total: 
 
 @wp.kernel
 def gravity_time_step(h: wp.array(dtype=Any), G: wp.array2d(dtype=Any), c_force: Any, dt_out: wp.array(dtype=Any)):
-    """The longest block gravity may be kicked over for particle i: C_force sqrt(h_i / |g_i|)
-    (the force limit of reduce.courant_time_step with the gravitational acceleration alone;
-    GADGET-2's criterion with the softening length h_i)."""
+    """The longest block gravity may be kicked over for particle i: C_grav sqrt(h_i / |g_i|)
+    (``c_force`` = integrator.gravity_factor; the form of the force limit of
+    reduce.courant_time_step with the gravitational acceleration alone, GADGET-2's criterion
+    with the softening length h_i)."""
     i = wp.tid()
     hi = h[i]
     dt = type(hi)(1.0e30)
