@@ -123,7 +123,8 @@ def collision_runs(tmp_path_factory):
     runs = {}
     for mode, c in (("global", 0.3), ("individual", 0.3), ("individual", 0.15)):
         out = tmp_path_factory.mktemp(f"{mode}_{c}") / "run"
-        warpsph.run(collision(**{"integrator.timesteps": mode, "integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3}), out_dir=out)
+        factors = {"integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3, "integrator.gravity_factor": c * 0.25 / 0.3}
+        warpsph.run(collision(**{"integrator.timesteps": mode, **factors}), out_dir=out)
         runs[mode, c] = load_results(out)
     return runs
 
@@ -161,13 +162,14 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
     error of individual steps shows: a pair (i, j) in different bins exchanges its impulse on two
     time grids (docs/timesteps.md, "What is conserved"). It is an integration error, so it must
     shrink with the step: halving the Courant and force factors must cut it by more than 1.5x
-    (first order gives 2x, second 4x; measured over these 1500 s of approach: 1.2e-6 and
-    4.2e-7 M v_esc, 2.9x)."""
+    (first order gives 2x, second 4x; measured over these 1500 s of approach, with gravity once
+    per block and so exchanged exactly: 5.7e-7 and 2.9e-7 M v_esc, 2.0x; with gravity per
+    particle step 1.2e-6 and 4.2e-7)."""
     drift = {}
     for c in (0.3, 0.15):
         out = tmp_path / f"c{c}"
         warpsph.run(collision(**{"initial.bodies": [{"particles": 300}, {"particles": 350}], "integrator.timesteps": "individual",
-                                 "integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3}), out_dir=out)
+                                 "integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3, "integrator.gravity_factor": c * 0.25 / 0.3}), out_dir=out)
         drift[c], _ = _drifts(load_results(out))
     assert drift[0.3] > 1e-12, drift  # not cancelled by a symmetry
     assert drift[0.15] < drift[0.3] / 1.5, drift
@@ -176,7 +178,7 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
 def test_energy_error_against_the_global_run(collision_runs):
     """Second order: halving the Courant and force factors cuts the energy error by about 4
     (at least 2.5 asserted, first order would give 2); at the scene's factors the individual
-    steps' error stays within the same order as the global run's (measured 5x, bound 20x)."""
+    steps' error stays within the same order as the global run's (measured 7x with gravity once per block, 5x with particle gravity; bound 20x)."""
     _, e_global = _drifts(collision_runs["global", 0.3])
     _, e_coarse = _drifts(collision_runs["individual", 0.3])
     _, e_fine = _drifts(collision_runs["individual", 0.15])
