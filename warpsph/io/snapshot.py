@@ -257,12 +257,19 @@ class SnapshotWriter:
     the scene's parameters and units, the same in every snapshot). A dataset's values are
     copied straight into the bytes at its data's offset in the file (contiguous, as h5py
     stores them); the changed attributes go through HDF5. An overwritten file holds the same
-    bytes as one built afresh (tests/test_snapshot_writer.py)."""
+    bytes as one built afresh (tests/test_snapshot_writer.py). The first snapshot is made from
+    a stored template where one fits (io/template.py): then a steady run does not import h5py."""
 
-    def __init__(self, defer: DeferredSync | None = None):
+    def __init__(self, defer: DeferredSync | None = None, templates: Path | str | None = "default"):
+        """``templates``: the folder of snapshot templates (io/template.py), None for none;
+        by default template.template_dir()."""
+        from .template import template_dir
+
         self.defer = defer
+        self.templates = template_dir() if templates == "default" else (None if templates is None else Path(templates))
         self._last: tuple[Layout, bytes, dict] | None = None
         self._cache: dict = {}  # snapshot_layout's unchanging parts
+        self._stored = -1  # the number of offsets in the template stored or used (-1: none)
 
     def write(self, path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
         layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics, self._cache)
@@ -270,11 +277,23 @@ class SnapshotWriter:
         if self._last is not None:
             before, before_image, offsets = self._last
             image = layout.refill(before, before_image, offsets)
+        elif self.templates is not None:  # the first snapshot: from its template, if one fits
+            from . import template
+
+            made = template.first_image(self.templates, layout)
+            if made is not None:
+                image, offsets = made
+                self._stored = len(offsets)
         if image is None:
             image = layout.image()
             offsets = data_offsets(image, layout)
         atomic_write_bytes(path, image, self.defer)
         self._last = (layout, image, offsets)
+        if self.templates is not None and len(offsets) > self._stored:  # offsets found since
+            from . import template
+
+            template.store(self.templates, layout, image, offsets)
+            self._stored = len(offsets)
 
 
 def data_offsets(image: bytes, layout: "Layout") -> dict:
