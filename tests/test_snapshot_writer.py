@@ -140,6 +140,7 @@ def write_template_run(templates, n=50, seeds=(0, 1, 2)):
     for k, seed in enumerate(seeds):
         writer.write(templates.parent / f"run_{seed}.hdf5", particles(n, seed), 0.5 * k, 3, UNITS, collision_scene(),
                      {"kinetic_energy": 1.0 + k, "steps": 7 + k})
+    writer.store_template()
     return writer
 
 

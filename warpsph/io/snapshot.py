@@ -269,7 +269,7 @@ class SnapshotWriter:
         self.templates = template_dir() if templates == "default" else (None if templates is None else Path(templates))
         self._last: tuple[Layout, bytes, dict] | None = None
         self._cache: dict = {}  # snapshot_layout's unchanging parts
-        self._stored = -1  # the number of offsets in the template stored or used (-1: none)
+        self._stored: tuple | None = None  # (offsets, their count) of the template stored or used
 
     def write(self, path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
         layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics, self._cache)
@@ -283,17 +283,27 @@ class SnapshotWriter:
             made = template.first_image(self.templates, layout)
             if made is not None:
                 image, offsets = made
-                self._stored = len(offsets)
+                self._stored = (offsets, len(offsets))
         if image is None:
             image = layout.image()
             offsets = data_offsets(image, layout)
         atomic_write_bytes(path, image, self.defer)
         self._last = (layout, image, offsets)
-        if self.templates is not None and len(offsets) > self._stored:  # offsets found since
-            from . import template
 
-            template.store(self.templates, layout, image, offsets)
-            self._stored = len(offsets)
+    def store_template(self) -> None:
+        """Store the last snapshot as the template of its structure (io/template.py) unless it
+        is the template stored or used before, with no offsets found since (OutputWriter.sync
+        calls this: before every checkpoint and the summary; a run that finds its template
+        stores nothing)."""
+        if self.templates is None or self._last is None:
+            return
+        layout, image, offsets = self._last
+        if self._stored is not None and self._stored[0] is offsets and self._stored[1] == len(offsets):
+            return
+        from . import template
+
+        template.store(self.templates, layout, image, offsets)
+        self._stored = (offsets, len(offsets))  # also where nothing could be stored: not tried again
 
 
 def data_offsets(image: bytes, layout: "Layout") -> dict:

@@ -5,10 +5,12 @@ values in at known offsets (:class:`warpsph.io.snapshot.SnapshotWriter`); only t
 by HDF5, which costs an import of h5py and about 250 attribute creations (40-50 ms, 1 ms of every
 output's share in a 41-output run). Two snapshots that differ only in numeric values at those
 offsets are the same bytes elsewhere: HDF5 lays a file out from its structure (names, order,
-types, shapes, strings), not from the values. So a run stores, once its offsets are known, the
-bytes of a snapshot with the offsets (a *template*), and a later run whose first snapshot has the
-same structure makes it from the template as it makes every later snapshot: a file byte for
-byte equal to one HDF5 builds afresh (``tests/test_snapshot_writer.py``).
+types, shapes, strings), not from the values. So a run stores the bytes of its last snapshot
+with the offsets (a *template*) when its outputs are synced (before a checkpoint and the
+summary), and a later run whose first snapshot has the same structure makes it from the
+template as it makes every later snapshot: a file byte for byte equal to one HDF5 builds afresh
+(``tests/test_snapshot_writer.py``). A run that used a template stores it again only where it
+found more offsets (a value that changed for the first time).
 
 A template is used only where everything else matches exactly, and is otherwise ignored (the
 snapshot is built by HDF5 as before, never written from a template that does not fit):
