@@ -28,7 +28,7 @@ snapshot is built by HDF5 as before, never written from a template that does not
 * the file is complete: its image has the recorded length and SHA-256 hash.
 
 Before a template is stored, HDF5 itself reads every patch point back: a copy of the bytes with
-distinct random bytes written at every point is opened, and each attribute and dataset must
+distinct bytes written at every point is opened, and each attribute and dataset must
 read exactly those bytes. An offset that is not where HDF5 keeps the value, or a point whose
 write would touch anything else HDF5 reads, stores nothing.
 
@@ -71,7 +71,12 @@ def template_dir() -> Path | None:
         if configured.strip().lower() in ("", "off"):
             return None
         return Path(configured).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    base = os.environ.get("XDG_CACHE_HOME")
+    if not base:
+        try:
+            base = str(Path.home() / ".cache")
+        except (RuntimeError, KeyError):  # no home folder: no templates
+            return None
     return Path(base) / "warpsph" / "snapshot-templates"
 
 
@@ -258,19 +263,19 @@ def first_image(directory: Path, layout, described=None) -> tuple[bytes, dict] |
 
 
 def _read_back(image: bytes, points: dict, offsets: dict) -> bool:
-    """Whether HDF5 reads, at every point, the bytes written at its offset: distinct random
-    bytes are written at every point of a copy of ``image`` and each attribute and dataset is
-    read back through HDF5."""
+    """Whether HDF5 reads, at every point, the bytes written at its offset: distinct bytes (a
+    hash of the point's number) are written at every point of a copy of ``image`` and each
+    attribute and dataset is read back through HDF5."""
     import h5py
 
     from .atomic import memory_name
 
-    rng = np.random.default_rng(20260101)
     probe = bytearray(image)
     expected = {}
-    for key, offset in offsets.items():
+    for number, (key, offset) in enumerate(offsets.items()):
         size = len(_value_bytes(points[key]))
-        expected[key] = rng.bytes(size)
+        block = hashlib.sha256(f"read-back point {number}".encode()).digest()  # distinct for every point
+        expected[key] = (block * (size // len(block) + 1))[:size]
         probe[offset:offset + size] = expected[key]
     fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
     fapl.set_fapl_core(backing_store=False)
