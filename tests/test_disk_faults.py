@@ -88,15 +88,27 @@ def test_write_error_inside_the_file_removes_the_temporary(tmp_path, monkeypatch
     """An error while the bytes are written (not at the rename) also leaves nothing behind, and
     the error names the target file."""
     target = tmp_path / "data.bin"
+    real_write_all = atomic._write_all
 
-    def half_write(self, data):
-        with open(self, "wb") as f:
-            f.write(data[: len(data) // 2])
+    def half_write(fd, data):
+        real_write_all(fd, data[: len(data) // 2])
         raise OSError(errno.EIO, "Input/output error")
 
-    monkeypatch.setattr(Path, "write_bytes", half_write)
+    monkeypatch.setattr(atomic, "_write_all", half_write)
     with pytest.raises(OSError) as info:
         atomic.atomic_write_bytes(target, b"x" * 100)
+    assert info.value.filename == str(target)
+    assert list(tmp_path.iterdir()) == []
+
+    # and the same through a writer that is given the temporary file's name (atomic_path)
+    def half_write_text(self, text):
+        with open(self, "w") as f:
+            f.write(text[: len(text) // 2])
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(Path, "write_text", half_write_text)
+    with pytest.raises(OSError) as info:
+        atomic.atomic_write_text(target, "some text")
     assert info.value.filename == str(target)
     assert list(tmp_path.iterdir()) == []
 

@@ -10,7 +10,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from warpsph.io import vtk as vtk_io
+from warpsph.io import atomic
 from warpsph.io.vtk import PvdWriter, read_pvd, write_vtp
 
 pv = pytest.importorskip("pyvista")
@@ -152,27 +152,14 @@ def test_crash_mid_vtp_write_keeps_previous_file(tmp_path, monkeypatch):
     write_vtp(path, positions, data, 1.0)
     before = path.read_bytes()
 
-    real_open = open
+    real_write_all = atomic._write_all
 
-    class Crashing:
-        """A file that dies after the first few writes (the header and one data block)."""
+    def crashing(fd, data):
+        """The disk dies after the header and part of the data are written."""
+        real_write_all(fd, data[: len(data) // 3])
+        raise OSError("disk on fire")
 
-        def __init__(self, f):
-            self.f, self.writes = f, 0
-
-        def write(self, b):
-            self.writes += 1
-            if self.writes > 3:
-                raise OSError("disk on fire")
-            return self.f.write(b)
-
-        def __enter__(self):
-            return self
-
-        def __exit__(self, *exc):
-            self.f.close()
-
-    monkeypatch.setattr(vtk_io, "open", lambda *a, **k: Crashing(real_open(*a, **k)), raising=False)
+    monkeypatch.setattr(atomic, "_write_all", crashing)
     positions2, data2 = _random_frame(rng, 100)
     with pytest.raises(OSError, match="disk on fire"):
         write_vtp(path, positions2, data2, 2.0)

@@ -91,6 +91,22 @@ def atomic_path(path: str | os.PathLike, defer: DeferredSync | None = None):
     Use for writers that want a file name (VTK, images): ``with atomic_path(p) as tmp: write(tmp)``.
     With ``defer``, the file's fsync is left to ``defer.sync()``.
     """
+    with _atomic_file(path, defer, keep_open=False) as tmp:
+        yield tmp
+
+
+def _write_all(fd: int, data) -> None:
+    """Write every byte of ``data`` to the open file ``fd`` (os.write may write part of it)."""
+    view = memoryview(data).cast("B")
+    while view:
+        view = view[os.write(fd, view):]
+
+
+@contextlib.contextmanager
+def _atomic_file(path: str | os.PathLike, defer: DeferredSync | None, keep_open: bool):
+    """The temporary file of an atomic write: yields its open descriptor (``keep_open``, closed
+    after the block) or its path; renames it onto ``path`` after the block, removes it if the
+    block fails."""
     path = Path(path)
     if not path.parent.is_dir():
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -98,9 +114,12 @@ def atomic_path(path: str | os.PathLike, defer: DeferredSync | None = None):
     try:
         try:
             os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
+            if keep_open:
+                yield fd
         finally:
             os.close(fd)
-        yield Path(tmp)
+        if not keep_open:
+            yield Path(tmp)
         if defer is None:
             _commit(tmp, path)
         else:
@@ -121,9 +140,10 @@ def atomic_write_text(path: str | os.PathLike, text: str, defer: DeferredSync | 
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes, defer: DeferredSync | None = None) -> None:
-    """Write ``data`` to ``path`` atomically."""
-    with atomic_path(path, defer) as tmp:
-        Path(tmp).write_bytes(data)
+    """Write ``data`` to ``path`` atomically (through the temporary file's own descriptor:
+    reopening it by name cost 0.13 ms of a 0.35 ms write of 30 kB here)."""
+    with _atomic_file(path, defer, keep_open=True) as fd:
+        _write_all(fd, data)
 
 
 def memory_hdf5(**options):

@@ -9,8 +9,8 @@ Written with numpy and the standard library only (the simulator never imports VT
   every :meth:`PvdWriter.add`, so it is valid at any moment of a run (or after a crash).
 * :func:`read_pvd` lists ``(time, frame path)`` from a ``.pvd``.
 
-All files are written through :func:`warpsph.io.atomic.atomic_path`: a crash mid-write keeps
-the previous file.
+All files are written atomically (:mod:`warpsph.io.atomic`): a crash mid-write keeps the
+previous file.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from warpsph.io.atomic import DeferredSync, atomic_path, atomic_write_text
+from warpsph.io.atomic import DeferredSync, atomic_write_bytes, atomic_write_text
 
 __all__ = ["write_vtp", "PvdWriter", "read_pvd"]
 
@@ -159,15 +159,12 @@ def write_vtp(path, positions, point_data: Mapping[str, np.ndarray], time: float
         '  <AppendedData encoding="raw">\n',
         "   _",
     ]
-    head = "".join(lines).encode("utf-8")
-
-    with atomic_path(path, defer) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(head)
-            for arr in blocks:
-                f.write(np.array([arr.nbytes], dtype=_HEADER).tobytes())
-                f.write(arr.reshape(-1).view(np.uint8))
-            f.write(b"\n  </AppendedData>\n</VTKFile>\n")
+    parts = ["".join(lines).encode("utf-8")]
+    for arr in blocks:
+        parts.append(np.array([arr.nbytes], dtype=_HEADER).tobytes())
+        parts.append(arr.tobytes())
+    parts.append(b"\n  </AppendedData>\n</VTKFile>\n")
+    atomic_write_bytes(path, b"".join(parts), defer)  # one write of the whole file
 
 
 def _format_time(t: float) -> str:
