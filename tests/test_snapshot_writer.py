@@ -220,6 +220,18 @@ def test_a_template_is_stored_only_where_hdf5_reads_every_point_back(tmp_path):
     assert template.first_image(folder, layout)[0] == image
 
 
+def test_a_template_folder_that_cannot_be_written_leaves_the_snapshots_as_they_were(tmp_path):
+    blocked = tmp_path / "not-a-folder"
+    blocked.write_text("a file where the folder would be")
+    writer = write_template_run(blocked)
+    assert blocked.read_text() == "a file where the folder would be"
+    for seed in (0, 1, 2):
+        fresh = tmp_path / "fresh.hdf5"
+        write_snapshot(fresh, particles(50, seed), 0.5 * seed, 3, UNITS, collision_scene(), {"kinetic_energy": 1.0 + seed, "steps": 7 + seed})
+        assert (tmp_path / f"run_{seed}.hdf5").read_bytes() == fresh.read_bytes()
+    assert writer._stored is not None  # tried once, not at every sync
+
+
 def test_templates_are_off_with_the_variable_and_follow_the_cache_folder(monkeypatch, tmp_path):
     monkeypatch.setenv("WARPSPH_TEMPLATE_DIR", "off")
     assert template.template_dir() is None and SnapshotWriter().templates is None

@@ -280,7 +280,10 @@ class SnapshotWriter:
         elif self.templates is not None:  # the first snapshot: from its template, if one fits
             from . import template
 
-            made = template.first_image(self.templates, layout)
+            try:
+                made = template.first_image(self.templates, layout)
+            except Exception:  # a template is a cache: one that cannot be read is not used
+                made = None
             if made is not None:
                 image, offsets = made
                 self._stored = (offsets, len(offsets))
@@ -302,7 +305,10 @@ class SnapshotWriter:
             return
         from . import template
 
-        template.store(self.templates, layout, image, offsets)
+        try:
+            template.store(self.templates, layout, image, offsets)
+        except Exception:  # a template is a cache: one that cannot be stored never fails the run
+            pass
         self._stored = (offsets, len(offsets))  # also where nothing could be stored: not tried again
 
 
