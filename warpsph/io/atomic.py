@@ -140,8 +140,8 @@ def atomic_write_text(path: str | os.PathLike, text: str, defer: DeferredSync | 
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes, defer: DeferredSync | None = None) -> None:
-    """Write ``data`` to ``path`` atomically (through the temporary file's own descriptor:
-    reopening it by name cost 0.13 ms of a 0.35 ms write of 30 kB here)."""
+    """Write ``data`` to ``path`` atomically, through the temporary file's own descriptor (opening
+    it again by name made a 30 kB write 0.25 ms instead of 0.15: benchmarks/bench_output_writes.py)."""
     with _atomic_file(path, defer, keep_open=True) as fd:
         _write_all(fd, data)
 
