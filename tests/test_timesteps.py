@@ -51,39 +51,22 @@ def one_bin_planets(tmp_path_factory):
     return outs
 
 
-def test_one_bin_is_the_global_leapfrog(one_bin_planets):
-    """With gravity for the active particles at every substep, the one-bin step must be the
-    global leapfrog's operation for operation."""
+@pytest.mark.parametrize("gravity_steps", ["particle", "block"])
+def test_one_bin_is_the_global_leapfrog(one_bin_planets, gravity_steps):
+    """With one bin the step must be the global leapfrog's operation for operation, with gravity
+    for the active particles at every substep and with gravity once per block (its g_old is then
+    the previous step's gravity, F = hydro + g is summed as in the global step, and the block-end
+    term (T/2 - dt_i/2)(g_new - g_old) vanishes with dt_i = T). Gravity once per block is
+    evaluated N times per block, at each block's end, and once at the start."""
     outs = one_bin_planets
-    a, b = final_arrays(outs["global"]), final_arrays(outs["particle"])
+    a, b = final_arrays(outs["global"]), final_arrays(outs[gravity_steps])
     assert a.keys() == b.keys() and len(a) >= 4
     for name in a:
         assert np.array_equal(a[name], b[name]), name
-    sa, sb = (load_results(outs[m])["summary"] for m in ("global", "particle"))
+    sa, sb = (load_results(outs[m])["summary"] for m in ("global", gravity_steps))
     assert sa["steps"] == sb["steps"] and sb["substeps"] == sb["steps"]
-
-
-def test_one_bin_with_gravity_once_per_block_is_the_global_leapfrog_to_round_off(one_bin_planets):
-    """With gravity kicked once per block (the default), a one-bin block is the global step with
-    each kick v + dt/2 (a_hydro + g) done as (v + dt/2 g) + dt/2 a_hydro and the predicted velocity
-    (v_1/2 + dt/2 a_hydro) + dt/2 g: the same terms, added in another order, so each kick differs
-    by a few units of round-off (1e-16 of |v| + dt |g|). Over these 28 steps of a planet in
-    equilibrium (under one sound crossing, nothing that amplifies differences) the states must
-    agree to 1e-12 of the planet's scales, the radius for positions and h and the escape speed for
-    velocities (measured: 3e-16 of R and 1e-15 of v_esc), and to 1e-12 relative in the thermal
-    state; a missing or doubled kick, or the velocity shift of the prediction left out, gives
-    1e-3 or more. Gravity is evaluated N times per block, once at each block's end."""
-    outs = one_bin_planets
-    a, b = final_arrays(outs["global"]), final_arrays(outs["block"])
-    R = 7.0e7
-    assert np.abs(a["positions"] - b["positions"]).max() < 1e-12 * R
-    assert np.abs(a["smoothing_length"] - b["smoothing_length"]).max() < 1e-12 * R
-    assert np.abs(a["velocities"] - b["velocities"]).max() < 1e-12 * V_ESC
-    for name in ("internal_energy", "density", "pressure"):
-        assert np.abs(a[name] - b[name]).max() < 1e-12 * np.abs(a[name]).max(), name
-    sa, sb = (load_results(outs[m])["summary"] for m in ("global", "block"))
-    assert sa["steps"] == sb["steps"] == sb["substeps"]
-    assert sb["gravity_evaluations_per_particle"] == sb["steps"] + 1
+    if gravity_steps == "block":
+        assert sb["gravity_evaluations_per_particle"] == sb["steps"] + 1
 
 
 def test_one_bin_with_a_viscosity_switch_is_the_global_leapfrog(tmp_path):
@@ -163,8 +146,8 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
     time grids (docs/timesteps.md, "What is conserved"). It is an integration error, so it must
     shrink with the step: halving the Courant and force factors must cut it by more than 1.5x
     (first order gives 2x, second 4x; measured over these 1500 s of approach, with gravity once
-    per block and so exchanged exactly: 5.7e-7 and 2.9e-7 M v_esc, 2.0x; with gravity per
-    particle step 1.2e-6 and 4.2e-7)."""
+    per block, whose impulses cancel exactly at block ends: 1.7e-6 and 4.4e-7 M v_esc, 3.9x;
+    with gravity per particle step 1.2e-6 and 4.2e-7)."""
     drift = {}
     for c in (0.3, 0.15):
         out = tmp_path / f"c{c}"
@@ -178,7 +161,7 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
 def test_energy_error_against_the_global_run(collision_runs):
     """Second order: halving the Courant and force factors cuts the energy error by about 4
     (at least 2.5 asserted, first order would give 2); at the scene's factors the individual
-    steps' error stays within the same order as the global run's (measured 7x with gravity once per block, 5x with particle gravity; bound 20x)."""
+    steps' error stays within the same order as the global run's (measured 5x, with gravity once per block and with particle gravity; bound 20x)."""
     _, e_global = _drifts(collision_runs["global", 0.3])
     _, e_coarse = _drifts(collision_runs["individual", 0.3])
     _, e_fine = _drifts(collision_runs["individual", 0.15])

@@ -31,16 +31,17 @@ With every limit within a factor 2 of the smallest, T is the global leapfrog's d
 particle sits in bin 0: the step is then the global leapfrog's, operation for operation (the
 tests compare the two bitwise).
 
-Gravity (``integrator.gravity_steps``). ``block`` (the default) splits self-gravity off as the
-slow force of a multiple-time-step leapfrog (r-RESPA; Tuckerman, Berne & Martyna 1992): g_i is
-evaluated for every particle at the block's end (the last substep, where every particle is
-active) and kicked over the block, v_i += T/2 g_i in open_block and again in the last close; the
-bins carry the hydrodynamic derivative only (F; G holds g), the step limits see F + G, and T is
-also at most min_i C_grav sqrt(h_i / |g_i|) (``integrator.gravity_factor``). The pair terms see the velocity without the part of
-the block's gravity kick not yet due, v_i - (T/2 - t) g_i (timebins.predict). One gravity
-evaluation per particle per block, and pairwise-symmetric (the direct sum conserves P and L to
-round-off); with one bin the global leapfrog up to the order of additions. ``particle`` gives the
-active particles new gravity at every substep like the other forces.
+Gravity (``integrator.gravity_steps``). ``block`` (the default) evaluates self-gravity for
+every particle once per block, at its end (the last substep, where every particle is active),
+and holds g_i of the block's start frozen through the block: F_i is the hydrodynamic derivative
+plus that g_i, so the kicks on the particle's own bins kick gravity too, and gas whose pressure
+balances gravity stays balanced at every kick. The block's last closing kick adds
+(T/2 - dt_i/2)(g_new - g_old), so that each particle's gravity impulse over the block is
+T/2 (g_old + g_new), the same trapezoid for all, whatever their bins: with the direct sum the
+total momentum is conserved to round-off. T is also at most min_i C_grav sqrt(h_i / |g_i|)
+(``integrator.gravity_factor``), the time over which g may stay frozen. With one bin the step
+is the global leapfrog's bit for bit. ``particle`` gives the active particles new gravity at
+every substep like the other forces.
 
 The host reads the reducer's slots once per substep (the tick of the next step end, the count
 of active particles, the bad-state and unfit flags); everything else stays on the device, and a
@@ -54,7 +55,6 @@ import warp as wp
 
 from .errors import NumericalError
 from .integrators import Integrator
-from .kernels import reduce as rk
 from .kernels import timebins as tb
 from .kernels.pairs.limiter import limiter_context, limiter_kernel
 
@@ -93,8 +93,8 @@ class IndividualLeapfrog(Integrator):
         # self-gravity kicked once per block (module docstring, "Gravity"): g of the block's start
         # (columns 3-5; F holds the hydrodynamic derivative only), the total for the step limits
         self.block_gravity = model.gravity is not None and scene["integrator"]["gravity_steps"] == "block"
-        self.G = self._zeros() if self.block_gravity else st.F  # never read without block gravity
-        self.F_total = self._zeros() if self.block_gravity else None
+        self.G = self._zeros() if self.block_gravity else st.F  # g of the block's start; never read without block gravity
+        self.G_new = self._zeros() if self.block_gravity else st.F  # g of the block's end
         self.dt_gravity = st.zeros() if self.block_gravity else None
         self.c_gravity = self.scalar(scene["integrator"]["gravity_factor"])
         self.substeps = 0
@@ -123,37 +123,18 @@ class IndividualLeapfrog(Integrator):
             return cap
         return self.block_length(scalars["dt"], cap)
 
-    def _limit_launches(self, rows: bool) -> None:
-        """Step limits of the evaluated particles; with block gravity from F + G (the force limit
-        sees the whole acceleration), and the gravity limit of the next block (``rows``: inside a
-        row segment, parallel.Launcher.rows)."""
-        model, st = self.model, self.state
-        if not self.block_gravity:
-            model.stable_time_step(st.F)
-            return
-        launch = model.launcher.row_launch if rows else (lambda k, inputs, outputs=(): wp.launch(k, dim=st.count, inputs=inputs, outputs=outputs, device=self.device))
-        launch(tb.total_derivative, inputs=[st.F, self.G], outputs=[self.F_total])
-        model.stable_time_step(self.F_total)
-        launch(tb.gravity_time_step, inputs=[st.smoothing_length, self.G, self.c_gravity], outputs=[self.dt_gravity])
-        if rows:
-            model.launcher.row_reduce(model.reducer, self.dt_gravity, rk.OP_MIN, "dt_gravity")
-        else:
-            model.reducer.min(self.dt_gravity, "dt_gravity")
-
-    def _gravity_launches(self) -> None:
-        """g_i of every particle at the block's end (all active, just evaluated) into G."""
-        wp.launch(tb.clear_gravity, dim=self.state.count, inputs=[self.G], device=self.device)
-        self.model.add_gravity(self.G)
+    def _gravity_launches(self, G) -> None:
+        """g_i of every particle (all active, just evaluated) into G, F += G, and the gravity
+        limit of the next block into the reducer's dt_gravity slot."""
+        st, dev = self.state, self.device
+        wp.launch(tb.clear_gravity, dim=st.count, inputs=[G], device=dev)
+        self.model.add_gravity(G)
+        wp.launch(tb.add_gravity, dim=st.count, inputs=[st.F, G, st.active], device=dev)
+        wp.launch(tb.gravity_time_step, dim=st.count, inputs=[st.smoothing_length, G, self.c_gravity], outputs=[self.dt_gravity], device=dev)
+        self.model.reducer.min(self.dt_gravity, "dt_gravity")
 
     def _finish_launches(self):
-        if self.block_gravity:
-            model, st = self.model, self.state
-            with model.launcher.rows():
-                model.end_of_step(st.Y, self.dt_device)
-                self._limit_launches(rows=True)
-                model.flag_bad_state(st.Y)
-        else:
-            super()._finish_launches()
+        super()._finish_launches()
         self.model.reducer.max(self.state.dt_limit, "dt_max")
 
     def _read(self) -> dict:
@@ -165,7 +146,7 @@ class IndividualLeapfrog(Integrator):
         self.state.active.fill_(1.0)
         if self.block_gravity:
             self.model.rhs(self.state.Y, self.state.F, gravity=False)
-            self._gravity_launches()
+            self._gravity_launches(self.G)
             self.evaluations += 1
             self._finish_launches()
             scalars = self._read()
@@ -184,7 +165,7 @@ class IndividualLeapfrog(Integrator):
             tb.open_block,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.bins],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, int(self.block_gravity), self.G],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval],
             device=dev,
         )
         r.min(self.tick_end_value, "next_tick")
@@ -199,20 +180,25 @@ class IndividualLeapfrog(Integrator):
             tb.predict,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end, int(model.adaptive_h), st.dimension, self.div_v],
-            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake, int(self.block_gravity), self.G, self.dt_device],
+            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake],
             device=dev,
         )
         model.rhs(self.Y_pred, st.F, gravity=not self.block_gravity)
-        if self.block_gravity and last:
-            self._gravity_launches()
-        self._limit_launches(rows=False)
+        if self.block_gravity:
+            if last:  # every particle active: the block's end gravity, F = hydro + g_new
+                self._gravity_launches(self.G_new)
+            else:  # the active particles' new hydrodynamic derivative + the block's gravity
+                wp.launch(tb.add_gravity, dim=st.count, inputs=[st.F, self.G, st.active], device=dev)
+        model.stable_time_step(st.F)
         wp.launch(
             tb.close,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
-            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done, int(self.block_gravity), self.G],
+            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done, int(self.block_gravity and last), self.G, self.G_new],
             device=dev,
         )
+        if self.block_gravity and last:
+            wp.launch(tb.copy_gravity, dim=st.count, inputs=[self.G_new, self.G], device=dev)
         if self.limiter is not None:  # without it bin_floor stays 0 and no particle is woken
             nb, ctx, n = model.neighbour_struct(), self._limiter_context(), st.count
             model.launcher.split("time_step_limiter", lambda part, parts, dim: wp.launch(self.limiter, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))

@@ -18,8 +18,10 @@ which for an active particle (t = tick_end_i) is v_i,1/2 + dt_i/2 a_i, the globa
 predicted velocity. Columns of Y and F: 0-2 position, 3-5 velocity, 6 internal energy.
 
 With gravity once per block (``block_gravity``; timesteps.py) F holds the hydrodynamic
-derivative only and G (columns 3-5) the gravitational acceleration of the block's start, kicked
-over the whole block: v_i += T/2 g_i at tick 0 (open_block) and at the block's end (close).
+derivative plus g_i of the block's start (G, columns 3-5), frozen through the block, so every
+kick above kicks gravity too, on the particle's own steps; at the block's end g is evaluated for
+all and the closing kick adds (T/2 - dt_i/2)(g_new - g_old), which makes each particle's
+gravity impulse over the block T/2 (g_old + g_new) whatever its bins.
 """
 
 from typing import Any
@@ -59,13 +61,9 @@ def open_block(
     density: wp.array(dtype=Any),
     h_eval: wp.array(dtype=Any),
     density_eval: wp.array(dtype=Any),
-    block_gravity: int,
-    G: wp.array2d(dtype=Any),
 ):
     """Start of a block (all particles synchronised at tick 0, just evaluated): each particle's
-    bin from its limit, its h and density as the base of their prediction, its opening half kick;
-    with ``block_gravity`` also the opening gravity kick of the block, v_i += T/2 g_i (G holds g_i
-    in columns 3-5; F then holds the hydrodynamic derivative only)."""
+    bin from its limit, its h and density as the base of their prediction, its opening half kick."""
     i = wp.tid()
     h_eval[i] = h[i]
     density_eval[i] = density[i]
@@ -84,9 +82,6 @@ def open_block(
     half = type(T)(0.5) * step
     for c in range(3, 7):
         Y[i, c] = Y[i, c] + half * F[i, c]
-    if block_gravity != 0:
-        for c in range(3, 6):
-            Y[i, c] = Y[i, c] + type(T)(0.5) * T * G[i, c]
 
 
 @wp.kernel
@@ -116,9 +111,6 @@ def predict(
     Y_pred: wp.array2d(dtype=Any),
     active: wp.array(dtype=Any),
     wake: wp.array(dtype=wp.int32),
-    block_gravity: int,
-    G: wp.array2d(dtype=Any),
-    dt: wp.array(dtype=Any),
 ):
     """The state every particle has at t_next = ticks[1] (module docstring), active_i = 1 for
     the particles whose step ends there, and no wake-up request yet (wake_i = -1).
@@ -127,13 +119,7 @@ def predict(
     evaluation's div v (dh/dt = h div v / d, drho/dt = -rho div v; Springel 2005, sec. 4):
         h_i = h_i,eval exp(div v_i (t - t_eval) / d),  rho_i = rho_i,eval exp(-div v_i (t - t_eval))
     with t_eval = tick_begin_i, so its neighbours see its support and density where it is now;
-    an active particle starts its Newton solve for h from its last prediction.
-
-    With ``block_gravity`` the velocity carries the whole block's opening gravity kick T/2 g_i
-    from tick 0 on, so the velocity at time t is v_i - (T/2 - t) g_i: that is the velocity the
-    pair terms (viscosity, the energy equation) see, so that a particle at rest under balanced
-    pressure and gravity shows no spurious compression within the block. With one bin it is the
-    global leapfrog's predicted velocity."""
+    an active particle starts its Newton solve for h from its last prediction."""
     i = wp.tid()
     wake[i] = -1
     t = ticks[1]
@@ -151,10 +137,6 @@ def predict(
         Y_pred[i, c] = Y[i, c]
     for c in range(3, 7):
         Y_pred[i, c] = Y[i, c] + lag * F[i, c]
-    if block_gravity != 0:
-        since_mid = type(zero)(float(t)) * tick_dt[0] - type(zero)(0.5) * dt[0]
-        for c in range(3, 6):
-            Y_pred[i, c] = Y_pred[i, c] + since_mid * G[i, c]
 
 
 @wp.kernel
@@ -177,15 +159,18 @@ def close(
     density_eval: wp.array(dtype=Any),
     step_done: wp.array(dtype=Any),
     block_gravity: int,
-    G: wp.array2d(dtype=Any),
+    G_old: wp.array2d(dtype=Any),
+    G_new: wp.array2d(dtype=Any),
 ):
     """For each active particle: its new h and density as the base of their prediction, the
     closing half kick with its new derivative, then (unless the
     block ends here) its tentative next bin, the largest step its new limit allows that is
     synchronised at this tick (a step grows only where the coarser bin starts).
     step_done[i]: the step that ended here (0 for the inactive particles).
-    With ``block_gravity``, at the block's end (every particle active) also the closing gravity
-    kick v_i += T/2 g_i with g_i just evaluated there (G, columns 3-5)."""
+    With ``block_gravity``, at the block's end (every particle active, F = hydro + g_new) the
+    closing kick is the one with g_old plus T/2 (g_new - g_old):
+        v_i += dt_i/2 (F_i - g_new + g_old) + T/2 (g_new - g_old)
+             = dt_i/2 F_i + (T/2 - dt_i/2)(g_new - g_old)."""
     i = wp.tid()
     T = dt[0]
     if active[i] == type(T)(0.0):
@@ -202,8 +187,9 @@ def close(
     tick_begin[i] = t
     if t == (1 << bins):
         if block_gravity != 0:
+            rest = type(T)(0.5) * T - half
             for c in range(3, 6):
-                Y[i, c] = Y[i, c] + type(T)(0.5) * T * G[i, c]
+                Y[i, c] = Y[i, c] + rest * (G_new[i, c] - G_old[i, c])
         return
     k, step = bin_step(T, dt_limit[i], t, bins)
     if k > bins:
@@ -280,18 +266,27 @@ def clear_gravity(G: wp.array2d(dtype=Any)):
 
 
 @wp.kernel
-def total_derivative(F: wp.array2d(dtype=Any), G: wp.array2d(dtype=Any), total: wp.array2d(dtype=Any)):
-    """total = F + G: the hydrodynamic derivative plus the gravity of the block's start, for the
-    step limits (the force limit C_force sqrt(h / |a|) sees the whole acceleration)."""
+def add_gravity(F: wp.array2d(dtype=Any), G: wp.array2d(dtype=Any), active: wp.array(dtype=Any)):
+    """F_i += g_i (columns 3-5) for the active particles: their new hydrodynamic derivative plus
+    the block's gravity."""
     i = wp.tid()
-    for c in range(7):
-        total[i, c] = F[i, c] + G[i, c]
+    if active[i] != type(active[i])(0.0):
+        for c in range(3, 6):
+            F[i, c] = F[i, c] + G[i, c]
 
 
 @wp.kernel
-def gravity_time_step(h: wp.array(dtype=Any), G: wp.array2d(dtype=Any), c_force: Any, dt_out: wp.array(dtype=Any)):
-    """The longest block gravity may be kicked over for particle i: C_grav sqrt(h_i / |g_i|)
-    (``c_force`` = integrator.gravity_factor; the form of the force limit of
+def copy_gravity(src: wp.array2d(dtype=Any), dst: wp.array2d(dtype=Any)):
+    """dst = src (columns 3-5): g of the block's end becomes the next block's g."""
+    i = wp.tid()
+    for c in range(3, 6):
+        dst[i, c] = src[i, c]
+
+
+@wp.kernel
+def gravity_time_step(h: wp.array(dtype=Any), G: wp.array2d(dtype=Any), c_gravity: Any, dt_out: wp.array(dtype=Any)):
+    """The longest block over which particle i's gravity may stay frozen: C_grav sqrt(h_i / |g_i|)
+    (``c_gravity`` = integrator.gravity_factor; the form of the force limit of
     reduce.courant_time_step with the gravitational acceleration alone, GADGET-2's criterion
     with the softening length h_i)."""
     i = wp.tid()
@@ -299,7 +294,7 @@ def gravity_time_step(h: wp.array(dtype=Any), G: wp.array2d(dtype=Any), c_force:
     dt = type(hi)(1.0e30)
     g2 = G[i, 3] * G[i, 3] + G[i, 4] * G[i, 4] + G[i, 5] * G[i, 5]
     if g2 > type(hi)(0.0):
-        dt = c_force * wp.sqrt(hi / wp.sqrt(g2))
+        dt = c_gravity * wp.sqrt(hi / wp.sqrt(g2))
     dt_out[i] = dt
 
 
