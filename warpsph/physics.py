@@ -292,8 +292,8 @@ class ForceModel:
 
     def rhs(self, Y: wp.array, F: wp.array, gravity: bool = True) -> None:
         """F = dY/dt at state Y (device arrays; Y and F shaped (N, 7)). No host copies.
-        ``gravity=False`` leaves self-gravity out of F (individual steps kick it per block and
-        add it with :meth:`add_gravity`)."""
+        ``gravity=False`` leaves self-gravity out of F (individual steps evaluate it once per
+        block, with :meth:`add_gravity`)."""
         st, dev, n = self.state, self.device, self.state.count
         kernels = self.kernels
         self.launcher.row_launch(hydro.positions_from_state, inputs=[Y, st.points])

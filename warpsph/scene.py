@@ -254,7 +254,7 @@ SCHEMA = Section(
                 "limiter": Key("bool", True, "individual time steps: the time-step limiter with wake-up (neighbours at most 2 bins apart); false only to show what it prevents"),
                 "gravity_factor": Key("float", 0.25, "individual time steps with gravity once per block: C_grav of the block limit T <= C_grav sqrt(h_i/|g_i|) (larger: fewer gravity evaluations, larger errors; docs/timesteps.md)", gt=0.0, le=1.0),
                 "gravity_steps": Key(
-                    "choice", "block", "individual time steps with self-gravity: block: gravity for all particles once per block, kicked over the block (P and L of gravity exact); particle: for the active particles at every substep (docs/timesteps.md)",
+                    "choice", "block", "individual time steps with self-gravity: block: gravity for all particles once per block, held through the block on each particle's own kicks (its momentum exchanged exactly); particle: for the active particles at every substep (docs/timesteps.md)",
                     choices=("block", "particle"),
                 ),
             }

@@ -90,8 +90,8 @@ class IndividualLeapfrog(Integrator):
         self.step_done = st.zeros()
         if model.viscosity_switch is not None:
             model.viscosity_switch.use_particle_steps(self.step_done)
-        # self-gravity kicked once per block (module docstring, "Gravity"): g of the block's start
-        # (columns 3-5; F holds the hydrodynamic derivative only), the total for the step limits
+        # self-gravity once per block (module docstring, "Gravity"): g of the block's start, held
+        # through the block (F = hydro + G), and g of its end (columns 3-5)
         self.block_gravity = model.gravity is not None and scene["integrator"]["gravity_steps"] == "block"
         self.G = self._zeros() if self.block_gravity else st.F  # g of the block's start; never read without block gravity
         self.G_new = self._zeros() if self.block_gravity else st.F  # g of the block's end
