@@ -104,6 +104,9 @@ class ForceModel:
         self.div_v_old = state.zeros() if self.switch or self.gradients else None
         self.balsara_factor = state.zeros() if self.gradients else (ones() if self.balsara else None)
         self.limiter = state.zeros() if self.gradients else (ones() if self.switch else None)
+        # individual time steps with pairwise kicks: the force pass marks the inactive neighbours
+        # of active particles (kernels/pairs/pair_kicks.py)
+        self.halo = state.zeros() if scheme.individual else None
         self.launcher = Launcher(self.device, state.count, candidates=pair_candidates(scene, state.count, state.dimension))
         # the terms beyond the hydro pair loops, in the order of their end-of-step updates
         self.terms = []
@@ -280,6 +283,8 @@ class ForceModel:
             force.alpha_particle, force.div_v, force.v_signal = self.alpha_particle, self.div_v, self.v_signal
         if self.scheme.individual:
             force.div_v = self.div_v
+        if self.scheme.pair_kicks:
+            force.halo = self.halo
         if self.balsara:
             force.balsara = self.balsara_factor
         grad = None
@@ -304,6 +309,18 @@ class ForceModel:
         if self.marks:
             wp.launch(hydro.fill_values, dim=self.reach_parts_flat.shape[0], inputs=[self.reach_parts_flat, st.scalar(0.0)], device=dev)
         split("density", lambda part, parts, dim: wp.launch(kernels.density, dim=dim, inputs=[part, parts, n, nb, dens], device=dev))
+        self._after_density(Y)
+        if self.gradients:
+            split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
+        split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force, F], device=dev))
+        for term in self.terms:
+            if gravity or term is not self.gravity:
+                term.accumulate(F)
+
+    def _after_density(self, Y: wp.array) -> None:
+        """What the force loop needs once h and density are known: h_max, the equation of state,
+        the reach and the h-level grids."""
+        st, dev, n = self.state, self.device, self.state.count
         # on one thread: split, these two short launches would save less than the hand-off costs
         if self.adaptive_h:
             self.reducer.max(st.smoothing_length, "h_max")
@@ -315,12 +332,15 @@ class ForceModel:
             lv = self.grid.levels
             wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.levels], outputs=[lv.groups], device=dev)
             lv.build(st.points)
-        if self.gradients:
-            split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
-        split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force, F], device=dev))
-        for term in self.terms:
-            if gravity or term is not self.gravity:
-                term.accumulate(F)
+
+    def pairs_at(self, Y: wp.array) -> None:
+        """The neighbour grids and equation of state of state Y at the current h and density, with
+        no density or force pass: what a pair pass over a synchronised state needs (the pair kicks
+        at a block's start, timesteps.py), the same whether the state was just evaluated or read
+        from a checkpoint."""
+        self.launcher.row_launch(hydro.positions_from_state, inputs=[Y, self.state.points])
+        self.grid.build(self.state.points)
+        self._after_density(Y)
 
     def add_gravity(self, G: wp.array) -> None:
         """G[:, 3:6] += the gravitational acceleration of the active particles at the positions

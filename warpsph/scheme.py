@@ -63,6 +63,7 @@ class HydroScheme:
     marks: bool  # the density pass marks the reach (2-D/3-D adaptive h)
     zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h)
     individual: bool  # individual time steps: the pair kernels evaluate only the active particles
+    pair_kicks: bool = False  # individual time steps with pairwise hydrodynamic kicks (kernels/pairs/pair_kicks.py)
 
     @property
     def periodic(self) -> bool:
@@ -113,4 +114,5 @@ class HydroScheme:
             marks=reach and dimension > 1 and not individual,
             zeta=scene["gravity"] is not None and adaptive,
             individual=individual,
+            pair_kicks=individual and scene["integrator"]["hydro_kicks"] == "pairwise",
         )

@@ -56,7 +56,9 @@ import warp as wp
 from .errors import NumericalError
 from .integrators import Integrator
 from .kernels import timebins as tb
+from .kernels import hydro
 from .kernels.pairs.limiter import limiter_context, limiter_kernel
+from .kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
 
 
 class IndividualLeapfrog(Integrator):
@@ -97,6 +99,11 @@ class IndividualLeapfrog(Integrator):
         self.G_new = self._zeros() if self.block_gravity else st.F  # g of the block's end
         self.dt_gravity = st.zeros() if self.block_gravity else None
         self.c_gravity = self.scalar(scene["integrator"]["gravity_factor"])
+        # pairwise hydrodynamic kicks (kernels/pairs/pair_kicks.py): each particle's kick weights
+        # at the current tick, and what the pairs owe it at its next closing kick
+        self.pair_kicks = pair_kicks_kernel(model.scheme, self.scalar) if model.scheme.pair_kicks else None
+        self.kick_close, self.kick_open, self.pending = st.zeros(), st.zeros(), self._zeros()
+        self._kick_ctx = None
         self.substeps = 0
         #: single-particle force evaluations (sum of the active counts; N per global step)
         self.particle_evaluations = 0.0
@@ -161,15 +168,25 @@ class IndividualLeapfrog(Integrator):
 
     def _open_launches(self):
         st, dev, r = self.state, self.device, self.model.reducer
+        if self.pair_kicks is not None:  # the synchronised state, before any opening kick
+            wp.launch(tb.copy_rows, dim=st.count, inputs=[st.Y, self.Y_pred], device=dev)
         wp.launch(
             tb.open_block,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.bins],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval,
+                     self.kick_close, self.kick_open, self.pending],
             device=dev,
         )
         r.min(self.tick_end_value, "next_tick")
         r.sum(self.unfit, "unfit")
+        if self.pair_kicks is not None:
+            # the opening kicks' pair weights: the pairs at the synchronised state Y, every
+            # particle active (the same launches after a checkpoint as within a run)
+            wp.launch(hydro.fill_values, dim=st.count, inputs=[st.active, self.scalar(1.0)], device=dev)
+            wp.launch(hydro.fill_values, dim=st.count, inputs=[self.model.halo, self.scalar(0.0)], device=dev)
+            self.model.pairs_at(self.Y_pred)
+            self._pair_kick_launches(own=False)
 
     def _substep_launches(self, last: bool = False):
         """One substep (module docstring); ``last``: it ends the block (every particle active),
@@ -180,7 +197,7 @@ class IndividualLeapfrog(Integrator):
             tb.predict,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end, int(model.adaptive_h), st.dimension, self.div_v],
-            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake],
+            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake, model.halo],
             device=dev,
         )
         model.rhs(self.Y_pred, st.F, gravity=not self.block_gravity)
@@ -194,7 +211,8 @@ class IndividualLeapfrog(Integrator):
             tb.close,
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
-            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done, int(self.block_gravity and last), self.G, self.G_new],
+            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done, int(self.block_gravity and last), self.G, self.G_new,
+                     self.kick_close, self.kick_open],
             device=dev,
         )
         if self.block_gravity and last:
@@ -206,15 +224,32 @@ class IndividualLeapfrog(Integrator):
             tb.reopen,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.bins, st.active, self.bin_floor, self.wake],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.kick_open],
             device=dev,
         )
+        if self.pair_kicks is not None:  # the bins are final: each pair's share beyond its members' own kicks
+            self._pair_kick_launches()
         model.end_of_step(st.Y, self.dt_device)
         r.max(st.dt_limit, "dt_max")
         r.min(self.tick_end_value, "next_tick")
         r.sum(st.active, "active")
         r.sum(self.unfit, "unfit")
         model.flag_bad_state(st.Y)
+
+    def _pair_kick_launches(self, own: bool = True):
+        """The pair-kick pass (kernels/pairs/pair_kicks.py): after the limiter within a block
+        (``own``: the active particles had their own kicks), or at a block's start."""
+        st, model, dev, n = self.state, self.model, self.device, self.state.count
+        if self._kick_ctx is None:
+            self._kick_ctx = {}
+            for flag in (0, 1):
+                ctx = pair_kick_context(self.scalar)()
+                ctx.f = model.pair_contexts(self.Y_pred)[1]
+                ctx.kick_close, ctx.kick_open, ctx.Y, ctx.pending, ctx.F, ctx.G = self.kick_close, self.kick_open, st.Y, self.pending, st.F, self.G
+                ctx.block_gravity, ctx.own = int(self.block_gravity), flag
+                self._kick_ctx[flag] = ctx
+        nb, ctx, kernel = model.neighbour_struct(), self._kick_ctx[int(own)], self.pair_kicks
+        model.launcher.split("pair_kicks", lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
 
     def _limiter_context(self):
         """The limiter's struct: the particle fields of the evaluation at Y_pred, bins, outputs."""

@@ -61,9 +61,13 @@ def open_block(
     density: wp.array(dtype=Any),
     h_eval: wp.array(dtype=Any),
     density_eval: wp.array(dtype=Any),
+    kick_close: wp.array(dtype=Any),
+    kick_open: wp.array(dtype=Any),
+    pending: wp.array2d(dtype=Any),
 ):
     """Start of a block (all particles synchronised at tick 0, just evaluated): each particle's
-    bin from its limit, its h and density as the base of their prediction, its opening half kick."""
+    bin from its limit, its h and density as the base of their prediction, its opening half kick
+    (its weight in kick_open, none closing, nothing owed yet by the pair kicks, pairs/pair_kicks.py)."""
     i = wp.tid()
     h_eval[i] = h[i]
     density_eval[i] = density[i]
@@ -80,8 +84,11 @@ def open_block(
     tick_end[i] = ticks
     tick_end_value[i] = type(T)(float(ticks))
     half = type(T)(0.5) * step
+    kick_close[i] = type(T)(0.0)
+    kick_open[i] = half
     for c in range(3, 7):
         Y[i, c] = Y[i, c] + half * F[i, c]
+        pending[i, c] = type(T)(0.0)
 
 
 @wp.kernel
@@ -111,6 +118,7 @@ def predict(
     Y_pred: wp.array2d(dtype=Any),
     active: wp.array(dtype=Any),
     wake: wp.array(dtype=wp.int32),
+    halo: wp.array(dtype=Any),
 ):
     """The state every particle has at t_next = ticks[1] (module docstring), active_i = 1 for
     the particles whose step ends there, and no wake-up request yet (wake_i = -1).
@@ -119,9 +127,12 @@ def predict(
     evaluation's div v (dh/dt = h div v / d, drho/dt = -rho div v; Springel 2005, sec. 4):
         h_i = h_i,eval exp(div v_i (t - t_eval) / d),  rho_i = rho_i,eval exp(-div v_i (t - t_eval))
     with t_eval = tick_begin_i, so its neighbours see its support and density where it is now;
-    an active particle starts its Newton solve for h from its last prediction."""
+    an active particle starts its Newton solve for h from its last prediction.
+
+    No particle is marked yet as an active one's neighbour (halo_i = 0, pairs/pair_kicks.py)."""
     i = wp.tid()
     wake[i] = -1
+    halo[i] = type(tick_dt[0])(0.0)
     t = ticks[1]
     zero = type(tick_dt[0])(0.0)
     active[i] = zero
@@ -161,6 +172,8 @@ def close(
     block_gravity: int,
     G_old: wp.array2d(dtype=Any),
     G_new: wp.array2d(dtype=Any),
+    kick_close: wp.array(dtype=Any),
+    kick_open: wp.array(dtype=Any),
 ):
     """For each active particle: its new h and density as the base of their prediction, the
     closing half kick with its new derivative, then (unless the
@@ -182,6 +195,8 @@ def close(
     step = type(T)(float(tick_end[i] - tick_begin[i])) * tick_dt[0]
     step_done[i] = step
     half = type(T)(0.5) * step
+    kick_close[i] = half  # the pair kicks' weights (pairs/pair_kicks.py): reopen sets kick_open
+    kick_open[i] = type(T)(0.0)
     for c in range(3, 7):
         Y[i, c] = Y[i, c] + half * F[i, c]
     tick_begin[i] = t
@@ -212,6 +227,7 @@ def reopen(
     tick_end: wp.array(dtype=wp.int32),
     tick_end_value: wp.array(dtype=Any),
     time_bin: wp.array(dtype=wp.int32),
+    kick_open: wp.array(dtype=Any),
 ):
     """After the limiter pass (kernels/pairs/limiter.py), unless the block ends here:
 
@@ -235,6 +251,7 @@ def reopen(
         tick_end[i] = t + span
         tick_end_value[i] = type(dt0)(float(t + span))
         half = type(dt0)(0.5) * (type(dt0)(float(span)) * dt0)
+        kick_open[i] = half
         for c in range(3, 7):
             Y[i, c] = Y[i, c] + half * F[i, c]
         return
@@ -255,6 +272,14 @@ def reopen(
     time_bin[i] = w
     tick_end[i] = new_end
     tick_end_value[i] = type(dt0)(float(new_end))
+
+
+@wp.kernel
+def copy_rows(src: wp.array2d(dtype=Any), dst: wp.array2d(dtype=Any)):
+    """dst = src (all columns)."""
+    i = wp.tid()
+    for c in range(7):
+        dst[i, c] = src[i, c]
 
 
 @wp.kernel

@@ -46,6 +46,7 @@ def force_context(scalar):
         viscous_phi_max: wp.array(dtype=scalar)  # out: max_j -phi_ij (time-step limit)
         div_v: wp.array(dtype=scalar)  # out (switch): div v_i
         v_signal: wp.array(dtype=scalar)  # out (switch): v_signal_i
+        halo: wp.array(dtype=scalar)  # out (pairwise kicks): 1 for an inactive particle an active one met
 
     return ForceContext
 
@@ -93,88 +94,81 @@ def _sums(scalar):
 
 
 @functools.cache
-def forces_kernel(scheme, scalar):
-    """The force kernel of ``scheme`` (scheme.HydroScheme) in precision ``scalar``."""
+def force_pair_terms(scheme, scalar):
+    """The pieces of the force loop of ``scheme`` in precision ``scalar`` that the pair-kick pass
+    of individual time steps (pair_kicks.py) shares: ``(terms, particle_i, query)``.
+
+    ``particle_i(c, i)`` fills i's struct, ``query(nb, me) -> (radius, reach_i, level_i)`` is the
+    first query of i's loop, ``terms(c, me, j, dx, r2, h_j)`` is what the pair adds to i."""
     KIND, DIM = scheme.kernel, scheme.dimension
     GRAD_H, SWITCH, BALSARA, COND = scheme.adaptive_h, scheme.switch != 0, scheme.balsara, scheme.conductivity
-    DIV_V = SWITCH or scheme.individual  # individual time steps: div v_i predicts h of inactive particles
     REACH, LEVELS = scheme.reach, scheme.levels
     vec = vector_type(scalar)
-    Particle, Sums = _particle_i(scalar), _sums(scalar)
+    Particle = _particle_i(scalar)
     viscosity = viscosity_term(scheme.viscosity_form, SWITCH, BALSARA)
     conductivity = conductivity_term(scheme.conductivity_signal)
 
     @wp.func
-    def pair(c: force_context(scalar), me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
+    def terms(c: force_context(scalar), me: Particle, j: int, dx: vector_type(scalar), r2: scalar, hj: scalar):
+        """What the pair (i, j), r < support max(h_i, h_j), adds to particle i: (dv_i/dt, de_i/dt,
+        its conductivity part, the viscous signal -phi_ij (0 if not approaching), the div v sum's
+        term, the signal-velocity candidate (below any v_signal where it does not apply))."""
         zero = scalar(0.0)
         half = scalar(0.5)
-        r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
-        s_j2 = me.support_h * me.support_h * hj * hj
-        if j != me.i and r2 < wp.max(me.s_i2, s_j2):
-            p = c.p
-            r = wp.sqrt(r2)
-            vj = vec(p.Y[j, 3], p.Y[j, 4], p.Y[j, 5])
-            vij = me.vi - vj
-            hij = half * (me.hi + hj)
-            rhoj = p.density[j]
-            P_j = p.p_over_rho2[j]
-            visc = zero
-            vdotx = wp.dot(vij, dx)
-            if vdotx < zero:
-                visc, signal = viscosity(c, me, j, vdotx, r, hij, rhoj)
-                acc.max_phi = wp.max(acc.max_phi, signal)
-            mj = p.mass[j]
-            gw = dx
-            if wp.static(not GRAD_H):
-                if hj == me.hi:
-                    gw = dx * (me.grad_factor_i * kernel_shape_df_over_R(KIND, DIM, r * me.inv_hi))
-                else:
-                    gw = kernel_grad_w_k(KIND, dx, r, hij, DIM)
-                coef = me.P_i + P_j + visc
-                acc.acc -= (mj * coef) * gw
-                acc.dedt += half * mj * coef * wp.dot(vij, gw)
-                if wp.static(DIV_V):
-                    acc.div_sum += mj * wp.dot(vij, gw)
-            else:
-                # grad W(h_i), grad W(h_j) (eq. 2) with the constants of h_i per thread and
-                # one division for h_j
-                gwi = dx * (me.grad_factor_i * kernel_shape_df_over_R(KIND, DIM, r * me.inv_hi))
-                inv_hj = scalar(1.0) / hj
-                gf_j = me.norm_unit * inv_hj * inv_hj * inv_hj
-                if wp.static(DIM >= 2):
-                    gf_j = gf_j * inv_hj
-                if wp.static(DIM == 3):
-                    gf_j = gf_j * inv_hj
-                gwj = dx * (gf_j * kernel_shape_df_over_R(KIND, DIM, r * inv_hj))
-                gw = half * (gwi + gwj)
-                acc.acc -= mj * (me.P_i_omega * gwi + (P_j / p.omega[j]) * gwj + visc * gw)
-                acc.dedt += mj * (me.P_i_omega * wp.dot(vij, gwi) + half * visc * wp.dot(vij, gw))
-                if wp.static(DIV_V):
-                    acc.div_sum += mj * wp.dot(vij, gwi)
-            if wp.static(SWITCH):
-                if r > zero:
-                    acc.vsig_i = wp.max(acc.vsig_i, half * (me.c_adiabatic + p.sound_speed[j]) - wp.min(zero, vdotx / r))
-            if wp.static(COND):
-                if r > zero:
-                    acc.dedt += conductivity(c, me, j, vdotx, r, gw, dx, rhoj, mj)
-        return acc
-
-    loop = neighbour_loop(pair, cell_ordered=True, levels=LEVELS, periodic=scheme.periodic, with_h=True)
-
-    @wp.kernel(module="unique", module_options=NO_ADJOINT)
-    def hydro_forces(part: int, parts: int, count: int, nb: neighbours(scalar), c: force_context(scalar), F: wp.array2d(dtype=scalar)):
-        """Acceleration and de/dt of particle i (module docstring): row F[i]; viscous_phi_max[i]
-        and, with a switch, div_v[i] and v_signal[i]."""
-        i = split_index(wp.tid(), part, parts)
-        if i >= count:
-            return
-        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
-        if wp.static(scheme.individual):
-            if c.p.active[i] == scalar(0.0):
-                return  # individual time steps: an inactive particle keeps its last evaluation
         p = c.p
-        xi = p.points[i]
-        zero = scalar(0.0)
+        r = wp.sqrt(r2)
+        vj = vec(p.Y[j, 3], p.Y[j, 4], p.Y[j, 5])
+        vij = me.vi - vj
+        hij = half * (me.hi + hj)
+        rhoj = p.density[j]
+        P_j = p.p_over_rho2[j]
+        visc = zero
+        signal = zero
+        vdotx = wp.dot(vij, dx)
+        if vdotx < zero:
+            visc, signal = viscosity(c, me, j, vdotx, r, hij, rhoj)
+        mj = p.mass[j]
+        gw = dx
+        dacc = vec(zero, zero, zero)
+        dedt = zero
+        div = zero
+        if wp.static(not GRAD_H):
+            if hj == me.hi:
+                gw = dx * (me.grad_factor_i * kernel_shape_df_over_R(KIND, DIM, r * me.inv_hi))
+            else:
+                gw = kernel_grad_w_k(KIND, dx, r, hij, DIM)
+            coef = me.P_i + P_j + visc
+            dacc = -((mj * coef) * gw)
+            dedt = half * mj * coef * wp.dot(vij, gw)
+            div = mj * wp.dot(vij, gw)
+        else:
+            # grad W(h_i), grad W(h_j) (eq. 2) with the constants of h_i per thread and
+            # one division for h_j
+            gwi = dx * (me.grad_factor_i * kernel_shape_df_over_R(KIND, DIM, r * me.inv_hi))
+            inv_hj = scalar(1.0) / hj
+            gf_j = me.norm_unit * inv_hj * inv_hj * inv_hj
+            if wp.static(DIM >= 2):
+                gf_j = gf_j * inv_hj
+            if wp.static(DIM == 3):
+                gf_j = gf_j * inv_hj
+            gwj = dx * (gf_j * kernel_shape_df_over_R(KIND, DIM, r * inv_hj))
+            gw = half * (gwi + gwj)
+            dacc = -(mj * (me.P_i_omega * gwi + (P_j / p.omega[j]) * gwj + visc * gw))
+            dedt = mj * (me.P_i_omega * wp.dot(vij, gwi) + half * visc * wp.dot(vij, gw))
+            div = mj * wp.dot(vij, gwi)
+        vsig = scalar(-1.0e30)
+        if wp.static(SWITCH):
+            if r > zero:
+                vsig = half * (me.c_adiabatic + p.sound_speed[j]) - wp.min(zero, vdotx / r)
+        dcond = zero
+        if wp.static(COND):
+            if r > zero:
+                dcond = conductivity(c, me, j, vdotx, r, gw, dx, rhoj, mj)
+        return dacc, dedt, dcond, signal, div, vsig
+
+    @wp.func
+    def particle_i(c: force_context(scalar), i: int):
+        p = c.p
         me = Particle()
         me.i = i
         me.support_h = support_factor(KIND, c.alpha)
@@ -198,21 +192,82 @@ def forces_kernel(scheme, scalar):
         me.ei = p.Y[i, 6]
         me.p_i = p.pressure[i]
         me.s_i2 = me.support_h * me.support_h * hi * hi
+        return me
+
+    @wp.func
+    def query(nb: neighbours(scalar), me: Particle):
+        hi = me.hi
+        reach_i = hi
+        radius = me.support_h * wp.max(hi, nb.reduced[nb.h_max_slot])
+        if wp.static(REACH):
+            reach_i = nb.reach[me.i]
+            radius = me.support_h * reach_i
+        level_i = int(0)
+        if wp.static(LEVELS > 0):
+            level_i = nb.level_of[me.i]
+            radius = me.support_h * wp.min(reach_i, nb.level_cap[level_i])
+        return radius, reach_i, level_i
+
+    return terms, particle_i, query
+
+
+@functools.cache
+def forces_kernel(scheme, scalar):
+    """The force kernel of ``scheme`` (scheme.HydroScheme) in precision ``scalar``."""
+    SWITCH, COND = scheme.switch != 0, scheme.conductivity
+    DIV_V = SWITCH or scheme.individual  # individual time steps: div v_i predicts h of inactive particles
+    PAIR_KICKS = scheme.pair_kicks
+    LEVELS = scheme.levels
+    Particle, Sums = _particle_i(scalar), _sums(scalar)
+    vec = vector_type(scalar)
+    terms, particle_i, query = force_pair_terms(scheme, scalar)
+
+    @wp.func
+    def pair(c: force_context(scalar), me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
+        r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
+        s_j2 = me.support_h * me.support_h * hj * hj
+        if j != me.i and r2 < wp.max(me.s_i2, s_j2):
+            dacc, dedt, dcond, signal, div, vsig = terms(c, me, j, dx, r2, hj)
+            acc.max_phi = wp.max(acc.max_phi, signal)
+            acc.acc += dacc
+            acc.dedt += dedt
+            if wp.static(DIV_V):
+                acc.div_sum += div
+            if wp.static(SWITCH):
+                acc.vsig_i = wp.max(acc.vsig_i, vsig)
+            if wp.static(COND):
+                if r2 > scalar(0.0):
+                    acc.dedt += dcond
+            if wp.static(PAIR_KICKS):
+                if c.p.active[j] == scalar(0.0):
+                    c.halo[j] = scalar(1.0)  # an inactive neighbour: it takes its share of the pair's impulse (pair_kicks.py)
+        return acc
+
+    loop = neighbour_loop(pair, cell_ordered=True, levels=LEVELS, periodic=scheme.periodic, with_h=True)
+
+    @wp.kernel(module="unique", module_options=NO_ADJOINT)
+    def hydro_forces(part: int, parts: int, count: int, nb: neighbours(scalar), c: force_context(scalar), F: wp.array2d(dtype=scalar)):
+        """Acceleration and de/dt of particle i (module docstring): row F[i]; viscous_phi_max[i]
+        and, with a switch, div_v[i] and v_signal[i]."""
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
+        if wp.static(scheme.individual):
+            if c.p.active[i] == scalar(0.0):
+                return  # individual time steps: an inactive particle keeps its last evaluation
+        p = c.p
+        xi = p.points[i]
+        zero = scalar(0.0)
+        me = particle_i(c, i)
+        hi = me.hi
         sums = Sums()
         sums.acc = vec(zero, zero, zero)
         sums.dedt = zero
         sums.max_phi = zero
         sums.div_sum = zero
         sums.vsig_i = p.sound_speed[i]
-        reach_i = hi
-        radius = me.support_h * wp.max(hi, nb.reduced[nb.h_max_slot])
-        if wp.static(REACH):
-            reach_i = nb.reach[i]
-            radius = me.support_h * reach_i
-        level_i = int(0)
-        if wp.static(LEVELS > 0):
-            level_i = nb.level_of[i]
-            radius = me.support_h * wp.min(reach_i, nb.level_cap[level_i])
+        radius, reach_i, level_i = query(nb, me)
         sums = loop(p, nb, c, me, sums, i, xi, hi, radius, reach_i, level_i, me.support_h)
         F[i, 0] = me.vi[0]
         F[i, 1] = me.vi[1]

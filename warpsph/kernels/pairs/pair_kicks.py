@@ -1,0 +1,178 @@
+"""Pairwise hydrodynamic kicks of individual time steps (``integrator.hydro_kicks: pairwise``).
+
+With each particle kicking with its own summed force on its own steps (timebins.py), a pair
+(i, j) in different bins exchanges its impulse on two time grids, m_i sum_n a_ij(t_n) dt_i on
+i's and m_j sum_m a_ji(t_m) dt_j on j's, which do not cancel: momentum and angular momentum
+drift. Here every pair gets one impulse, the same for both (equal and opposite, and central, as
+the pair force is), at every event of the pair, an event being a tick where either member's step
+ends or starts. At an event t the pair's kick-drift-kick weight is the half interval back to the
+pair's previous event plus the half interval on to its next one:
+
+    W_ij = min(c_i, c_j) + min(o_i, o_j)
+
+c_i = half of the step of i that ends at t, o_i = half of the one that starts there, for an
+active i (0 at the block's end for o, at its start for c); an inactive member's current step
+spans the pair's interval on both sides (with power-of-two bins the finer member's ticks are a
+subset of the coarser's), so it does not bound W: W_ij = c_i + o_i for an inactive j.
+
+Within a block, the active particles have been kicked by their own weight, (c_i + o_i) F_i,
+over all their pairs (timebins.close, reopen); this pass, after the limiter has fixed the new
+bins, adds what the pairs need beyond that, each thread writing only its own row (a gather, so
+the result does not depend on thread order):
+
+    active i, active j:     (W_ij - c_i - o_i) a_ij   (nonzero only where their bins differ)
+    inactive j (a "halo" particle the force pass marked), active i:   W_ij a_ji = (c_i + o_i) a_ji
+
+with a_ij, (de/dt)_ij the pair's terms exactly as the force pass sums them (forces.
+force_pair_terms), at the same evaluation: the predicted state, h, density and switches of
+the substep. At a block's start (``own`` = 0) no hydrodynamic kick has been given (timebins.
+open_block kicks gravity only): every particle is active and gets sum_j min(o_i, o_j) a_ij,
+with the pairs evaluated at the synchronised state (the state a checkpoint holds), so the two
+members of a pair see the same terms. (Correcting the own kick o_i F_i there instead would mix
+F_i of the block's last evaluation with terms at the kicked state, and leave each pair's
+impulses unequal by (o_i - o_j)(a_ij - a_ij').) The part of these kicks that belongs to the particle's current step (the opening
+parts and the whole halo kicks) is also summed into D, which the prediction of the next
+evaluations subtracts (timebins.predict): the predicted velocity and energy of an inactive
+particle stay the own-force leapfrog's, v_1/2 + (t - t_mid) a, whatever kicks it has received.
+
+The pair kicks use the hydrodynamic (pressure, viscosity, conductivity) terms only; gravity
+keeps its own scheme (timesteps.py). A woken particle (the limiter's wake-up) keeps the
+single-particle correction of its opening kick, which is not shared.
+"""
+
+import functools
+
+import warp as wp
+
+from ..split import split_index
+from .forces import _particle_i, force_context, force_pair_terms
+from .neighbour_loop import neighbour_loop
+from .structs import NO_ADJOINT, neighbours, vector_type
+
+
+@functools.cache
+def pair_kick_context(scalar):
+    @wp.struct
+    class PairKickContext:
+        f: force_context(scalar)  # the force pass's struct (its particle fields, coefficients, halo marks)
+        kick_close: wp.array(dtype=scalar)  # c_i: half the step of i that ended at this tick (0: none)
+        kick_open: wp.array(dtype=scalar)  # o_i: half the step of i that starts at this tick (0: none)
+        Y: wp.array2d(dtype=scalar)  # the state rows the kicks go into (not the evaluation's)
+        pending: wp.array2d(dtype=scalar)  # what the pairs owe each particle at its next closing kick (columns 3-6)
+        F: wp.array2d(dtype=scalar)  # the derivative of each particle's last evaluation (block start)
+        G: wp.array2d(dtype=scalar)  # the block's gravity in F (columns 3-5), if held per block
+        block_gravity: int
+        own: int  # 1: the active particles were kicked by their own weight (substeps); 0: not (block start)
+
+    return PairKickContext
+
+
+@functools.cache
+def _me(scalar):
+    @wp.struct
+    class KickParticle:
+        f: _particle_i(scalar)  # i as the force pass sees it
+        active: int
+        c: scalar
+        o: scalar
+
+    return KickParticle
+
+
+@functools.cache
+def _sums(scalar):
+    vec = vector_type(scalar)
+
+    @wp.struct
+    class KickSums:
+        dv_now: vec  # velocity kick given now
+        de_now: scalar  # energy kick given now
+        dv_later: vec  # owed at i's next closing kick
+        de_later: scalar
+
+    return KickSums
+
+
+@functools.cache
+def pair_kicks_kernel(scheme, scalar):
+    """The pair-kick pass (module docstring) of ``scheme`` in precision ``scalar``."""
+    COND = scheme.conductivity
+    vec = vector_type(scalar)
+    Me, Sums, Context = _me(scalar), _sums(scalar), pair_kick_context(scalar)
+    terms, particle_i, query = force_pair_terms(scheme, scalar)
+
+    @wp.func
+    def pair(k: Context, me: Me, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
+        zero = scalar(0.0)
+        r2 = wp.dot(dx, dx)
+        fi = me.f
+        if j != fi.i and r2 < wp.max(fi.s_i2, fi.support_h * fi.support_h * hj * hj):
+            if k.f.p.active[j] != zero:
+                # what the pair still owes i, per unit of a_ij: now (closing parts) and at i's
+                # next closing kick (opening parts; an inactive i's whole share)
+                w_now = zero
+                w_later = k.kick_close[j] + k.kick_open[j]
+                if me.active != 0:
+                    own = scalar(float(k.own))
+                    w_now = wp.min(me.c, k.kick_close[j]) - own * me.c
+                    w_later = wp.min(me.o, k.kick_open[j]) - own * me.o
+                if w_now != zero or w_later != zero:
+                    dacc, dedt, dcond, signal, div, vsig = terms(k.f, fi, j, dx, r2, hj)
+                    if wp.static(COND):
+                        dedt = dedt + dcond
+                    acc.dv_now += w_now * dacc
+                    acc.de_now += w_now * dedt
+                    acc.dv_later += w_later * dacc
+                    acc.de_later += w_later * dedt
+        return acc
+
+    loop = neighbour_loop(pair, cell_ordered=True, levels=scheme.levels, periodic=scheme.periodic, with_h=True)
+
+    @wp.kernel(module="unique", module_options=NO_ADJOINT)
+    def pair_kicks(part: int, parts: int, count: int, nb: neighbours(scalar), k: Context):
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        i = nb.order[i]
+        zero = scalar(0.0)
+        p = k.f.p
+        me = Me()
+        me.active = int(0)
+        if p.active[i] != zero:
+            me.active = 1
+        elif k.f.halo[i] == zero:
+            return  # inactive, and no active neighbour: nothing to exchange
+        me.f = particle_i(k.f, i)
+        me.c = k.kick_close[i]
+        me.o = k.kick_open[i]
+        acc = Sums()
+        acc.dv_now = vec(zero, zero, zero)
+        acc.de_now = zero
+        acc.dv_later = vec(zero, zero, zero)
+        acc.de_later = zero
+        radius, reach_i, level_i = query(nb, me.f)
+        acc = loop(p, nb, k, me, acc, i, p.points[i], me.f.hi, radius, reach_i, level_i, me.f.support_h)
+        if me.active == 0:  # a halo particle: owed until its next closing kick
+            for c in range(3):
+                k.pending[i, c + 3] = k.pending[i, c + 3] + acc.dv_later[c]
+            k.pending[i, 6] = k.pending[i, 6] + acc.de_later
+            return
+        if k.own == 0:
+            # a block's start: the opening kick o_i F_i was given (timebins.open_block); the pairs
+            # owe sum_j min(o_i, o_j) a_ij (at the synchronised state) less its hydrodynamic part
+            for c in range(3):
+                hydro = k.F[i, c + 3]
+                if k.block_gravity != 0:
+                    hydro = hydro - k.G[i, c + 3]
+                k.pending[i, c + 3] = acc.dv_later[c] - me.o * hydro
+            k.pending[i, 6] = acc.de_later - me.o * k.F[i, 6]
+            return
+        # i's closing kick: what the pairs owed it over the step that ended, and this tick's
+        # closing parts; the opening parts are owed from now on
+        for c in range(3):
+            k.Y[i, c + 3] = k.Y[i, c + 3] + (k.pending[i, c + 3] + acc.dv_now[c])
+            k.pending[i, c + 3] = acc.dv_later[c]
+        k.Y[i, 6] = k.Y[i, 6] + (k.pending[i, 6] + acc.de_now)
+        k.pending[i, 6] = acc.de_later
+
+    return pair_kicks
