@@ -129,6 +129,17 @@ def _run(scene_file, threads, monkeypatch, overrides):
                 "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
             },
         ),
+        (  # individual steps with pairwise kicks: the halo marks and the pair-kick gather
+            "collision.yaml",
+            {
+                "initial.bodies": [{"particles": 300}, {"particles": 300}],
+                "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
+                "initial.separation": 1.3e8, "gravity.method": "direct",
+                "integrator.timesteps": "individual", "integrator.hydro_kicks": "pairwise",
+                "time.t_end": 400.0, "time.output_interval": 400.0,
+                "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+            },
+        ),
     ],
 )
 def test_two_threads_change_no_bit(scene_file, overrides, monkeypatch):

@@ -17,7 +17,7 @@ from conftest import ROOT, SCENES
 from helpers import stop_at
 
 QUIET = {"output.vtk": False, "render.movie": False, "render.stills": False}
-M_BODY, V_ESC = 1.7507e27, 5.78e4  # kg, m/s: the lab planet's mass and sqrt(2 G M / R)
+M_BODY, V_ESC, R_BODY = 1.7507e27, 5.78e4, 7.0e7  # kg, m/s, m: the lab planet's mass, sqrt(2 G M / R) and radius
 
 
 def planet(**extra):
@@ -158,6 +158,55 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
     assert drift[0.15] < drift[0.3] / 1.5, drift
 
 
+def _unequal_bodies(out, **extra):
+    """The approach of the test above (a 300- and a 350-particle body, 1500 s): momentum and
+    angular momentum drifts over the run in M v_esc and M R v_esc, and the energy error."""
+    warpsph.run(collision(**{"initial.bodies": [{"particles": 300}, {"particles": 350}], "integrator.timesteps": "individual", **extra}), out_dir=out)
+    rows = load_results(out)["diagnostics"]
+    P = np.array([[r[f"momentum_{a}"] for a in "xyz"] for r in rows])
+    L = np.array([[r[f"angular_momentum_{a}"] for a in "xyz"] for r in rows])
+    E = np.array([r["total_energy"] for r in rows])
+    M = 2 * M_BODY
+    return (np.abs(P - P[0]).max() / (M * V_ESC), np.abs(L - L[0]).max() / (M * R_BODY * V_ESC),
+            np.abs(E - E[0]).max() / abs(rows[0]["gravitational_energy"]))
+
+
+def test_pairwise_kicks_conserve_the_momentum_of_unequal_bodies(tmp_path):
+    """With pairwise kicks each pair's hydrodynamic impulse is the same for both members, paid in
+    full by every block's end (kernels/pairs/pair_kicks.py), and gravity once per block gives
+    every particle the same trapezoid impulse: momentum is conserved to round-off at every output
+    (the bodies' momenta are 0.3 M v_esc; 1e-13 leaves a few hundred roundings of 1e-16). The own-
+    force kicks drift (1.7e-6 measured, the test above). Angular momentum is not exact (what is
+    owed is paid at the particle's next closing kick, where it has moved on, and gravity is held
+    through the block): measured 5.3e-8 against 6.7e-7 with own-force kicks; asserted at least
+    4x smaller. The energy error stays within the own-force scheme's (measured 7.3e-6 against
+    2.1e-5)."""
+    p_pair, l_pair, e_pair = _unequal_bodies(tmp_path / "pairwise", **{"integrator.hydro_kicks": "pairwise"})
+    p_own, l_own, e_own = _unequal_bodies(tmp_path / "particle")
+    assert p_pair < 1e-13 < p_own, (p_pair, p_own)
+    assert l_pair < l_own / 4, (l_pair, l_own)
+    assert e_pair < e_own, (e_pair, e_own)
+
+
+def test_pairwise_kicks_conserve_momentum_in_a_3d_shock_tube(tmp_path):
+    """Without gravity every impulse is a pair's: Sod's tube in the periodic box (jittered
+    lattices, 5625 particles) with individual steps, to t = 0.02, where the finest bin holds the
+    particles at the discontinuity and the rest sit one or two bins coarser. Total momentum starts
+    at 0; with pairwise kicks it stays at round-off (measured 1e-16 of sum |m v|), with the
+    own-force kicks it does not (measured 5e-6)."""
+    totals = {}
+    for kicks in ("particle", "pairwise"):
+        out = tmp_path / kicks
+        scene = warpsph.load_scene(SCENES / "sod_3d.yaml", {"initial.particles": 5625, "initial.cross_section": 0.2, "time.t_end": 0.02, "time.output_interval": 0.02,
+                                                          "output.vtk": False, "integrator.timesteps": "individual", "integrator.hydro_kicks": kicks})
+        warpsph.run(scene, out_dir=out)
+        f = load_results(out)["final"]
+        m, v = f["masses"], f["velocities"]
+        totals[kicks] = np.abs((m[:, None] * v).sum(axis=0)).max() / (m * np.linalg.norm(v, axis=1)).sum()
+        assert load_results(out)["summary"]["substeps"] > load_results(out)["summary"]["steps"]
+    assert totals["pairwise"] < 1e-13 < totals["particle"], totals
+
+
 def test_energy_error_against_the_global_run(collision_runs):
     """Second order: halving the Courant and force factors cuts the energy error by about 4
     (at least 2.5 asserted, first order would give 2); at the scene's factors the individual
@@ -170,11 +219,14 @@ def test_energy_error_against_the_global_run(collision_runs):
     assert e_coarse < 1e-4
 
 
-def test_resume_is_bitwise_identical(tmp_path):
+@pytest.mark.parametrize("kicks", ["particle", "pairwise"])
+def test_resume_is_bitwise_identical(kicks, tmp_path):
     """Stopped between outputs (after a checkpoint, which is taken at a block end where every
     particle is synchronised) and resumed: the snapshots and diagnostics are the uninterrupted
-    run's, so the bins and the inactive particles' last evaluations came back from the checkpoint."""
-    scene = collision(**{"integrator.timesteps": "individual", "checkpoints.interval": 200.0})
+    run's, so the bins and the inactive particles' last evaluations came back from the checkpoint
+    (with pairwise kicks, the block's first pair pass is made from the synchronised state that
+    a checkpoint holds)."""
+    scene = collision(**{"integrator.timesteps": "individual", "integrator.hydro_kicks": kicks, "checkpoints.interval": 200.0})
     ref = tmp_path / "ref"
     warpsph.run(scene, out_dir=ref)
     out = tmp_path / "run"
@@ -199,6 +251,8 @@ def test_resume_is_bitwise_identical(tmp_path):
         ("integrator.time_bins=1", "integrator.time_bins"),
         ("integrator.timesteps=global --set integrator.limiter=false", "acts on individual time steps only"),
         ("integrator.timesteps=global --set integrator.gravity_steps=particle", "gravity_steps acts on individual time steps"),
+        ("integrator.timesteps=global --set integrator.hydro_kicks=pairwise", "hydro_kicks acts on individual time steps"),
+        ("integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle", "use gravity_steps: block"),
     ],
 )
 def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):

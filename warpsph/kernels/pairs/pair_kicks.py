@@ -3,41 +3,46 @@
 With each particle kicking with its own summed force on its own steps (timebins.py), a pair
 (i, j) in different bins exchanges its impulse on two time grids, m_i sum_n a_ij(t_n) dt_i on
 i's and m_j sum_m a_ji(t_m) dt_j on j's, which do not cancel: momentum and angular momentum
-drift. Here every pair gets one impulse, the same for both (equal and opposite, and central, as
-the pair force is), at every event of the pair, an event being a tick where either member's step
-ends or starts. At an event t the pair's kick-drift-kick weight is the half interval back to the
-pair's previous event plus the half interval on to its next one:
+drift. Here each pair's impulse is the same for both members (equal and opposite), summed over
+the pair's own events, an event being a tick where either member's step ends or starts. At an
+event t the pair's kick-drift-kick weight is the half interval back to the pair's previous
+event plus the half interval on to its next one:
 
     W_ij = min(c_i, c_j) + min(o_i, o_j)
 
 c_i = half of the step of i that ends at t, o_i = half of the one that starts there, for an
-active i (0 at the block's end for o, at its start for c); an inactive member's current step
+active i (0 at the block's end for o, at its start for c). An inactive member's current step
 spans the pair's interval on both sides (with power-of-two bins the finer member's ticks are a
 subset of the coarser's), so it does not bound W: W_ij = c_i + o_i for an inactive j.
 
-Within a block, the active particles have been kicked by their own weight, (c_i + o_i) F_i,
-over all their pairs (timebins.close, reopen); this pass, after the limiter has fixed the new
-bins, adds what the pairs need beyond that, each thread writing only its own row (a gather, so
-the result does not depend on thread order):
+The particles keep their own kicks, (c_i + o_i) F_i with F_i the sum over all their pairs
+(timebins.close, reopen, open_block): pressure and gravity stay balanced at every kick, as in
+the own-force scheme. This pass, after the limiter has fixed the new bins, works out what each
+pair owes its members beyond those kicks, each thread writing only its own row (a gather: the
+result does not depend on thread order or count):
 
-    active i, active j:     (W_ij - c_i - o_i) a_ij   (nonzero only where their bins differ)
-    inactive j (a "halo" particle the force pass marked), active i:   W_ij a_ji = (c_i + o_i) a_ji
+    active i, active j:   (min(c_i, c_j) - c_i) a_ij  given now (the step that ended),
+                          (min(o_i, o_j) - o_i) a_ij  owed          (nonzero only where bins differ)
+    inactive i next to an active j (a "halo" particle the force pass marked):
+                          (c_j + o_j) a_ij            owed
 
 with a_ij, (de/dt)_ij the pair's terms exactly as the force pass sums them (forces.
-force_pair_terms), at the same evaluation: the predicted state, h, density and switches of
-the substep. At a block's start (``own`` = 0) no hydrodynamic kick has been given (timebins.
-open_block kicks gravity only): every particle is active and gets sum_j min(o_i, o_j) a_ij,
-with the pairs evaluated at the synchronised state (the state a checkpoint holds), so the two
-members of a pair see the same terms. (Correcting the own kick o_i F_i there instead would mix
-F_i of the block's last evaluation with terms at the kicked state, and leave each pair's
-impulses unequal by (o_i - o_j)(a_ij - a_ij').) The part of these kicks that belongs to the particle's current step (the opening
-parts and the whole halo kicks) is also summed into D, which the prediction of the next
-evaluations subtracts (timebins.predict): the predicted velocity and energy of an inactive
-particle stay the own-force leapfrog's, v_1/2 + (t - t_mid) a, whatever kicks it has received.
+force_pair_terms), at the same evaluation (the substep's predicted state, h, density and
+switches), so the members' shares are equal and opposite to round-off. What is owed is
+``pending`` and is given at the particle's next closing kick: at each block's end, where every
+particle closes, everything is paid, so momentum is conserved to round-off at every
+synchronisation, and angular momentum up to where within its step each payment lands. Paying
+the halo shares at once instead would kick a coarse particle by its fine neighbours' pressure in
+instalments and by gravity in two halves, and the gas would fall and be stopped within every step
+(measured: an energy drift 25x the own-force scheme's on a planet).
 
-The pair kicks use the hydrodynamic (pressure, viscosity, conductivity) terms only; gravity
-keeps its own scheme (timesteps.py). A woken particle (the limiter's wake-up) keeps the
-single-particle correction of its opening kick, which is not shared.
+At a block's start (``own`` = 0) every particle is active and the pairs, evaluated at the
+synchronised state (the state a checkpoint holds, so a resumed run repeats it), owe
+sum_j min(o_i, o_j) a_ij less the hydrodynamic part of the opening kick o_i F_i just given.
+
+The pair kicks carry the hydrodynamic (pressure, viscosity, conductivity) terms only; gravity
+keeps its own scheme (timesteps.py, once per block). A woken particle (the limiter's wake-up)
+keeps the single-particle correction of its opening kick, which is not shared.
 """
 
 import functools
@@ -59,10 +64,10 @@ def pair_kick_context(scalar):
         kick_open: wp.array(dtype=scalar)  # o_i: half the step of i that starts at this tick (0: none)
         Y: wp.array2d(dtype=scalar)  # the state rows the kicks go into (not the evaluation's)
         pending: wp.array2d(dtype=scalar)  # what the pairs owe each particle at its next closing kick (columns 3-6)
-        F: wp.array2d(dtype=scalar)  # the derivative of each particle's last evaluation (block start)
+        F: wp.array2d(dtype=scalar)  # each particle's derivative of its last evaluation (its own kicks)
         G: wp.array2d(dtype=scalar)  # the block's gravity in F (columns 3-5), if held per block
         block_gravity: int
-        own: int  # 1: the active particles were kicked by their own weight (substeps); 0: not (block start)
+        own: int  # 1: within a block; 0: at its start (the opening kicks only, nothing closed)
 
     return PairKickContext
 
