@@ -246,7 +246,7 @@ class IndividualLeapfrog(Integrator):
                 ctx = pair_kick_context(self.scalar)()
                 ctx.f = model.pair_contexts(self.Y_pred)[1]
                 ctx.kick_close, ctx.kick_open, ctx.Y, ctx.pending, ctx.F, ctx.G = self.kick_close, self.kick_open, st.Y, self.pending, st.F, self.G
-                ctx.block_gravity, ctx.own = int(self.block_gravity), flag
+                ctx.block_gravity, ctx.own, ctx.ticks, ctx.tick_dt = int(self.block_gravity), flag, self.ticks, self.tick_dt
                 self._kick_ctx[flag] = ctx
         nb, ctx, kernel = model.neighbour_struct(), self._kick_ctx[int(own)], self.pair_kicks
         model.launcher.split("pair_kicks", lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))

@@ -29,9 +29,12 @@ result does not depend on thread order or count):
 with a_ij, (de/dt)_ij the pair's terms exactly as the force pass sums them (forces.
 force_pair_terms), at the same evaluation (the substep's predicted state, h, density and
 switches), so the members' shares are equal and opposite to round-off. What is owed is
-``pending`` and is given at the particle's next closing kick: at each block's end, where every
-particle closes, everything is paid, so momentum is conserved to round-off at every
-synchronisation, and angular momentum up to where within its step each payment lands. Paying
+``pending`` and is given at the particle's next closing kick t, with the drift the particle
+would have made had each kick dv_k been given when it was earned, at t_k: x += sum dv_k (t - t_k)
+(from the sums of dv_k and dv_k t_k). At each block's end, where every particle closes,
+everything is paid, and positions and velocities are those of kicks given at once: momentum
+and the hydrodynamic pairs' angular momentum (central impulses at the members' positions) are
+conserved to round-off at every synchronisation. Paying
 the halo shares at once instead would kick a coarse particle by its fine neighbours' pressure in
 instalments and by gravity in two halves, and the gas would fall and be stopped within every step
 (measured: an energy drift 25x the own-force scheme's on a planet).
@@ -63,7 +66,9 @@ def pair_kick_context(scalar):
         kick_close: wp.array(dtype=scalar)  # c_i: half the step of i that ended at this tick (0: none)
         kick_open: wp.array(dtype=scalar)  # o_i: half the step of i that starts at this tick (0: none)
         Y: wp.array2d(dtype=scalar)  # the state rows the kicks go into (not the evaluation's)
-        pending: wp.array2d(dtype=scalar)  # what the pairs owe each particle at its next closing kick (columns 3-6)
+        pending: wp.array2d(dtype=scalar)  # owed at i's next closing kick: kicks (columns 3-6) and sum of kick x time earned (0-2)
+        ticks: wp.array(dtype=wp.int32)  # [t_now, t_next] of the substep (the kicks are at t_next)
+        tick_dt: wp.array(dtype=scalar)
         F: wp.array2d(dtype=scalar)  # each particle's derivative of its last evaluation (its own kicks)
         G: wp.array2d(dtype=scalar)  # the block's gravity in F (columns 3-5), if held per block
         block_gravity: int
@@ -157,26 +162,34 @@ def pair_kicks_kernel(scheme, scalar):
         acc.de_later = zero
         radius, reach_i, level_i = query(nb, me.f)
         acc = loop(p, nb, k, me, acc, i, p.points[i], me.f.hi, radius, reach_i, level_i, me.f.support_h)
+        t = scalar(float(k.ticks[1])) * k.tick_dt[0]  # the time of this tick within the block
         if me.active == 0:  # a halo particle: owed until its next closing kick
             for c in range(3):
                 k.pending[i, c + 3] = k.pending[i, c + 3] + acc.dv_later[c]
+                k.pending[i, c] = k.pending[i, c] + acc.dv_later[c] * t
             k.pending[i, 6] = k.pending[i, 6] + acc.de_later
             return
         if k.own == 0:
-            # a block's start: the opening kick o_i F_i was given (timebins.open_block); the pairs
-            # owe sum_j min(o_i, o_j) a_ij (at the synchronised state) less its hydrodynamic part
+            # a block's start (t = 0): the opening kick o_i F_i was given (timebins.open_block);
+            # the pairs owe sum_j min(o_i, o_j) a_ij (at the synchronised state) less its
+            # hydrodynamic part
             for c in range(3):
                 hydro = k.F[i, c + 3]
                 if k.block_gravity != 0:
                     hydro = hydro - k.G[i, c + 3]
                 k.pending[i, c + 3] = acc.dv_later[c] - me.o * hydro
+                k.pending[i, c] = zero
             k.pending[i, 6] = acc.de_later - me.o * k.F[i, 6]
             return
-        # i's closing kick: what the pairs owed it over the step that ended, and this tick's
-        # closing parts; the opening parts are owed from now on
+        # i's closing kick: what the pairs owed it over the step that ended, with the drift it
+        # would have made had each kick dv_k been given when earned, at t_k: sum dv_k (t - t_k);
+        # and this tick's closing parts. The opening parts are owed from now on.
         for c in range(3):
-            k.Y[i, c + 3] = k.Y[i, c + 3] + (k.pending[i, c + 3] + acc.dv_now[c])
+            owed = k.pending[i, c + 3]
+            k.Y[i, c] = k.Y[i, c] + (owed * t - k.pending[i, c])
+            k.Y[i, c + 3] = k.Y[i, c + 3] + (owed + acc.dv_now[c])
             k.pending[i, c + 3] = acc.dv_later[c]
+            k.pending[i, c] = acc.dv_later[c] * t
         k.Y[i, 6] = k.Y[i, 6] + (k.pending[i, 6] + acc.de_now)
         k.pending[i, 6] = acc.de_later
 
