@@ -37,7 +37,9 @@ def final_arrays(out):
 def one_bin_planets(tmp_path_factory):
     """The planet for 1000 s with global steps and with individual steps in one bin (time_bins 2
     leaves no bin below the block, SPARE_BINS = 2: the block is the smallest limit and every
-    particle is in bin 0), gravity per particle step and once per block. All start from the
+    particle is in bin 0), gravity per particle step and once per block, with each particle's own
+    kicks (pairwise kicks recompute the pairs at each block's start: not the global step's
+    operations, tested below for what they conserve). All start from the
     cached relaxed planet (a relaxation in the same process would give the first run the
     unrounded state of the relaxation, the others the one read back)."""
     from warpsph.initial.planets import planets_setup
@@ -46,7 +48,7 @@ def one_bin_planets(tmp_path_factory):
     outs = {}
     for key, extra in (("global", {}), ("particle", {"integrator.gravity_steps": "particle"}), ("block", {"integrator.gravity_steps": "block"})):
         outs[key] = tmp_path_factory.mktemp(key) / "run"
-        timesteps = {"integrator.timesteps": "global"} if key == "global" else {"integrator.timesteps": "individual", "integrator.time_bins": 2}
+        timesteps = {"integrator.timesteps": "global"} if key == "global" else {"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "particle"}
         warpsph.run(planet(**timesteps, **extra), out_dir=outs[key])
     return outs
 
@@ -72,11 +74,12 @@ def test_one_bin_is_the_global_leapfrog(one_bin_planets, gravity_steps):
 def test_one_bin_with_a_viscosity_switch_is_the_global_leapfrog(tmp_path):
     """The switch's alpha_i advances over each particle's own step (the step that ended at the
     substep); with one bin that is the global step, so the lab tube with the Morris & Monaghan
-    switch (scenes/sod_best.yaml) must come out bit for bit as with global steps."""
+    switch (scenes/sod_best.yaml) must come out bit for bit as with global steps (own kicks, as above)."""
     outs = {}
     for mode, bins in (("global", 12), ("individual", 2)):
         outs[mode] = tmp_path / mode
-        scene = warpsph.load_scene(SCENES / "sod_best.yaml", {"integrator.timesteps": mode, "integrator.time_bins": bins, **QUIET})
+        kicks = {"integrator.hydro_kicks": "particle"} if mode == "individual" else {}
+        scene = warpsph.load_scene(SCENES / "sod_best.yaml", {"integrator.timesteps": mode, "integrator.time_bins": bins, **kicks, **QUIET})
         warpsph.run(scene, out_dir=outs[mode])
     a, b = final_arrays(outs["global"]), final_arrays(outs["individual"])
     assert a.keys() == b.keys() and len(a) >= 4  # alpha_i enters the velocities and energies
@@ -142,7 +145,8 @@ def test_momentum_at_synchronisation(collision_runs):
 
 def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
     """With a 350-particle second body the twins of the test above are gone, and the momentum
-    error of individual steps shows: a pair (i, j) in different bins exchanges its impulse on two
+    error of individual steps with each particle's own kicks (``hydro_kicks: particle``) shows: a
+    pair (i, j) in different bins exchanges its impulse on two
     time grids (docs/timesteps.md, "What is conserved"). It is an integration error, so it must
     shrink with the step: halving the Courant and force factors must cut it by more than 1.5x
     (first order gives 2x, second 4x; measured over these 1500 s of approach, with gravity once
@@ -151,7 +155,7 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
     drift = {}
     for c in (0.3, 0.15):
         out = tmp_path / f"c{c}"
-        warpsph.run(collision(**{"initial.bodies": [{"particles": 300}, {"particles": 350}], "integrator.timesteps": "individual",
+        warpsph.run(collision(**{"initial.bodies": [{"particles": 300}, {"particles": 350}], "integrator.timesteps": "individual", "integrator.hydro_kicks": "particle",
                                  "integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3, "integrator.gravity_factor": c * 0.25 / 0.3}), out_dir=out)
         drift[c], _ = _drifts(load_results(out))
     assert drift[0.3] > 1e-12, drift  # not cancelled by a symmetry
@@ -182,7 +186,7 @@ def test_pairwise_kicks_conserve_the_momentum_of_unequal_bodies(tmp_path):
     4x smaller. The energy error stays within the own-force scheme's (measured 7.3e-6 against
     2.1e-5)."""
     p_pair, l_pair, e_pair = _unequal_bodies(tmp_path / "pairwise", **{"integrator.hydro_kicks": "pairwise"})
-    p_own, l_own, e_own = _unequal_bodies(tmp_path / "particle")
+    p_own, l_own, e_own = _unequal_bodies(tmp_path / "particle", **{"integrator.hydro_kicks": "particle"})
     assert p_pair < 1e-13 < p_own, (p_pair, p_own)
     assert l_pair < l_own / 4, (l_pair, l_own)
     assert e_pair < e_own, (e_pair, e_own)
@@ -252,7 +256,7 @@ def test_resume_is_bitwise_identical(kicks, tmp_path):
         ("integrator.timesteps=global --set integrator.limiter=false", "acts on individual time steps only"),
         ("integrator.timesteps=global --set integrator.gravity_steps=particle", "gravity_steps acts on individual time steps"),
         ("integrator.timesteps=global --set integrator.hydro_kicks=pairwise", "hydro_kicks acts on individual time steps"),
-        ("integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle", "use gravity_steps: block"),
+        ("integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle", "pairwise kicks hold gravity once per block"),
     ],
 )
 def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):

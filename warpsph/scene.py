@@ -254,7 +254,7 @@ SCHEMA = Section(
                 "limiter": Key("bool", True, "individual time steps: the time-step limiter with wake-up (neighbours at most 2 bins apart); false only to show what it prevents"),
                 "gravity_factor": Key("float", 0.25, "individual time steps with gravity once per block: C_grav of the block limit T <= C_grav sqrt(h_i/|g_i|) (larger: fewer gravity evaluations, larger errors; docs/timesteps.md)", gt=0.0, le=1.0),
                 "hydro_kicks": Key(
-                    "choice", "particle", "individual time steps: particle: each particle kicks with its own summed force on its own steps (GADGET-2, SWIFT); pairwise: each pair's impulse is shared, equal and opposite, over the pair's own interval, conserving the hydrodynamic momentum and angular momentum (docs/timesteps.md)",
+                    "choice", "particle", "individual time steps: particle: each particle kicks with its own summed force on its own steps (GADGET-2, SWIFT); pairwise: each pair's hydrodynamic impulse is shared, equal and opposite, over the pair's own interval (momentum conserved to round-off, angular momentum far better; about 15 % slower) (docs/timesteps.md)",
                     choices=("particle", "pairwise"),
                 ),
                 "gravity_steps": Key(
@@ -519,7 +519,7 @@ def _check_scene(data: dict) -> None:
     if integ["hydro_kicks"] == "pairwise" and integ["timesteps"] == "global":
         _fail("integrator.hydro_kicks", "hydro_kicks acts on individual time steps (integrator.timesteps: individual); a global step kicks every pair at once")
     if integ["hydro_kicks"] == "pairwise" and integ["gravity_steps"] == "particle" and data["gravity"] is not None:
-        _fail("integrator.hydro_kicks", "pairwise kicks share the hydrodynamic impulses; with gravity_steps: particle gravity would stay per particle step: use gravity_steps: block")
+        _fail("integrator.hydro_kicks", "pairwise kicks hold gravity once per block (gravity_steps: block); gravity for the active particles at every substep goes with hydro_kicks: particle")
     if integ["gravity_steps"] == "particle" and (integ["timesteps"] == "global" or data["gravity"] is None):
         _fail("integrator.gravity_steps", "gravity_steps acts on individual time steps (integrator.timesteps: individual) of a scene with a gravity section")
     if integ["timesteps"] == "individual":

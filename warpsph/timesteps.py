@@ -224,7 +224,7 @@ class IndividualLeapfrog(Integrator):
             tb.reopen,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.bins, st.active, self.bin_floor, self.wake],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.kick_open],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.kick_open, int(self.pair_kicks is not None), int(self.block_gravity), self.G],
             device=dev,
         )
         if self.pair_kicks is not None:  # the bins are final: each pair's share beyond its members' own kicks

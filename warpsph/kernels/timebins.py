@@ -228,6 +228,9 @@ def reopen(
     tick_end_value: wp.array(dtype=Any),
     time_bin: wp.array(dtype=wp.int32),
     kick_open: wp.array(dtype=Any),
+    pair_kicks: int,
+    block_gravity: int,
+    G: wp.array2d(dtype=Any),
 ):
     """After the limiter pass (kernels/pairs/limiter.py), unless the block ends here:
 
@@ -237,7 +240,12 @@ def reopen(
         half kick and the drift it had are corrected to the shorter step (Durier & Dalla Vecchia
         2012): with a = its derivative at tick_begin, dt_old and dt_new its step before and after,
             dv = (dt_new - dt_old)/2 a,   v += dv,   x += dv (t - tick_begin),
-        which is the state it would have had with dt_new from the start."""
+        which is the state it would have had with dt_new from the start.
+        With pair kicks (``pair_kicks``) the hydrodynamic part of that opening kick was shared
+        with its neighbours, pair by pair (pairs/pair_kicks.py), and is left as it was, so that
+        the pairs' impulses stay equal and opposite; only the block's gravity G it holds
+        (``block_gravity``) is corrected, so that its gravity impulse over the block stays
+        T/2 (g_old + g_new)."""
     i = wp.tid()
     t = ticks[1]
     if t == (1 << bins):
@@ -265,10 +273,16 @@ def reopen(
     change = type(dt0)(0.5) * (type(dt0)(float(new_end - tick_end[i])) * dt0)
     elapsed = type(dt0)(float(t - tick_begin[i])) * dt0
     for c in range(3):
-        dv = change * F[i, c + 3]
+        a = F[i, c + 3]
+        if pair_kicks != 0:
+            a = zero
+            if block_gravity != 0:
+                a = G[i, c + 3]
+        dv = change * a
         Y[i, c + 3] = Y[i, c + 3] + dv
         Y[i, c] = Y[i, c] + dv * elapsed
-    Y[i, 6] = Y[i, 6] + change * F[i, 6]
+    if pair_kicks == 0:
+        Y[i, 6] = Y[i, 6] + change * F[i, 6]
     time_bin[i] = w
     tick_end[i] = new_end
     tick_end_value[i] = type(dt0)(float(new_end))
