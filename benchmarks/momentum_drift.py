@@ -1,6 +1,6 @@
 """Linear and angular momentum of the collision, block by block, with individual time steps.
 
-    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300] [--gravity-steps block|particle]
+    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300] [--gravity-steps block|particle] [--hydro-kicks particle|pairwise]
 
 Runs scenes/collision.yaml with ``integrator.timesteps: individual``, body 0 with 300 particles
 and body 1 with ``--second-body`` particles, for ``--blocks`` blocks (every particle is
@@ -9,7 +9,8 @@ largest component of the change of total momentum over sum |m v|, and of the cha
 momentum over |L|. With two identical bodies (300 and 300: the same relaxed planet, translated)
 linear momentum stays at round-off by the symmetry of the set-up; with different bodies (e.g.
 350) it drifts as the angular momentum does: individual steps kick the two sides of a
-cross-bin pair at different times (docs/timesteps.md, "What is conserved").
+cross-bin pair at different times (docs/timesteps.md, "What is conserved"), unless
+``--hydro-kicks pairwise`` shares each pair's impulse.
 """
 
 from __future__ import annotations
@@ -32,10 +33,11 @@ def main() -> None:
     ap.add_argument("--blocks", type=int, default=40)
     ap.add_argument("--second-body", type=int, default=300, help="particles of body 1 (body 0 has 300)")
     ap.add_argument("--gravity-steps", choices=("block", "particle"), default="block", help="integrator.gravity_steps (docs/timesteps.md)")
+    ap.add_argument("--hydro-kicks", choices=("particle", "pairwise"), default="particle", help="integrator.hydro_kicks (docs/timesteps.md)")
     args = ap.parse_args()
     scene = warpsph.load_scene(
         ROOT / "scenes" / "collision.yaml",
-        {"integrator.timesteps": "individual", "integrator.gravity_steps": args.gravity_steps, "initial.bodies": [{"particles": 300}, {"particles": args.second_body}],
+        {"integrator.timesteps": "individual", "integrator.gravity_steps": args.gravity_steps, "integrator.hydro_kicks": args.hydro_kicks, "initial.bodies": [{"particles": 300}, {"particles": args.second_body}],
          "time.t_end": 1e9, "output.vtk": False, "output.snapshots": False},
     )
     sim = Simulation(scene)
