@@ -43,6 +43,12 @@ total momentum is conserved to round-off. T is also at most min_i C_grav sqrt(h_
 is the global leapfrog's bit for bit. ``particle`` gives the active particles new gravity at
 every substep like the other forces.
 
+Pairwise kicks (``integrator.hydro_kicks: pairwise``; kernels/pairs/pair_kicks.py): after the
+limiter, one more pass over the pairs works out what each pair owes its members beyond their
+own kicks, so that every pair's hydrodynamic impulse is equal and opposite; it is paid at the
+particle's next closing kick, and all of it by the block's end. The block's first pass is made
+from the synchronised state (``ForceModel.pairs_at``), the same after a checkpoint.
+
 The host reads the reducer's slots once per substep (the tick of the next step end, the count
 of active particles, the bad-state and unfit flags); everything else stays on the device, and a
 substep is one captured graph whose tick values are device arrays written before each replay.

@@ -11,6 +11,9 @@ to tick_end_i. Kick-drift-kick per bin (Springel 2005, sec. 4; SWIFT's time bins
                       next bin: own limit, then the limiter (kernels/pairs/limiter.py)
 
 so between its kicks a particle moves with its half-step velocity, as in the global leapfrog.
+With pairwise kicks (pairs/pair_kicks.py) these kicks stay, and the pair-kick pass adds what
+each pair owes beyond them; kick_close and kick_open hold each active particle's c_i = dt_old/2
+and o_i = dt_new/2 for it.
 The force evaluation reads every particle at the current tick t: positions are drifted, and
 velocity and energy are predicted from the half-step values,
     v_i(t) = v_i,1/2 + (t - t_mid,i) a_i,   t_mid,i = (tick_begin_i + tick_end_i) / 2,
