@@ -1,16 +1,22 @@
 # Speed against accuracy of Evrard's collapse (scenes/evrard.yaml, to t = 3): particle count
-# against the viscosity switch. Accuracy: the largest deviation of E_kin, E_th, E_pot from the
-# 1-D Lagrangian reference over the outputs, in |E_pot(0)| (collapse_energy_error, the default
-# for this scene; energy_error, the total's drift, is in points.csv); cost: total wall time.
-#   python -m warpsph study scenes/studies/evrard.yaml        -> out/studies/evrard/
+# (2000 and 5000 asked, 2176 and 5616 on the stretched lattice) against the viscosity switch
+# (none, Morris & Monaghan, Cullen & Dehnen): 6 points, all with individual time steps (base:
+# integrator.timesteps: individual; global steps cost about 10x more here, ~1 h at 9328).
+# Accuracy: the largest deviation of E_kin, E_th, E_pot from the 1-D Lagrangian reference over
+# the outputs, in |E_pot(0)| (collapse_energy_error, the default for this scene; energy_error,
+# the total's drift, is in points.csv); cost: total wall time. One point at a time, one thread
+# each: about 20 min on a 2-core machine with the other core busy (docs/verification-3d.md, "Studies").
+#   WARPSPH_THREADS=1 python -m warpsph study scenes/studies/evrard.yaml   -> out/studies/evrard/
 name: evrard
-description: "evrard.yaml: ~2000, 5000, 10 000 particles x no switch / Morris & Monaghan / Cullen & Dehnen"
+description: "evrard.yaml, individual time steps: 2176, 5616 particles x no switch / Morris & Monaghan / Cullen & Dehnen"
 scene: ../evrard.yaml
+base:
+  integrator.timesteps: individual
 sweep:
-  initial.particles: [2000, 5000, 10000]
+  initial.particles: [2000, 5000]
   hydro.viscosity.switch: [none, morris_monaghan, cullen_dehnen]
 metric: collapse_energy_error
 cost: total
 series: initial.particles
 workers: 1
-timeout_s: 7200
+timeout_s: 1500

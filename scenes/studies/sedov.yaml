@@ -1,7 +1,10 @@
 # Speed against accuracy of the 3-D Sedov-Taylor blast (scenes/sedov.yaml, t = 0.05): particle
-# count against the viscosity switch. Accuracy: |R_s / R_s,exact - 1| (the default metric for a
-# sedov scene; L1 of rho, v_r, p are in points.csv); cost: total wall time. Global time steps.
-#   python -m warpsph study scenes/studies/sedov.yaml        -> out/studies/sedov/
+# count (16^3, 22^3, 32^3 lattices) against the viscosity switch (none, Morris & Monaghan,
+# Cullen & Dehnen): 9 points. Accuracy: |R_s / R_s,exact - 1| (the default metric for a sedov
+# scene; L1 of rho, v_r, p are in points.csv); cost: total wall time. Global time steps.
+# One point at a time, one thread each: about 15-20 min on a 2-core machine with the other core
+# busy (docs/verification-3d.md, "Studies").
+#   WARPSPH_THREADS=1 python -m warpsph study scenes/studies/sedov.yaml   -> out/studies/sedov/
 name: sedov
 description: "sedov.yaml: 16^3, 22^3, 32^3 lattices x no switch / Morris & Monaghan / Cullen & Dehnen"
 scene: ../sedov.yaml
@@ -12,4 +15,4 @@ metric: shock_radius_error
 cost: total
 series: initial.particles
 workers: 1
-timeout_s: 3600
+timeout_s: 900
