@@ -1,10 +1,11 @@
 # Sedov-Taylor point explosion (Sedov 1959; SWIFT's examples/HydroTests/SedovBlast_3D):
 # E = 1 deposited kernel-weighted around the centre of a uniform cube (rho = 1, side 1,
 # p = 1e-6), gamma = 5/3, on a cubic lattice. At t = 0.05 the exact shock radius is
-# R_s = 1.15167 (E t^2 / rho)^(1/5) = 0.3487, a third of the box; its edges (free, cold) stay
-# far outside. Verification: shock radius (peak of the density binned by radius), peak
-# compression (exact 4) and particle-mean L1 of rho, v_r, p over r < 1.2 R_s against the exact
-# solution (warpsph/exact/sedov.py), in summary.json under "sedov".
+# R_s = 1.15167 (E t^2 / rho)^(1/5) = 0.3475, a third of the box; its edges (free, cold) stay
+# far outside. Verification: shock radius (the kinetic-energy-weighted mean radius divided by
+# the exact solution's <r>_K / R_s, warpsph/verification_spherical.py), peak compression
+# (exact 4) and particle-mean L1 of rho, v_r, p over r < 1.2 R_s against the exact solution
+# (warpsph/exact/sedov.py), in summary.json under "sedov".
 #   python -m warpsph scenes/sedov.yaml --set initial.particles=10000
 # Global time steps: the hot centre sets everyone's dt.
 
