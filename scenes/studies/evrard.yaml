@@ -5,7 +5,8 @@
 # Accuracy: the largest deviation of E_kin, E_th, E_pot from the 1-D Lagrangian reference over
 # the outputs, in |E_pot(0)| (collapse_energy_error, the default for this scene; energy_error,
 # the total's drift, is in points.csv); cost: total wall time. One point at a time, one thread
-# each: about 20 min on a 2-core machine with the other core busy (docs/verification-3d.md, "Studies").
+# each: 44 min on this 2-core machine at load 3-6 (the 5616-particle points 8-11 min each; about
+# 5 min each when the machine was quieter); docs/verification-3d.md, "Studies".
 #   WARPSPH_THREADS=1 python -m warpsph study scenes/studies/evrard.yaml   -> out/studies/evrard/
 name: evrard
 description: "evrard.yaml, individual time steps: 2176, 5616 particles x no switch / Morris & Monaghan / Cullen & Dehnen"
