@@ -53,6 +53,12 @@ METRIC_NAMES = {
     "energy_error": "energy err", "angular_momentum_error": "L err", "r90_drift": "r90 drift",
     "shock_radius_error": "R_s err", "collapse_energy_error": "E vs 1-D",
 }
+# the Pareto plot's y axis: what the figure is, where the table's short name does not say it
+AXIS_LABELS = {
+    "l1_density": "L1 density",
+    "shock_radius_error": "shock radius error |R_s / R_s,exact − 1|",
+    "collapse_energy_error": "largest |E − E_1-D| of E_kin, E_th, E_pot over the outputs [|E_pot(0)|]",
+}
 
 
 def default_metric(scene) -> str:
@@ -406,10 +412,17 @@ def plot_pareto(study, rows, front, path: Path) -> Path:
         ax.scatter(fx, fy, s=90, facecolors="none", edgecolors="k", zorder=6)
         for i, x, y in zip(front, fx, fy):
             ax.annotate(str(i), (x, y), textcoords="offset points", xytext=(5, 4), fontsize=7)
+    if study.series and len(done) <= 24:  # each point's series value, so the plot reads without the table
+        for r in done:
+            if study.series == "initial.particles" and r.get("particles"):
+                text = f"N={r['particles']}"  # the count the lattice made, not the one asked for
+            else:
+                text = f"{_short(study.series)}={_show(by_point[r['index']].independent.get(study.series))}"
+            ax.annotate(text, (r[cost], r[metric]), textcoords="offset points", xytext=(5, -9), fontsize=6, color="0.35")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(f"{study.cost} wall time [s]")
-    ax.set_ylabel(METRIC_NAMES.get(metric, metric).replace("L1 ρ", "L1 density"))
+    ax.set_ylabel(AXIS_LABELS.get(metric, METRIC_NAMES.get(metric, metric)))
     series_note = f"; lines join points along {study.series}" if study.series else ""
     ax.set_title(f"{study.name}: {metric} against {study.cost} wall time{series_note}", fontsize=10)
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
