@@ -65,3 +65,28 @@ def test_unreachable_scheduler_is_refused_and_nothing_written(tmp_path, capsys, 
     assert code == 2
     assert len(err) == 1 and err[0].startswith("warpsph: error: --scheduler tcp://127.0.0.1:9: cannot connect to a Dask scheduler")
     assert not out.exists()
+
+
+STARTED = []
+
+
+def _record_start(study, point, point_dir):
+    STARTED.append(point)
+    return {"index": point}
+
+
+def test_points_start_largest_first_on_one_worker():
+    """run_tasks runs higher-priority points first (the study gives the particle count): on one
+    single-threaded worker the start order is the priority order exactly, the first submitted
+    point included (a worker takes tasks as they arrive)."""
+    from warpsph.study_dask import run_tasks
+
+    STARTED.clear()
+    points = [0, 1, 2, 3, 4, 5]
+    priority = {0: 4096, 1: 4096, 2: 4096, 3: 10648, 4: 64000, 5: 32768}
+    rows = []
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            run_tasks(client, _record_start, None, points, lambda p: None, lambda p: priority[p], lambda p, row: rows.append(p))
+    assert STARTED == [4, 5, 3, 0, 1, 2]
+    assert sorted(rows) == points

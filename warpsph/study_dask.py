@@ -55,9 +55,12 @@ def run_tasks(client, run_point, study, points, point_dir_of, priority_of, on_ro
     cancels the points not yet started and is raised again."""
     from distributed import as_completed
 
+    # submitted in priority order too: a worker takes the first task(s) as they arrive, before the
+    # later, higher-priority ones reach the scheduler
+    ordered = sorted(points, key=priority_of, reverse=True)
     futures = {
         client.submit(run_point, study, point, point_dir_of(point), pure=False, priority=priority_of(point)): point
-        for point in points
+        for point in ordered
     }
     try:
         for future in as_completed(futures):
