@@ -254,7 +254,7 @@ SCHEMA = Section(
                 "limiter": Key("bool", True, "individual time steps: the time-step limiter with wake-up (neighbours at most 2 bins apart); false only to show what it prevents"),
                 "gravity_factor": Key("float", 0.25, "individual time steps with gravity once per block: C_grav of the block limit T <= C_grav sqrt(h_i/|g_i|) (larger: fewer gravity evaluations, larger errors; docs/timesteps.md)", gt=0.0, le=1.0),
                 "hydro_kicks": Key(
-                    "choice", "particle", "individual time steps: particle: each particle kicks with its own summed force on its own steps (GADGET-2, SWIFT); pairwise: each pair's hydrodynamic impulse is shared, equal and opposite, over the pair's own interval (momentum conserved to round-off, angular momentum far better; about 15 % slower) (docs/timesteps.md)",
+                    "choice", "particle", "individual time steps: particle: each particle kicks with its own summed force on its own steps (GADGET-2, SWIFT); pairwise: each pair's hydrodynamic impulse is shared, equal and opposite, over the pair's own interval (momentum conserved to round-off, angular momentum far better; 1.4-1.5x the cost of particle kicks) (docs/timesteps.md)",
                     choices=("particle", "pairwise"),
                 ),
                 "gravity_steps": Key(
