@@ -324,6 +324,48 @@ def test_limiter_wakes_the_cold_neighbours_of_a_blast():
     assert seen["substeps"] > 3 and seen["woken"] > 0, seen
 
 
+@pytest.mark.parametrize("kicks", ["particle", "pairwise"])
+def test_momentum_through_wake_ups(kicks):
+    """The hot-centre planet of the test above, 3 blocks, in which cold particles are woken. With
+    pairwise kicks a woken particle keeps its shared hydrodynamic opening kick and corrects only
+    its held gravity (timebins.reopen), so every pair's impulses stay equal and opposite: total
+    momentum at each block's end stays at round-off (1e-13 of sum |m v| leaves room for a few
+    hundred roundings of 1e-16; measured 5e-17, with 267 steps cut short). The own-force kicks,
+    with their single-particle wake-up correction and mixed-bin pairs, do not (measured 2-3e-5:
+    more than 1e-11 asserted, so that the set-up is not one whose symmetry hides the error)."""
+    from warpsph.run import Simulation
+
+    sim = Simulation(planet(**{"integrator.timesteps": "individual", "integrator.hydro_kicks": kicks}))
+    st, integ = sim.state, sim.integrator
+    Y = st.Y.numpy()
+    r = np.linalg.norm(Y[:, :3] - np.average(Y[:, :3], axis=0, weights=st.mass.numpy()), axis=1)
+    Y[r < np.quantile(r, 0.05), 6] *= 30.0
+    st.Y.assign(Y)
+    integ.start()
+    m = st.mass.numpy()
+    P0 = (m[:, None] * st.Y.numpy()[:, 3:6]).sum(axis=0)
+    woken = [0]
+    replay = integ.graphs.run
+
+    def counted(name, launches):  # inactive particles whose step a substep cut short
+        ends_before, replay_result = integ.tick_end.numpy().copy(), replay(name, launches)
+        if name == "substep":
+            woken[0] += int(np.sum((st.active.numpy() == 0) & (integ.tick_end.numpy() < ends_before)))
+        return replay_result
+
+    integ.graphs.run = counted
+    drift = []
+    for _ in range(3):
+        integ.step(integ.dt_next)
+        v = st.Y.numpy()[:, 3:6]
+        drift.append(np.abs((m[:, None] * v).sum(axis=0) - P0).max() / (m * np.linalg.norm(v, axis=1)).sum())
+    assert woken[0] > 0, woken
+    if kicks == "pairwise":
+        assert max(drift) < 1e-13, drift
+    else:
+        assert max(drift) > 1e-11, drift
+
+
 def test_a_bin_count_that_cannot_reach_t_end_is_refused(tmp_path):
     """Blocks are at most 2^(time_bins - 2) times the smallest limit at t = 0 (about 12 s for the
     lab planet): with 2 bins, 20 000 s need more than 5 blocks even at 100x that limit."""
