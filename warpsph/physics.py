@@ -301,8 +301,7 @@ class ForceModel:
         block, with :meth:`add_gravity`)."""
         st, dev, n = self.state, self.device, self.state.count
         kernels = self.kernels
-        self.launcher.row_launch(hydro.positions_from_state, inputs=[Y, st.points])
-        self.grid.build(st.points)
+        self._grid_at(Y)
         nb = self.neighbour_struct()
         dens, force, grad = self.pair_contexts(Y)
         split = self.launcher.split
@@ -338,9 +337,13 @@ class ForceModel:
         no density or force pass: what a pair pass over a synchronised state needs (the pair kicks
         at a block's start, timesteps.py), the same whether the state was just evaluated or read
         from a checkpoint."""
+        self._grid_at(Y)
+        self._after_density(Y)
+
+    def _grid_at(self, Y: wp.array) -> None:
+        """The positions of state Y into the points array and the hash grid built from them."""
         self.launcher.row_launch(hydro.positions_from_state, inputs=[Y, self.state.points])
         self.grid.build(self.state.points)
-        self._after_density(Y)
 
     def add_gravity(self, G: wp.array) -> None:
         """G[:, 3:6] += the gravitational acceleration of the active particles at the positions

@@ -61,8 +61,8 @@ import warp as wp
 
 from .errors import NumericalError
 from .integrators import Integrator
-from .kernels import timebins as tb
 from .kernels import hydro
+from .kernels import timebins as tb
 from .kernels.pairs.limiter import limiter_context, limiter_kernel
 from .kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
 

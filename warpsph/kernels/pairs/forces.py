@@ -13,6 +13,8 @@ A viscosity switch (and individual time steps, for the prediction of h) also nee
 Pairs interact where r < support max(h_i, h_j); the query reaches support h_max (a device
 scalar), or support reach_i with the reach bound, or the h levels (neighbour_loop.py).
 Gather form: thread i writes only row F[i], so the result does not depend on thread order.
+(With pairwise kicks it also sets halo_j = 1 for its inactive neighbours: every writer writes
+the same value, so the marks do not depend on thread order either.)
 """
 
 import functools
