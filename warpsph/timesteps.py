@@ -175,7 +175,7 @@ class IndividualLeapfrog(Integrator):
     def _open_launches(self):
         st, dev, r = self.state, self.device, self.model.reducer
         if self.pair_kicks is not None:  # the synchronised state, before any opening kick
-            wp.launch(tb.copy_rows, dim=st.count, inputs=[st.Y, self.Y_pred], device=dev)
+            self._copy(st.Y, self.Y_pred)
         wp.launch(
             tb.open_block,
             dim=st.count,

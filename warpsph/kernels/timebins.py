@@ -292,14 +292,6 @@ def reopen(
 
 
 @wp.kernel
-def copy_rows(src: wp.array2d(dtype=Any), dst: wp.array2d(dtype=Any)):
-    """dst = src (all columns)."""
-    i = wp.tid()
-    for c in range(7):
-        dst[i, c] = src[i, c]
-
-
-@wp.kernel
 def clear_gravity(G: wp.array2d(dtype=Any)):
     """g_i = 0 (columns 3-5 of G) before the gravity term adds into it."""
     i = wp.tid()
