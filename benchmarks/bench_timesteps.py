@@ -8,7 +8,8 @@ Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) 
 seconds (3000 s: first contact of the shipped impact) once per ``--modes`` entry (default:
 ``integrator.timesteps: global`` then ``individual``; ``individual-particle-gravity`` is
 individual steps with ``integrator.gravity_steps: particle``, ``individual-gravity-factor-0.5`` and ``-1.0``
-with ``integrator.gravity_factor`` 0.5 and 1.0, ``individual-pairwise`` with ``integrator.hydro_kicks: pairwise``), without frames, movie or stills, and prints for each: blocks (time-loop
+with ``integrator.gravity_factor`` 0.5 and 1.0, ``individual-pairwise`` with ``integrator.hydro_kicks: pairwise``, ``individual-pairwise-split``
+with that and ``integrator.gravity_steps: split``), without frames, movie or stills, and prints for each: blocks (time-loop
 steps), substeps, force evaluations per particle per unit simulated time, the energy error
 |dE|/|E_grav|, and the stepping and whole-run wall times; then the global / individual ratios.
 The relaxation runs before both (its cache is shared), so the runs differ only in their steps.
@@ -46,14 +47,14 @@ L_UNIT = 1.7507e27 * 7.0e7 * 5.78e4  # kg m^2 / s
 #: --modes: name -> (integrator.timesteps, integrator.gravity_steps)
 MODES = {"global": ("global", None), "individual": ("individual", "block"), "individual-particle-gravity": ("individual", "particle"),
          "individual-gravity-factor-0.5": ("individual", "block"), "individual-gravity-factor-1.0": ("individual", "block"),
-         "individual-pairwise": ("individual", "block")}
+         "individual-pairwise": ("individual", "block"), "individual-pairwise-split": ("individual", "split")}
 
 
 def scene(particles: int, t_end: float, mode: str, bins: int, courant: float | None = None):
     body = {"particles": particles}
     name, (mode, gravity_steps) = mode, MODES[mode]
     extra = {} if gravity_steps is None else {"integrator.gravity_steps": gravity_steps}
-    if name == "individual-pairwise":
+    if name.startswith("individual-pairwise"):
         extra["integrator.hydro_kicks"] = "pairwise"
     if name.startswith("individual-gravity-factor-"):
         extra["integrator.gravity_factor"] = float(name.rsplit("-", 1)[1])

@@ -32,7 +32,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--blocks", type=int, default=40)
     ap.add_argument("--second-body", type=int, default=300, help="particles of body 1 (body 0 has 300)")
-    ap.add_argument("--gravity-steps", choices=("block", "particle"), default="block", help="integrator.gravity_steps (docs/timesteps.md)")
+    ap.add_argument("--gravity-steps", choices=("block", "split", "particle"), default="block", help="integrator.gravity_steps (docs/timesteps.md)")
     ap.add_argument("--hydro-kicks", choices=("particle", "pairwise"), default="particle", help="integrator.hydro_kicks (docs/timesteps.md)")
     args = ap.parse_args()
     scene = warpsph.load_scene(

@@ -46,19 +46,20 @@ def one_bin_planets(tmp_path_factory):
 
     planets_setup(planet())
     outs = {}
-    for key, extra in (("global", {}), ("particle", {"integrator.gravity_steps": "particle"}), ("block", {"integrator.gravity_steps": "block"})):
+    for key, extra in (("global", {}), ("particle", {"integrator.gravity_steps": "particle"}), ("block", {"integrator.gravity_steps": "block"}), ("split", {"integrator.gravity_steps": "split"})):
         outs[key] = tmp_path_factory.mktemp(key) / "run"
         timesteps = {"integrator.timesteps": "global"} if key == "global" else {"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "particle"}
         warpsph.run(planet(**timesteps, **extra), out_dir=outs[key])
     return outs
 
 
-@pytest.mark.parametrize("gravity_steps", ["particle", "block"])
+@pytest.mark.parametrize("gravity_steps", ["particle", "block", "split"])
 def test_one_bin_is_the_global_leapfrog(one_bin_planets, gravity_steps):
     """With one bin the step must be the global leapfrog's operation for operation, with gravity
     for the active particles at every substep and with gravity once per block (its g_old is then
     the previous step's gravity, F = hydro + g is summed as in the global step, and the block-end
-    term (T/2 - dt_i/2)(g_new - g_old) vanishes with dt_i = T). Gravity once per block is
+    term (T/2 - dt_i/2)(g_new - g_old) vanishes with dt_i = T), held or split (the split kicks'
+    extra terms (T/2 - dt_i/2) g vanish likewise). Gravity once per block is
     evaluated N times per block, at each block's end, and once at the start."""
     outs = one_bin_planets
     a, b = final_arrays(outs["global"]), final_arrays(outs[gravity_steps])
@@ -67,7 +68,7 @@ def test_one_bin_is_the_global_leapfrog(one_bin_planets, gravity_steps):
         assert np.array_equal(a[name], b[name]), name
     sa, sb = (load_results(outs[m])["summary"] for m in ("global", gravity_steps))
     assert sa["steps"] == sb["steps"] and sb["substeps"] == sb["steps"]
-    if gravity_steps == "block":
+    if gravity_steps != "particle":
         assert sb["gravity_evaluations_per_particle"] == sb["steps"] + 1
 
 
@@ -192,6 +193,24 @@ def test_pairwise_kicks_conserve_the_momentum_of_unequal_bodies(tmp_path):
     assert e_pair < e_own, (e_pair, e_own)
 
 
+def test_split_gravity_with_pairwise_kicks_conserves_angular_momentum(tmp_path):
+    """Gravity once per block is held through the block on each particle's own kicks
+    (``gravity_steps: block``): a fine particle is kicked by g of the block's start at positions
+    its pressure has moved it to since, and the torques of a pair's held forces no longer cancel.
+    Split (``gravity_steps: split``) gives the block's gravity as two half kicks at its ends,
+    where every particle is synchronised at the positions g was evaluated at, so its torques
+    cancel as the global leapfrog's do; with pairwise hydrodynamic kicks what remains is the
+    order of the owed payments (pairs evaluated before what is owed is paid). Measured over the
+    approach of the unequal bodies: |dL| 7.4e-9 against 5.4e-8 held (M R v_esc), asserted at least
+    4x smaller; momentum stays at round-off (every impulse is a pair's); the energy error,
+    1.2e-6 against 9.5e-6, must not be larger than held gravity's."""
+    p_split, l_split, e_split = _unequal_bodies(tmp_path / "split", **{"integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": "split"})
+    _, l_held, e_held = _unequal_bodies(tmp_path / "held", **{"integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": "block"})
+    assert p_split < 1e-13, p_split
+    assert l_split < l_held / 4, (l_split, l_held)
+    assert e_split < e_held, (e_split, e_held)
+
+
 def test_pairwise_kicks_conserve_momentum_in_a_3d_shock_tube(tmp_path):
     """Without gravity every impulse is a pair's: Sod's tube in the periodic box (jittered
     lattices, 5625 particles) with individual steps, to t = 0.02, where the finest bin holds the
@@ -223,14 +242,15 @@ def test_energy_error_against_the_global_run(collision_runs):
     assert e_coarse < 1e-4
 
 
-@pytest.mark.parametrize("kicks", ["particle", "pairwise"])
-def test_resume_is_bitwise_identical(kicks, tmp_path):
+@pytest.mark.parametrize("kicks, gravity_steps", [("particle", "block"), ("pairwise", "block"), ("pairwise", "split")])
+def test_resume_is_bitwise_identical(kicks, gravity_steps, tmp_path):
     """Stopped between outputs (after a checkpoint, which is taken at a block end where every
     particle is synchronised) and resumed: the snapshots and diagnostics are the uninterrupted
     run's, so the bins and the inactive particles' last evaluations came back from the checkpoint
     (with pairwise kicks, the block's first pair pass is made from the synchronised state that
-    a checkpoint holds)."""
-    scene = collision(**{"integrator.timesteps": "individual", "integrator.hydro_kicks": kicks, "checkpoints.interval": 200.0})
+    a checkpoint holds; split gravity's opening kick is made from the block's start gravity that
+    it holds)."""
+    scene = collision(**{"integrator.timesteps": "individual", "integrator.hydro_kicks": kicks, "integrator.gravity_steps": gravity_steps, "checkpoints.interval": 200.0})
     ref = tmp_path / "ref"
     warpsph.run(scene, out_dir=ref)
     out = tmp_path / "run"
@@ -255,6 +275,7 @@ def test_resume_is_bitwise_identical(kicks, tmp_path):
         ("integrator.time_bins=1", "integrator.time_bins"),
         ("integrator.timesteps=global --set integrator.limiter=false", "acts on individual time steps only"),
         ("integrator.timesteps=global --set integrator.gravity_steps=particle", "gravity_steps acts on individual time steps"),
+        ("integrator.timesteps=global --set integrator.gravity_steps=split", "gravity_steps acts on individual time steps"),
         ("integrator.timesteps=global --set integrator.hydro_kicks=pairwise", "hydro_kicks acts on individual time steps"),
         ("integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle", "pairwise kicks hold gravity once per block"),
     ],

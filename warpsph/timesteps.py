@@ -40,8 +40,16 @@ balances gravity stays balanced at every kick. The block's last closing kick add
 T/2 (g_old + g_new), the same trapezoid for all, whatever their bins: with the direct sum the
 total momentum is conserved to round-off. T is also at most min_i C_grav sqrt(h_i / |g_i|)
 (``integrator.gravity_factor``), the time over which g may stay frozen. With one bin the step
-is the global leapfrog's bit for bit. ``particle`` gives the active particles new gravity at
-every substep like the other forces.
+is the global leapfrog's bit for bit. ``split`` evaluates gravity the same way but gives it
+as two half kicks at the block's ends, T/2 g_old at its start and T/2 g_new at its end, with
+the hydrodynamics on each particle's bins in between (a multiple-time-step leapfrog: Tuckerman,
+Berne & Martyna 1992): both kicks are given at the synchronised positions g was evaluated at,
+so the pairs' gravitational torques cancel as in the global leapfrog, where held gravity, given
+at the positions the hydrodynamics has moved a fine particle to, does not conserve angular
+momentum. The fine particles' velocities then carry the early gravity kick through the block;
+the hydrodynamics sees them as with held gravity (the prediction subtracts (T/2 - t) g_old,
+kernels/timebins.predict). ``particle`` gives the active particles new gravity at every
+substep like the other forces.
 
 Pairwise kicks (``integrator.hydro_kicks: pairwise``; kernels/pairs/pair_kicks.py): after the
 limiter, one more pass over the pairs works out what each pair owes its members beyond their
@@ -100,7 +108,9 @@ class IndividualLeapfrog(Integrator):
             model.viscosity_switch.use_particle_steps(self.step_done)
         # self-gravity once per block (module docstring, "Gravity"): g of the block's start, held
         # through the block (F = hydro + G), and g of its end (columns 3-5)
-        self.block_gravity = model.gravity is not None and scene["integrator"]["gravity_steps"] == "block"
+        self.block_gravity = model.gravity is not None and scene["integrator"]["gravity_steps"] in ("block", "split")
+        # split: the block's gravity as two half kicks at its ends (module docstring)
+        self.split_gravity = int(self.block_gravity and scene["integrator"]["gravity_steps"] == "split")
         self.G = self._zeros() if self.block_gravity else st.F  # g of the block's start; never read without block gravity
         self.G_new = self._zeros() if self.block_gravity else st.F  # g of the block's end
         self.dt_gravity = st.zeros() if self.block_gravity else None
@@ -181,7 +191,7 @@ class IndividualLeapfrog(Integrator):
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.bins],
             outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval,
-                     self.kick_close, self.kick_open, self.pending],
+                     self.kick_close, self.kick_open, self.pending, self.split_gravity, self.G],
             device=dev,
         )
         r.min(self.tick_end_value, "next_tick")
@@ -203,7 +213,7 @@ class IndividualLeapfrog(Integrator):
             tb.predict,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end, int(model.adaptive_h), st.dimension, self.div_v],
-            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake, model.halo],
+            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake, model.halo, self.split_gravity, self.G, 1 << self.bins],
             device=dev,
         )
         model.rhs(self.Y_pred, st.F, gravity=not self.block_gravity)
@@ -218,7 +228,7 @@ class IndividualLeapfrog(Integrator):
             dim=st.count,
             inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
             outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done, int(self.block_gravity and last), self.G, self.G_new,
-                     self.kick_close, self.kick_open],
+                     self.kick_close, self.kick_open, self.split_gravity],
             device=dev,
         )
         if self.block_gravity and last:
@@ -230,7 +240,7 @@ class IndividualLeapfrog(Integrator):
             tb.reopen,
             dim=st.count,
             inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.bins, st.active, self.bin_floor, self.wake],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.kick_open, int(self.pair_kicks is not None), int(self.block_gravity), self.G],
+            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.kick_open, int(self.pair_kicks is not None), int(self.block_gravity), self.G, self.split_gravity],
             device=dev,
         )
         if self.pair_kicks is not None:  # the bins are final: each pair's share beyond its members' own kicks

@@ -24,7 +24,9 @@ With gravity once per block (``block_gravity``; timesteps.py) F holds the hydrod
 derivative plus g_i of the block's start (G, columns 3-5), frozen through the block, so every
 kick above kicks gravity too, on the particle's own steps; at the block's end g is evaluated for
 all and the closing kick adds (T/2 - dt_i/2)(g_new - g_old), which makes each particle's
-gravity impulse over the block T/2 (g_old + g_new) whatever its bins.
+gravity impulse over the block T/2 (g_old + g_new) whatever its bins. With ``split`` gravity
+(timesteps.py) the same impulse is given as T/2 g_old in the block's opening kick and T/2 g_new
+in its closing one, and the kicks in between are hydrodynamic alone (F - g_old).
 """
 
 from typing import Any
@@ -67,10 +69,14 @@ def open_block(
     kick_close: wp.array(dtype=Any),
     kick_open: wp.array(dtype=Any),
     pending: wp.array2d(dtype=Any),
+    split: int,
+    G: wp.array2d(dtype=Any),
 ):
     """Start of a block (all particles synchronised at tick 0, just evaluated): each particle's
     bin from its limit, its h and density as the base of their prediction, its opening half kick
-    (its weight in kick_open, none closing, nothing owed yet by the pair kicks, pairs/pair_kicks.py)."""
+    (its weight in kick_open, none closing, nothing owed yet by the pair kicks, pairs/pair_kicks.py).
+    With ``split`` gravity (F = hydro + g_old) the block's whole opening gravity kick T/2 g_old
+    is given here: v_i += dt_i/2 F_i + (T/2 - dt_i/2) g_old."""
     i = wp.tid()
     h_eval[i] = h[i]
     density_eval[i] = density[i]
@@ -92,6 +98,10 @@ def open_block(
     for c in range(3, 7):
         Y[i, c] = Y[i, c] + half * F[i, c]
         pending[i, c] = type(T)(0.0)
+    if split != 0:
+        rest = type(T)(0.5) * T - half
+        for c in range(3, 6):
+            Y[i, c] = Y[i, c] + rest * G[i, c]
 
 
 @wp.kernel
@@ -122,6 +132,9 @@ def predict(
     active: wp.array(dtype=Any),
     wake: wp.array(dtype=wp.int32),
     halo: wp.array(dtype=Any),
+    split: int,
+    G: wp.array2d(dtype=Any),
+    end_tick: int,
 ):
     """The state every particle has at t_next = ticks[1] (module docstring), active_i = 1 for
     the particles whose step ends there, and no wake-up request yet (wake_i = -1).
@@ -132,7 +145,19 @@ def predict(
     with t_eval = tick_begin_i, so its neighbours see its support and density where it is now;
     an active particle starts its Newton solve for h from its last prediction.
 
-    No particle is marked yet as an active one's neighbour (halo_i = 0, pairs/pair_kicks.py)."""
+    No particle is marked yet as an active one's neighbour (halo_i = 0, pairs/pair_kicks.py).
+
+    With ``split`` gravity the velocity holds the block's whole opening gravity kick T/2 g_old
+    from the block's start (``end_tick`` = T in ticks), where held gravity would have given g_old t
+    by time t; the particles are predicted with the velocity they would have with held gravity,
+        v_i(t) = v_i,1/2 + lag F_i - (T/2 - t) g_old,i - lag g_old,i
+    (F_i = hydro + g_old), so that the pressure, viscosity and energy terms do not see the early
+    kick as a velocity jump between particles in different bins (measured on a relaxed planet:
+    over 10 dynamical times an energy error 3.5x smaller than predicting with the hydrodynamic
+    derivative alone, 3.0e-4 against 1.0e-3 of |E_grav|). At the
+    block's end (t = T) this is v + lag F + (T/2 - lag) g_old, the closing kick with g_old
+    standing in for g_new, not yet evaluated; for a particle in bin 0 exactly the global step's
+    prediction."""
     i = wp.tid()
     wake[i] = -1
     halo[i] = type(tick_dt[0])(0.0)
@@ -151,6 +176,11 @@ def predict(
         Y_pred[i, c] = Y[i, c]
     for c in range(3, 7):
         Y_pred[i, c] = Y[i, c] + lag * F[i, c]
+    if split != 0:
+        # v + lag F + (t - T/2 - lag) g_old (docstring)
+        rest = type(zero)(float(t)) * tick_dt[0] - type(zero)(0.5) * (type(zero)(float(end_tick)) * tick_dt[0]) - lag
+        for c in range(3, 6):
+            Y_pred[i, c] = Y_pred[i, c] + rest * G[i, c]
 
 
 @wp.kernel
@@ -177,6 +207,7 @@ def close(
     G_new: wp.array2d(dtype=Any),
     kick_close: wp.array(dtype=Any),
     kick_open: wp.array(dtype=Any),
+    split: int,
 ):
     """For each active particle: its new h and density as the base of their prediction, the
     closing half kick with its new derivative, then (unless the
@@ -186,7 +217,10 @@ def close(
     With ``block_gravity``, at the block's end (every particle active, F = hydro + g_new) the
     closing kick is the one with g_old plus T/2 (g_new - g_old):
         v_i += dt_i/2 (F_i - g_new + g_old) + T/2 (g_new - g_old)
-             = dt_i/2 F_i + (T/2 - dt_i/2)(g_new - g_old)."""
+             = dt_i/2 F_i + (T/2 - dt_i/2)(g_new - g_old).
+    With ``split`` gravity a closing kick within the block is hydrodynamic alone,
+    v_i += dt_i/2 (F_i - g_old), and the one at the block's end gives the block's closing gravity
+    kick T/2 g_new whole: v_i += dt_i/2 F_i + (T/2 - dt_i/2) g_new (F_i = hydro + g_new)."""
     i = wp.tid()
     T = dt[0]
     if active[i] == type(T)(0.0):
@@ -207,8 +241,14 @@ def close(
         if block_gravity != 0:
             rest = type(T)(0.5) * T - half
             for c in range(3, 6):
-                Y[i, c] = Y[i, c] + rest * (G_new[i, c] - G_old[i, c])
+                if split != 0:
+                    Y[i, c] = Y[i, c] + rest * G_new[i, c]
+                else:
+                    Y[i, c] = Y[i, c] + rest * (G_new[i, c] - G_old[i, c])
         return
+    if split != 0:
+        for c in range(3, 6):
+            Y[i, c] = Y[i, c] - half * G_old[i, c]
     k, step = bin_step(T, dt_limit[i], t, bins)
     if k > bins:
         unfit[i] = type(T)(1.0)
@@ -234,6 +274,7 @@ def reopen(
     pair_kicks: int,
     block_gravity: int,
     G: wp.array2d(dtype=Any),
+    split: int,
 ):
     """After the limiter pass (kernels/pairs/limiter.py), unless the block ends here:
 
@@ -248,7 +289,9 @@ def reopen(
         with its neighbours, pair by pair (pairs/pair_kicks.py), and is left as it was, so that
         the pairs' impulses stay equal and opposite; only the block's gravity G it holds
         (``block_gravity``) is corrected, so that its gravity impulse over the block stays
-        T/2 (g_old + g_new)."""
+        T/2 (g_old + g_new).
+        With ``split`` gravity the kicks within the block are hydrodynamic alone (F - g_old), and
+        a woken particle's gravity, given at the block's ends, needs no correction."""
     i = wp.tid()
     t = ticks[1]
     if t == (1 << bins):
@@ -265,6 +308,9 @@ def reopen(
         kick_open[i] = half
         for c in range(3, 7):
             Y[i, c] = Y[i, c] + half * F[i, c]
+        if split != 0:
+            for c in range(3, 6):
+                Y[i, c] = Y[i, c] - half * G[i, c]
         return
     w = wake[i]
     if w <= time_bin[i]:
@@ -277,9 +323,11 @@ def reopen(
     elapsed = type(dt0)(float(t - tick_begin[i])) * dt0
     for c in range(3):
         a = F[i, c + 3]
+        if split != 0:
+            a = a - G[i, c + 3]
         if pair_kicks != 0:
             a = zero
-            if block_gravity != 0:
+            if block_gravity != 0 and split == 0:
                 a = G[i, c + 3]
         dv = change * a
         Y[i, c + 3] = Y[i, c + 3] + dv
