@@ -1,6 +1,6 @@
 """Linear and angular momentum of the collision, block by block, with individual time steps.
 
-    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300] [--gravity-steps block|particle] [--hydro-kicks particle|pairwise]
+    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300] [--gravity-steps block|split|particle] [--hydro-kicks particle|pairwise]
 
 Runs scenes/collision.yaml with ``integrator.timesteps: individual``, body 0 with 300 particles
 and body 1 with ``--second-body`` particles, for ``--blocks`` blocks (every particle is
@@ -10,7 +10,8 @@ momentum over |L|. With two identical bodies (300 and 300: the same relaxed plan
 linear momentum stays at round-off by the symmetry of the set-up; with different bodies (e.g.
 350) it drifts as the angular momentum does: individual steps kick the two sides of a
 cross-bin pair at different times (docs/timesteps.md, "What is conserved"), unless
-``--hydro-kicks pairwise`` shares each pair's impulse.
+``--hydro-kicks pairwise`` shares each pair's impulse (and ``--gravity-steps split``, which goes
+with it, gives the block's gravity at its ends, where its torques cancel).
 """
 
 from __future__ import annotations

@@ -46,20 +46,19 @@ def one_bin_planets(tmp_path_factory):
 
     planets_setup(planet())
     outs = {}
-    for key, extra in (("global", {}), ("particle", {"integrator.gravity_steps": "particle"}), ("block", {"integrator.gravity_steps": "block"}), ("split", {"integrator.gravity_steps": "split"})):
+    for key, extra in (("global", {}), ("particle", {"integrator.gravity_steps": "particle"}), ("block", {"integrator.gravity_steps": "block"})):
         outs[key] = tmp_path_factory.mktemp(key) / "run"
         timesteps = {"integrator.timesteps": "global"} if key == "global" else {"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "particle"}
         warpsph.run(planet(**timesteps, **extra), out_dir=outs[key])
     return outs
 
 
-@pytest.mark.parametrize("gravity_steps", ["particle", "block", "split"])
+@pytest.mark.parametrize("gravity_steps", ["particle", "block"])
 def test_one_bin_is_the_global_leapfrog(one_bin_planets, gravity_steps):
     """With one bin the step must be the global leapfrog's operation for operation, with gravity
     for the active particles at every substep and with gravity once per block (its g_old is then
     the previous step's gravity, F = hydro + g is summed as in the global step, and the block-end
-    term (T/2 - dt_i/2)(g_new - g_old) vanishes with dt_i = T), held or split (the split kicks'
-    extra terms (T/2 - dt_i/2) g vanish likewise). Gravity once per block is
+    term (T/2 - dt_i/2)(g_new - g_old) vanishes with dt_i = T). Gravity once per block is
     evaluated N times per block, at each block's end, and once at the start."""
     outs = one_bin_planets
     a, b = final_arrays(outs["global"]), final_arrays(outs[gravity_steps])
@@ -68,8 +67,26 @@ def test_one_bin_is_the_global_leapfrog(one_bin_planets, gravity_steps):
         assert np.array_equal(a[name], b[name]), name
     sa, sb = (load_results(outs[m])["summary"] for m in ("global", gravity_steps))
     assert sa["steps"] == sb["steps"] and sb["substeps"] == sb["steps"]
-    if gravity_steps != "particle":
+    if gravity_steps == "block":
         assert sb["gravity_evaluations_per_particle"] == sb["steps"] + 1
+
+
+def test_one_bin_split_gravity_is_held_gravity(tmp_path):
+    """With one bin every particle's kicks are the block's ends, where split gravity gives what
+    held gravity gives: T/2 g_old opening, T/2 g_new closing (the split kicks' extra terms
+    (T/2 - dt_i/2) g and the prediction's (t - T/2 - lag) g vanish with dt_i = T, t = T). So with
+    pairwise kicks the two must agree bit for bit, which checks the split kicks' weights."""
+    from warpsph.initial.planets import planets_setup
+
+    planets_setup(planet())
+    outs = {}
+    for mode in ("block", "split"):
+        outs[mode] = tmp_path / mode
+        warpsph.run(planet(**{"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": mode}), out_dir=outs[mode])
+    a, b = final_arrays(outs["block"]), final_arrays(outs["split"])
+    assert a.keys() == b.keys() and len(a) >= 4
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
 
 
 def test_one_bin_with_a_viscosity_switch_is_the_global_leapfrog(tmp_path):
@@ -277,7 +294,8 @@ def test_resume_is_bitwise_identical(kicks, gravity_steps, tmp_path):
         ("integrator.timesteps=global --set integrator.gravity_steps=particle", "gravity_steps acts on individual time steps"),
         ("integrator.timesteps=global --set integrator.gravity_steps=split", "gravity_steps acts on individual time steps"),
         ("integrator.timesteps=global --set integrator.hydro_kicks=pairwise", "hydro_kicks acts on individual time steps"),
-        ("integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle", "pairwise kicks hold gravity once per block"),
+        ("integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle", "pairwise kicks take gravity once per block"),
+        ("integrator.gravity_steps=split", "split gravity goes with integrator.hydro_kicks: pairwise"),
     ],
 )
 def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):

@@ -258,7 +258,7 @@ SCHEMA = Section(
                     choices=("particle", "pairwise"),
                 ),
                 "gravity_steps": Key(
-                    "choice", "block", "individual time steps with self-gravity: block: gravity for all particles once per block, held through the block on each particle's own kicks (its momentum exchanged exactly); split: once per block, given as two half kicks at the block's ends with the hydrodynamics on the bins in between (multiple time stepping: its angular momentum exchanged exactly too); particle: for the active particles at every substep (docs/timesteps.md)",
+                    "choice", "block", "individual time steps with self-gravity: block: gravity for all particles once per block, held through the block on each particle's own kicks (its momentum exchanged exactly); split (with hydro_kicks: pairwise): once per block, given as two half kicks at the block's ends with the hydrodynamics on the bins in between (multiple time stepping: its angular momentum exchanged exactly too, the balance of pressure and gravity less well kept); particle: for the active particles at every substep (docs/timesteps.md)",
                     choices=("block", "split", "particle"),
                 ),
             }
@@ -519,9 +519,11 @@ def _check_scene(data: dict) -> None:
     if integ["hydro_kicks"] == "pairwise" and integ["timesteps"] == "global":
         _fail("integrator.hydro_kicks", "hydro_kicks acts on individual time steps (integrator.timesteps: individual); a global step kicks every pair at once")
     if integ["hydro_kicks"] == "pairwise" and integ["gravity_steps"] == "particle" and data["gravity"] is not None:
-        _fail("integrator.hydro_kicks", "pairwise kicks hold gravity once per block (gravity_steps: block); gravity for the active particles at every substep goes with hydro_kicks: particle")
+        _fail("integrator.hydro_kicks", "pairwise kicks take gravity once per block (gravity_steps: block or split); gravity for the active particles at every substep goes with hydro_kicks: particle")
     if integ["gravity_steps"] in ("particle", "split") and (integ["timesteps"] == "global" or data["gravity"] is None):
         _fail("integrator.gravity_steps", "gravity_steps acts on individual time steps (integrator.timesteps: individual) of a scene with a gravity section")
+    if integ["gravity_steps"] == "split" and integ["hydro_kicks"] != "pairwise":
+        _fail("integrator.gravity_steps", "split gravity goes with integrator.hydro_kicks: pairwise (with each particle's own kicks it keeps no angular momentum and loses the balance: use gravity_steps: block)")
     if integ["timesteps"] == "individual":
         if integ["method"] != "leapfrog":
             _fail("integrator.timesteps", f"individual time steps need method leapfrog (kick-drift-kick per time bin), got {integ['method']}")
