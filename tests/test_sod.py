@@ -31,8 +31,12 @@ def test_lab_tube_rk45_matches_report(lab_rk45):
 
 
 def test_lab_tube_rk4_fixed_step_matches_report():
+    """The report's fixed step, 4.3x the Courant limit at t = 0: allowed on request, and said."""
+    from warpsph.run import UnstableTimeStepWarning
+
     scene = warpsph.load_scene(SCENES / "sod.yaml", {"integrator.method": "rk4", "integrator.dt": 0.005, "integrator.allow_unstable_dt": True})
-    errors = warpsph.run(scene).summary["l1_errors"]
+    with pytest.warns(UnstableTimeStepWarning, match="exceeds the Courant limit"):
+        errors = warpsph.run(scene).summary["l1_errors"]
     for q, ref in REPORT_L1.items():
         assert abs(errors[q] - ref) <= 0.1 * ref, (q, errors[q])
 
