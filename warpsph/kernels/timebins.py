@@ -323,9 +323,7 @@ def reopen(
     elapsed = type(dt0)(float(t - tick_begin[i])) * dt0
     for c in range(3):
         a = F[i, c + 3]
-        if split != 0:
-            a = a - G[i, c + 3]
-        if pair_kicks != 0:
+        if pair_kicks != 0:  # split gravity comes only with pairwise kicks (scene.py)
             a = zero
             if block_gravity != 0 and split == 0:
                 a = G[i, c + 3]
