@@ -6,9 +6,12 @@
 # Each planet is relaxed once for 5 t_dyn (global steps; cached in ~/.cache/warpsph/relaxed),
 # then the collision runs with individual time steps: pairwise hydrodynamic kicks (momentum to
 # round-off) and the block's gravity as two half kicks at the block's ends (the direct sum's
-# torques cancel), docs/timesteps.md. Through the merger that keeps energy to 3e-4 of |E_grav|,
-# angular momentum to 4e-6 M R v_esc and the merged body's r50 within 1.3 % of a global-step run,
-# at about 2/3 of the global run's force evaluations.
+# torques cancel), docs/timesteps.md. Through the merger that keeps energy to 3.2e-4 of |E_grav|,
+# momentum to 1e-15 M v_esc, angular momentum to 2.9e-6 M R v_esc and the merged body's r50
+# within 1.1 % of a global-step run's, at 2/3 of the global run's force evaluations.
+# Run time measured on a 2-core CPU with nothing else running, empty caches: 29 min in all
+# (2.8 min start-up: kernel compilation and the relaxation; 25 min stepping; 1.5 min for the
+# maps, the movie and the stills). It leaves about 0.8 GB in OUT (the maps 0.67 GB).
 
 scene:
   name: collision_medium
