@@ -2,8 +2,9 @@
 # parameter and speed) at 2 x 3000 particles instead of 2 x 300: h is 2.2x smaller, so the
 # planets are round, layered bodies and the impact's tidal arms and the merged body's spiral show;
 # the resolution that runs on a 2-core CPU in well under an hour (collision_hires.yaml, 2 x 50 000,
-# needs a GPU or a night).
-# Each planet is relaxed once for 5 t_dyn (global steps; cached in ~/.cache/warpsph/relaxed),
+# needs a GPU or about 28 h here).
+# The planet is relaxed once (global steps, at least 5 t_dyn and until settled: 11 t_dyn here;
+# cached in ~/.cache/warpsph/relaxed, both bodies use it),
 # then the collision runs with individual time steps: pairwise hydrodynamic kicks (momentum to
 # round-off) and the block's gravity as two half kicks at the block's ends (the direct sum's
 # torques cancel), docs/timesteps.md. Through the merger that keeps energy to 3.2e-4 of |E_grav|,
