@@ -1,22 +1,22 @@
 # The shipped collision (scenes/collision.yaml: the same two lab planets, separation, impact
 # parameter and speed) at 2 x 3000 particles instead of 2 x 300: h is 2.2x smaller, so the
 # planets are round, layered bodies and the impact's tidal arms and the merged body's spiral show;
-# the resolution that runs on a 2-core CPU in well under an hour (collision_hires.yaml, 2 x 50 000,
-# needs a GPU or about 28 h here).
+# the resolution that runs on a 2-core CPU in about half an hour (collision_hires.yaml,
+# 2 x 50 000, needs a GPU or about 28 h here).
 # The planet is relaxed once (global steps, at least 5 t_dyn and until settled: 11 t_dyn here;
-# cached in ~/.cache/warpsph/relaxed, both bodies use it),
-# then the collision runs with individual time steps: pairwise hydrodynamic kicks (momentum to
-# round-off) and the block's gravity as two half kicks at the block's ends (the direct sum's
-# torques cancel), docs/timesteps.md. Through the merger that keeps energy to 3.2e-4 of |E_grav|,
-# momentum to 1e-15 M v_esc, angular momentum to 2.9e-6 M R v_esc and the merged body's r50
-# within 1.1 % of a global-step run's, at 2/3 of the global run's force evaluations.
-# Run time measured on a 2-core CPU with nothing else running, empty caches: 29 min in all
-# (2.8 min start-up: kernel compilation and the relaxation; 25 min stepping; 1.5 min for the
-# maps, the movie and the stills). It leaves about 0.8 GB in OUT (the maps 0.67 GB).
+# cached in ~/.cache/warpsph/relaxed, both bodies use it), then the collision runs with global
+# steps and the direct gravity sum: energy to 1e-5 of |E_grav|, momentum and angular momentum to
+# round-off through the merger. Individual steps (--set integrator.timesteps=individual
+# --set integrator.hydro_kicks=pairwise --set integrator.gravity_steps=split) evaluate 2/3 as
+# often but save only 13 % of the stepping time on 2 cores here, for 30x the energy error and an
+# angular momentum error of 3e-6 M R v_esc (docs/timesteps.md, "The medium-resolution scene").
+# Run time measured on a 2-core CPU with nothing else running, empty caches: 34 min in all
+# (3.2 min start-up: kernel compilation and the relaxation; 29 min stepping; 1 min for the
+# maps, the movie and the stills). It leaves about 0.75 GB in OUT (the maps 0.65 GB).
 
 scene:
   name: collision_medium
-  description: "the shipped collision at 2 x 3000 particles: individual time steps, direct gravity"
+  description: "the shipped collision at 2 x 3000 particles: global steps, direct gravity"
   precision: float64
 
 units:
@@ -62,9 +62,6 @@ integrator:
   method: leapfrog
   courant: 0.3
   force_factor: 0.25
-  timesteps: individual      # each particle on its own power-of-two time bin
-  hydro_kicks: pairwise      # each pair's impulse shared between its members
-  gravity_steps: split       # the block's gravity as half kicks at its ends
 
 time:
   t_end: 80000.0             # s (47 t_dyn)

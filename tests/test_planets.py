@@ -350,6 +350,38 @@ def test_shipped_scenes_validate():
     assert resolve(raw)["initial"]["bodies"][0]["mass"] == 1.7507e27
 
 
+def test_the_medium_and_high_resolution_scenes_are_the_shipped_impact():
+    """collision_medium.yaml and collision_hires.yaml are collision.yaml's impact at more
+    particles: the same bodies but for their count, separation, impact parameter, speed, gas,
+    hydrodynamics, gravity constant, time and render settings; what each changes is listed."""
+    def flat(node, prefix=""):
+        out = {}
+        for key, value in node.items():
+            if isinstance(value, dict):
+                out.update(flat(value, f"{prefix}{key}."))
+            elif key == "bodies":
+                for i, body in enumerate(value):
+                    out.update(flat(body, f"{prefix}bodies.{i}."))
+            else:
+                out[prefix + key] = value
+        return out
+
+    base = flat(load_scene(SCENES / "collision.yaml").data)
+    allowed = {
+        "collision_medium.yaml": {"scene.name", "scene.description", "output.vtk", "initial.bodies.0.particles", "initial.bodies.1.particles"},
+        "collision_hires.yaml": {"scene.name", "scene.description", "output.vtk", "initial.bodies.0.particles", "initial.bodies.1.particles",
+                                 "initial.relax.max_dynamical_times", "gravity.method", "integrator.timesteps"},
+    }
+    counts = {"collision_medium.yaml": 3000, "collision_hires.yaml": 50000}
+    for name, keys in allowed.items():
+        other = flat(load_scene(SCENES / name).data)
+        assert other.keys() == base.keys(), name
+        changed = {k for k in base if other[k] != base[k]}
+        assert changed == keys, (name, changed ^ keys)
+        assert other["initial.bodies.0.particles"] == other["initial.bodies.1.particles"] == counts[name]
+        assert other["output.vtk"] is False
+
+
 def _one_line_error(tmp_path, match, **kwargs):
     with pytest.raises(SceneError, match=match) as info:
         planets_setup(planet_scene(tmp_path, **kwargs))

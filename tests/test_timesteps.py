@@ -457,26 +457,3 @@ def test_the_high_resolution_scene_runs_at_a_small_particle_count(tmp_path):
     assert res["summary"]["integrator"] == "leapfrog-individual"
     assert len(res["snapshots"]) == 3 and not (out / "frames.pvd").exists()
     assert res["summary"]["energy_error_over_grav"] < 1e-4
-
-
-def test_the_medium_resolution_scene_runs_at_a_small_particle_count(tmp_path):
-    """scenes/collision_medium.yaml as shipped but for the particle count (2 x 300) and the end
-    (1500 s, before contact): it runs with individual steps, pairwise kicks and split gravity and
-    writes snapshots without VTK frames. Over this approach the scene's modes keep the energy to
-    2.1e-6 of |E_grav| (measured; the unequal bodies above: 1.2e-6 with split gravity), where held
-    gravity gives 1.1e-5 with pairwise kicks and 2.3e-5 with own-force kicks (measured on the
-    same run): asserted below 5e-6, so a scene that lost its split gravity fails."""
-    scene = warpsph.load_scene(
-        SCENES / "collision_medium.yaml",
-        {"initial.bodies": [{"particles": 300}, {"particles": 300}], "time.t_end": 1500.0, "time.output_interval": 500.0,
-         "render.movie": False, "render.stills": False},
-    )
-    integrator = scene["integrator"]
-    assert (integrator["timesteps"], integrator["hydro_kicks"], integrator["gravity_steps"]) == ("individual", "pairwise", "split")
-    assert scene["gravity"]["method"] == "direct"
-    out = tmp_path / "o"
-    warpsph.run(scene, out_dir=out)
-    res = load_results(out)
-    assert res["summary"]["integrator"] == "leapfrog-individual"
-    assert len(res["snapshots"]) == 4 and not (out / "frames.pvd").exists()
-    assert res["summary"]["energy_error_over_grav"] < 5e-6
