@@ -161,11 +161,12 @@ def test_relaxation_cache_is_reused_and_keyed(tmp_path, monkeypatch):
     first = planets_setup(scene).particles
     cached = list(cache_dir(scene).glob("planet-*.hdf5"))
     assert len(cached) == 1
-    # reuse: no second relaxation, same particles
+    # reuse: no second relaxation, the same particles bit for bit (a run that relaxes starts
+    # from what the cache gives later runs, so running a scene twice gives the same files)
     monkeypatch.setattr(relax, "relax_body", lambda *a, **k: pytest.fail("relaxed again instead of reading the cache"))
     again = planets_setup(scene).particles
-    np.testing.assert_allclose(again.positions, first.positions, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(again.internal_energy, first.internal_energy, rtol=1e-14)
+    for name in ("positions", "velocities", "masses", "internal_energy", "smoothing_length"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(first, name), err_msg=name)
     # the cached planet is an ordinary snapshot: usable as a body
     snap_scene = planet_scene(tmp_path, bodies=[{"source": "snapshot", "file": str(cached[0])}])
     snap_setup = planets_setup(snap_scene)

@@ -401,6 +401,12 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
     if relax["cache"] and n_dyn > 0:
         if _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "dynamical_times": report.dynamical_times, "density": report.density, "pressure": report.pressure}):
             _notice(f"cached the relaxed body {k} as {path}")
+            # Later runs start from the file, whose coordinates are stored shifted into the box
+            # (SWIFT's layout) and so come back rounded in the last bit: this run starts from
+            # the same bits, so that running a scene twice gives the same outputs.
+            cached = _read_cached(path, body)
+            if cached is not None:
+                return cached
     return out
 
 
