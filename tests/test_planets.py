@@ -353,8 +353,8 @@ def test_shipped_scenes_validate():
 
 def test_the_medium_and_high_resolution_scenes_are_the_shipped_impact():
     """collision_medium.yaml and collision_hires.yaml are collision.yaml's impact at more
-    particles: the same bodies but for their count, separation, impact parameter, speed, gas,
-    hydrodynamics, gravity constant, time and render settings; what each changes is listed."""
+    particles: the same bodies (but for their count), separation, impact parameter, speed, gas,
+    hydrodynamics, gravity constant, time and render settings; only the keys listed differ."""
     def flat(node, prefix=""):
         out = {}
         for key, value in node.items():
