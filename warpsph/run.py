@@ -367,6 +367,9 @@ def resume(out_dir, device: str | None = None, progress: bool = False, should_st
     out_dir = Path(out_dir)
     if not out_dir.is_dir():
         raise SceneError(f"{out_dir}: no such run folder to resume")
+    from .io.run_folder import check_resume_folder
+
+    check_resume_folder(out_dir)  # no link where the run reads or writes (docs/robustness.md)
     lock = FolderLock(out_dir)
     try:
         ckpt = latest_valid(out_dir / "checkpoints")

@@ -22,7 +22,8 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-#: Temporary files are named .<name>.<random>.tmp next to their target.
+#: Temporary files are named .<name>.<random>.tmp next to their target (<random>: mkstemp's 8
+#: characters; io/run_folder.py removes only these names of warpsph's own files).
 TEMP_GLOB = ".*.tmp"
 
 
@@ -187,12 +188,10 @@ def atomic_hdf5(path: str | os.PathLike, defer: DeferredSync | None = None, **op
 
 
 def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
-    """Delete temporary files (TEMP_GLOB) an interrupted run left in ``folder`` and its
-    subfolders; returns what was removed."""
-    removed = []
-    for tmp in sorted(Path(folder).rglob(TEMP_GLOB)):
-        if tmp.is_file():
-            with contextlib.suppress(OSError):
-                tmp.unlink()
-                removed.append(tmp)
-    return removed
+    """Delete the temporary files an interrupted run left in its run folder ``folder``: only
+    warpsph's own temporary names (``.NAME.XXXXXXXX.tmp`` of a name warpsph writes there), regular
+    files, at the top and in warpsph's subfolders, in a folder marked as a run (io/run_folder.py);
+    returns what was removed."""
+    from .run_folder import RUN_LAYOUT, remove_outputs
+
+    return remove_outputs(folder, RUN_LAYOUT, temporaries_only=True)

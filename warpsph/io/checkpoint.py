@@ -11,7 +11,7 @@ and restored into a Simulation (make_checkpoint, restore_checkpoint).
                   switch); absent when the scene has none
 
 Written atomically (temporary file, fsync, rename) so that a crash mid-write leaves the previous
-checkpoint intact; old ones are pruned to the newest ``keep``. ``latest_valid`` skips files that
+checkpoint intact; old ones are pruned to the newest ``keep`` (warpsph's exact names only). ``latest_valid`` skips files that
 cannot be read (a truncated or foreign file) and takes the newest good one.
 """
 
@@ -25,6 +25,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .atomic import atomic_hdf5
+from .run_folder import numbered_files, remove_file
 
 FORMAT = "warpsph-checkpoint-1"
 PATTERN = "checkpoint_*.hdf5"
@@ -82,9 +83,10 @@ def write_checkpoint(folder, ckpt: Checkpoint, keep: int) -> Path:
             extra = state.create_group("Extra")
             for name, values in ckpt.extra.items():
                 _dataset(extra, name, values)
-    existing = sorted(folder.glob(PATTERN))
-    for old in existing[: max(0, len(existing) - keep)]:
-        old.unlink(missing_ok=True)
+    # prune: only regular files of exact checkpoint names, oldest step first (io/run_folder.py)
+    existing = numbered_files(folder)
+    for _, old in existing[: max(0, len(existing) - keep)]:
+        remove_file(old)
     return path
 
 

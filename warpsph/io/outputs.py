@@ -2,7 +2,9 @@
 
     OUT/scene.yaml, OUT/summary.json, OUT/diagnostics.csv,
     OUT/frames.pvd + OUT/frames/frame_NNNNN.vtp, OUT/snapshots/snapshot_NNNNN.hdf5
-Every file is written atomically; an existing non-empty folder is refused unless overwrite.
+Every file is written atomically; an existing non-empty folder is refused unless overwrite, and
+then only a folder marked as a warpsph run, of which only warpsph's own files are removed
+(io/run_folder.py).
 The per-output files are made durable (fsync) in batches, by :meth:`OutputWriter.sync`: before
 every checkpoint and before the summary, so that a checkpoint or a summary on disk vouches for
 every output before it. The two index files that grow with every output (frames.pvd,
@@ -18,15 +20,15 @@ import csv
 import io
 import json
 import math
-import shutil
 import time as clock
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import OutputError, SceneError
+from ..errors import OutputError
 from .atomic import DeferredSync, atomic_write_text, remove_stale_temporaries
 from .lock import FolderLock
+from .run_folder import RUN_LAYOUT, numbered_files, read_marker, remove_file, remove_outputs, write_marker
 from .snapshot import SnapshotWriter
 
 
@@ -35,11 +37,12 @@ INDEX_INTERVAL_S = 1.0
 
 
 def check_output_dir(out_dir: Path, overwrite: bool) -> None:
-    """Refuse an existing non-empty output folder (exit 2) unless ``overwrite``; nothing written."""
-    if out_dir.exists() and not out_dir.is_dir():
-        raise SceneError(f"{out_dir}: exists and is not a folder")
-    if out_dir.is_dir() and any(out_dir.iterdir()) and not overwrite:
-        raise SceneError(f"{out_dir}: output folder exists and is not empty (choose another --out or pass --overwrite)")
+    """Refuse (exit 2, nothing written) an output folder that is a link or a file, a non-empty one
+    unless ``overwrite``, and with ``overwrite`` one that is not a marked warpsph run folder or
+    holds a link where warpsph writes (io/run_folder.py)."""
+    from .run_folder import check_new_folder
+
+    check_new_folder(out_dir, RUN_LAYOUT, overwrite, "output folder")
 
 
 class OutputWriter:
@@ -71,12 +74,9 @@ class OutputWriter:
         except OSError as exc:  # read-only file system, no permission: an output that cannot be written
             raise OutputError(f"cannot create the output folder {self.out_dir}: {exc.strerror or exc}") from None
         self.lock = FolderLock(self.out_dir)
+        write_marker(self.out_dir, "run")  # before any output: the folder is a run's
         if overwrite:
-            for child in ("frames", "snapshots", "checkpoints", "stills"):
-                shutil.rmtree(self.out_dir / child, ignore_errors=True)
-            for child in ("frames.pvd", "summary.json", "diagnostics.csv", "diagnostics.png", "scene.yaml"):
-                (self.out_dir / child).unlink(missing_ok=True)
-            remove_stale_temporaries(self.out_dir)
+            remove_outputs(self.out_dir, RUN_LAYOUT)  # warpsph's own names only, temporaries included
         if self.write_vtk:
             from .vtk import PvdWriter
 
@@ -84,19 +84,22 @@ class OutputWriter:
         atomic_write_text(self.out_dir / "scene.yaml", scene.to_yaml())
 
     def _reopen(self, ckpt) -> None:
-        """Continue an interrupted run's folder from checkpoint ``ckpt`` (the caller holds its lock)."""
+        """Continue an interrupted run's folder from checkpoint ``ckpt`` (the caller holds its lock
+        and has checked the folder: io/run_folder.py check_resume_folder)."""
+        if read_marker(self.out_dir) is None:  # a run folder from before the marker
+            write_marker(self.out_dir, "run")
         remove_stale_temporaries(self.out_dir)
         if (self.out_dir / "scene.yaml").read_text() != self.scene.to_yaml():  # resumed with --set
             atomic_write_text(self.out_dir / "scene.yaml", self.scene.to_yaml())
         self.index = ckpt.output_index
         self.rows = list(ckpt.records)
         t_ck = ckpt.time * self.units.time
-        for folder, pattern in (("frames", "frame_*.vtp"), ("snapshots", "snapshot_*.hdf5")):
-            for path in sorted((self.out_dir / folder).glob(pattern)):
-                if int(path.stem.split("_")[-1]) >= self.index:
-                    path.unlink()
-        snaps = sorted((self.out_dir / "snapshots").glob("snapshot_*.hdf5"))
-        self.last_snapshot = snaps[-1] if snaps else None
+        for folder in ("frames", "snapshots"):  # the outputs after the checkpoint: written again
+            for number, path in numbered_files(self.out_dir / folder):
+                if number >= self.index:
+                    remove_file(path)
+        snaps = numbered_files(self.out_dir / "snapshots")
+        self.last_snapshot = snaps[-1][1] if snaps else None
         if self.write_vtk:
             from .vtk import PvdWriter
 
@@ -104,7 +107,7 @@ class OutputWriter:
             self.pvd.truncate(t_ck)
         if self.rows:
             self._write_csv()
-        (self.out_dir / "summary.json").unlink(missing_ok=True)
+        remove_file(self.out_dir / "summary.json")
 
     def write(self, particles: dict, time: float, diagnostics: dict) -> None:
         """One output: frame + snapshot + a diagnostics row; all in scene units."""
