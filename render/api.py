@@ -21,6 +21,7 @@ from render.errors import RenderError
 from render.framing import CameraSpec, fit_camera, robust_box, union_box
 from render.options import OPTION_NAMES, PARTICLE_ONLY, RenderOptions, from_scene, validate
 from render.output import Frame, RunOutput
+from render.targets import check_targets
 from render.units import TimeFormatter
 
 MAX_SCAN_FRAMES = 100          # frames read to fix the colour range and extent (evenly spaced)
@@ -168,7 +169,7 @@ class _FrameSource:
 
 
 def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
-    from render.movie import MovieWriter, save_png
+    from render.movie import MovieWriter, partial_path, save_png
     from render.scene3d import FrameRenderer  # first: picks the off-screen GL backend before VTK starts
 
     frames = run.require_frames()
@@ -185,10 +186,7 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     still_pos = _still_indices(opts, len(indices)) if want_stills else []
     still_paths = {p: run.dir / "stills" / f"still_{indices[p]:05d}.png" for p in still_pos}
     targets = ([movie_path] if movie_path else []) + list(still_paths.values())
-    if not opts.overwrite:
-        for t in targets:
-            if t.exists():
-                raise RenderError(f"{t} exists; pass --overwrite to replace it")
+    check_targets(run.dir, targets, opts.overwrite, [partial_path(movie_path)] if movie_path else [])
 
     # Scan: one colour range and one camera for the whole movie.
     quantity = opts.color_by

@@ -157,16 +157,15 @@ class MapMovie:
         from .progress import frame_bar
 
         from render.map_scene import MapFrameDrawer, layout
-        from render.movie import MovieWriter, save_png
+        from render.movie import MovieWriter, partial_path, save_png
+        from render.targets import check_targets
 
         opts, run, res = self.opts, self.run, self.result
         self.moments = {}
         still_names = self.still_indices() if want_stills else {}
         still_at = {i: run.dir / "stills" / name for i, name in still_names.items()}
-        if not opts.overwrite:
-            for t in self.targets(want_movie, want_stills, movie_path, still_at):
-                if t.exists():
-                    raise RenderError(f"{t} exists; pass --overwrite to replace it")
+        check_targets(run.dir, self.targets(want_movie, want_stills, movie_path, still_at), opts.overwrite,
+                      [partial_path(movie_path)] if want_movie else [])
 
         # Pass 1: read every frame; the field of view and the colour range for the whole movie.
         n_bodies = 0

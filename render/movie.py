@@ -39,6 +39,11 @@ def resolve_movie_path(path: Path) -> tuple[Path, str]:
     raise ValueError(f"movie file must end in .mp4 or .gif, got {path.name!r}")
 
 
+def partial_path(path: Path) -> Path:
+    """The name a movie is written under until it is complete: .STEM.partial.SUFFIX beside it."""
+    return path.with_name(f".{path.stem}.partial{path.suffix}")
+
+
 class MovieWriter:
     """``with MovieWriter(path, fps, size) as mw: mw.append(rgb)``; renamed onto ``path`` on success."""
 
@@ -51,7 +56,7 @@ class MovieWriter:
         self.size = (int(size[0]), int(size[1]))
         self.quality = quality
         self.count = 0
-        self._tmp = self.path.with_name(f".{self.path.stem}.partial{self.path.suffix}")
+        self._tmp = partial_path(self.path)
         self._gen = None
         self._gif = None
 

@@ -86,8 +86,9 @@ def profiles_figure(out_dir, path=None, *, snapshot: int = -1, dpi: int = 150, o
 
     run = out_dir if isinstance(out_dir, RunOutput) else RunOutput(out_dir)
     path = Path(path) if path is not None else run.dir / "profiles.png"
-    if path.exists() and not overwrite:
-        raise RenderError(f"{path} exists; pass --overwrite to replace it")
+    from render.targets import check_targets
+
+    check_targets(run.dir, [path], overwrite)
     data = _profile_data(run, snapshot)
     units: Units = run.units
     exact = exact_solution(run.scene)

@@ -12,7 +12,6 @@ import contextlib
 
 import numpy as np
 
-from render.errors import RenderError
 from render.framing import fit_camera
 from render.map_movie import MapMovie
 from render.map_view import DENSITY_CMAP, choose_field, length_text as scale_text
@@ -29,16 +28,15 @@ class VolumeMovie(MapMovie):
     def render(self, want_movie: bool, want_stills: bool, movie_path, fmt) -> None:
         from .progress import frame_bar
 
-        from render.movie import MovieWriter, save_png
+        from render.movie import MovieWriter, partial_path, save_png
+        from render.targets import check_targets
         from render.scene3d import pv
 
         opts, run, res = self.opts, self.run, self.result
         self.moments = {}
         still_at = {i: run.dir / "stills" / n for i, n in (self.still_indices() if want_stills else {}).items()}
-        if not opts.overwrite:
-            for t in ([movie_path] if want_movie else []) + list(still_at.values()):
-                if t.exists():
-                    raise RenderError(f"{t} exists; pass --overwrite to replace it")
+        check_targets(run.dir, ([movie_path] if want_movie else []) + list(still_at.values()), opts.overwrite,
+                      [partial_path(movie_path)] if want_movie else [])
         # a cube per frame that follows the bodies: the map style's smooth view in x-y and x-z
         field = choose_field(((self.frame(i).points, self.frame(i).arrays["mass"], self.frame(i).arrays["smoothing_length"])
                               for i in self.indices), ("z", "y"), (VOXELS, VOXELS), follow=opts.camera_motion == "follow")

@@ -236,10 +236,12 @@ def test_overwrite_replaces_a_study(tmp_path, capsys):
     path = study_file(tmp_path, "base: {time.t_end: 0.01, time.output_interval: 0.01, integrator.method: leapfrog}\n")
     out = tmp_path / "out"
     assert run_cli(capsys, "study", path, "--out", out)[0] == 0
-    (out / "points" / "000" / "marker").write_text("old")
+    (out / "points" / "000" / "notes.txt").write_text("mine")  # a file no study wrote
+    old_summary = (out / "points" / "000" / "summary.json").read_text()
     assert run_cli(capsys, "study", path, "--out", out)[0] == 2
     assert run_cli(capsys, "study", path, "--out", out, "--overwrite")[0] == 0
-    assert not (out / "points" / "000" / "marker").exists()
+    assert (out / "points" / "000" / "notes.txt").read_text() == "mine"  # kept; the point ran again beside it
+    assert (out / "points" / "000" / "summary.json").read_text() != old_summary
     assert read_points(out)[0]["status"] == "completed"
 
 

@@ -38,7 +38,8 @@ parallel and a point that fails (a numerical failure, exit 3; a refused fixed dt
 with its message while the study goes on. Outputs in the study folder (see study_report):
 points.csv, table.md, pareto.png, study.yaml (the expanded points), points/NNN/ (each point's
 summary.json, diagnostics.csv, scene.yaml, point.json, stderr.txt). An existing, non-empty study
-folder is refused unless --overwrite.
+folder is refused unless --overwrite, which removes only the study's own files from a folder that a
+study marked (warpsph/io/run_folder.py).
 """
 
 from __future__ import annotations
@@ -50,7 +51,6 @@ import json
 import math
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -85,7 +85,6 @@ STUDY_KEYS = {
 COSTS = ("total", "stepping", "startup_stepping")
 # points write no frames, no snapshots and no wall-clock checkpoints unless the study's base asks
 DEFAULT_BASE = {"output.vtk": False, "output.snapshots": False, "checkpoints.wall_interval": None}
-STUDY_OUTPUTS = ("points", "points.csv", "table.md", "pareto.png", "study.yaml")
 
 
 @dataclass
@@ -386,8 +385,12 @@ def _lookup(scene, overrides: dict, derived: dict, params: dict):
 # --------------------------------------------------------------------------- running
 
 
-def point_command(study: Study, point: Point, point_dir: Path) -> list[str]:
+def point_command(study: Study, point: Point, point_dir: Path, overwrite: bool = False) -> list[str]:
+    """The point's run; ``overwrite`` where its folder is a marked run folder that kept files
+    warpsph did not write (they stay; io/run_folder.py)."""
     cmd = [sys.executable, "-m", "warpsph", str(study.scene_path), "--out", str(point_dir), "--quiet"]
+    if overwrite:
+        cmd.append("--overwrite")
     for k, v in point.overrides.items():
         cmd += ["--set", f"{k}={_yaml_value(v)}"]
     return cmd
@@ -399,10 +402,15 @@ def _status_of(code: int) -> str:
 
 def run_point(study: Study, point: Point, point_dir: Path) -> dict:
     """Run one point in its own process; the row of points.csv (see study_report.point_row)."""
+    from .io.run_folder import read_marker
     from .study_report import point_row
 
     point_dir.mkdir(parents=True, exist_ok=True)
-    cmd = point_command(study, point, point_dir)
+    try:
+        marked = read_marker(point_dir) == "run"
+    except SceneError:  # a damaged marker: the point's run refuses the folder with its own line
+        marked = False
+    cmd = point_command(study, point, point_dir, overwrite=marked and any(point_dir.iterdir()))
     env = dict(os.environ)
     if "WARPSPH_THREADS" not in env:
         # points run side by side share the cores (parallel.py would give each all of them)
@@ -432,22 +440,21 @@ def run_point(study: Study, point: Point, point_dir: Path) -> dict:
 
 
 def prepare_out(study: Study, overwrite: bool) -> None:
+    """Take the study folder: refuse one that is a link or a file, a non-empty one without
+    ``overwrite``, and with it one not marked as a warpsph study; mark it, and on ``overwrite``
+    remove only the study's own files (io/run_folder.py: the reports, and in points/NNN the
+    study's files and, where a point folder is marked as a run, the run's files)."""
+    from .io import run_folder
+
     out = study.out
-    if out.exists() and not out.is_dir():
-        raise SceneError(f"{out}: exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()):
-        if not overwrite:
-            raise SceneError(f"{out}: study folder exists and is not empty (choose another --out or pass --overwrite)")
-        for child in STUDY_OUTPUTS:
-            target = out / child
-            if target.is_dir():
-                shutil.rmtree(target)
-            elif target.exists():
-                target.unlink()
+    run_folder.check_new_folder(out, run_folder.STUDY_LAYOUT, overwrite, "study folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:  # an output that cannot be written: exit 4 (docs/robustness.md)
         raise OutputError(f"cannot create the study folder {out}: {exc.strerror or exc}") from None
+    run_folder.write_marker(out, "study")  # before any output
+    if overwrite:
+        run_folder.remove_outputs(out, run_folder.STUDY_LAYOUT)
 
 
 def expanded_yaml(study: Study, machine: dict | None = None, started: float | None = None) -> str:

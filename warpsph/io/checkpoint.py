@@ -83,9 +83,10 @@ def write_checkpoint(folder, ckpt: Checkpoint, keep: int) -> Path:
             extra = state.create_group("Extra")
             for name, values in ckpt.extra.items():
                 _dataset(extra, name, values)
-    # prune: only regular files of exact checkpoint names, oldest step first (io/run_folder.py)
-    existing = numbered_files(folder)
-    for _, old in existing[: max(0, len(existing) - keep)]:
+    # prune: only regular files of exact checkpoint names, lowest step first (io/run_folder.py),
+    # never the one just written (a resume from an older checkpoint writes below a newer, bad one)
+    others = [old for _, old in numbered_files(folder) if old != path]
+    for old in others[: max(0, len(others) - (keep - 1))]:
         remove_file(old)
     return path
 

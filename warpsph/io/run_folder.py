@@ -42,6 +42,8 @@ MARKER_MAX_BYTES = 4096
 _RANDOM = r"[a-z0-9_]{8}"
 #: render/map_movie.py MOMENT_LABELS: stills named after a collision's moments
 _MOMENTS = "contact|max_separation|end"
+#: numbers as warpsph formats them: f"{n:05d}" (5 digits, more only without a leading zero)
+_N5, _N9, _N3 = r"(?:\d{5}|[1-9]\d{5,})", r"(?:\d{9}|[1-9]\d{9,})", r"(?:\d{3}|[1-9]\d{3,})"
 _FOLDER_FLAGS = os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW
 
 
@@ -65,7 +67,7 @@ class Layout:
         return _names((), self.temporaries if folder is None else (), own)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _names(files: tuple, temporaries: tuple, temporaries_of: tuple | None = None) -> re.Pattern:
     """One pattern: ``files``, the temporaries ``.NAME.XXXXXXXX.tmp`` of ``files`` (or of
     ``temporaries_of``), and the further ``temporaries``."""
@@ -79,18 +81,18 @@ RUN_LAYOUT = Layout(
     files=(r"frames\.pvd", r"summary\.json", r"diagnostics\.csv", r"diagnostics\.png", r"scene\.yaml",
            r"movie\.(?:mp4|gif)", r"profiles\.png"),  # the last two: render's
     folders={
-        "frames": r"frame_\d{5,}\.vtp",
-        "snapshots": r"snapshot_\d{5,}\.hdf5",
-        "checkpoints": r"checkpoint_\d{9,}\.hdf5",
-        "stills": rf"still_\d{{5,}}(?:_(?:{_MOMENTS}))?\.png",  # render's
-        "maps": r"map_\d{5,}\.hdf5",  # render's
+        "frames": rf"frame_{_N5}\.vtp",
+        "snapshots": rf"snapshot_{_N5}\.hdf5",
+        "checkpoints": rf"checkpoint_{_N9}\.hdf5",
+        "stills": rf"still_{_N5}(?:_(?:{_MOMENTS}))?\.png",  # render's
+        "maps": rf"map_{_N5}\.hdf5",  # render's
     },
     temporaries=(r"\.movie\.partial\.(?:mp4|gif)",),  # render/movie.py MovieWriter
 )
 STUDY_LAYOUT = Layout("study", files=(r"points\.csv", r"table\.md", r"pareto\.png", r"study\.yaml"))
 #: a study's point folders, points/NNN: run folders, with the study's own two files added
 POINTS = "points"
-POINT_FOLDER = re.compile(r"\d{3,}")
+POINT_FOLDER = re.compile(_N3)
 POINT_FILES = (r"stderr\.txt", r"point\.json")
 LAYOUTS = {"run": RUN_LAYOUT, "study": STUDY_LAYOUT}
 
@@ -139,7 +141,7 @@ def write_marker(folder, kind: str) -> None:
 def _lstat(path: Path):
     try:
         return os.lstat(path)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # absent (creating it reports what is in the way)
         return None
     except OSError as exc:
         raise OutputError(f"cannot examine {path}: {exc.strerror or exc}") from None
