@@ -128,8 +128,8 @@ def test_unmarked_folder_refused_in_a_real_process(tmp_path):
     out = tmp_path / "mine"
     plant(out, ["scene.yaml", "frames/notes.txt"])
     before = tree(out)
-    proc = subprocess.run([sys.executable, "-m", "warpsph", str(SOD), "--out", str(out), "--quiet", "--overwrite", *TINY],
-                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+    cmd = [sys.executable, "-m", "warpsph", str(SOD), "--out", str(out), "--quiet", "--overwrite", *TINY]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
     err = "\n".join(ln for ln in proc.stderr.splitlines() if "CUDA" not in ln) + "\n"
     one_line_error(proc.returncode, err, str(out), "not a warpsph run folder")
     assert tree(out) == before
@@ -204,7 +204,8 @@ def test_render_and_study_names_are_in_the_layout():
     from render.movie import partial_path
 
     root = Path("OUT")
-    names = [map_path(root, 0), map_path(root, 123456), partial_path(root / "movie.mp4"), partial_path(root / "movie.gif")]
+    names = [map_path(root, 0), map_path(root, 123456)]
+    names += [partial_path(root / "movie.mp4"), partial_path(root / "movie.gif")]
     names += [root / "stills" / f"still_{7:05d}_{m}.png" for m in MOMENT_LABELS]
     for path in names:
         folder = None if path.parent == root else path.parent.name
@@ -218,7 +219,8 @@ def _oracle(folder: str | None, name: str) -> bool:
     top = ["frames.pvd", "summary.json", "diagnostics.csv", "diagnostics.png", "scene.yaml", "movie.mp4",
            "movie.gif", "profiles.png"]
     numbered = {"frames": ("frame_", 5, ".vtp"), "snapshots": ("snapshot_", 5, ".hdf5"),
-                "checkpoints": ("checkpoint_", 9, ".hdf5"), "maps": ("map_", 5, ".hdf5"), "stills": ("still_", 5, ".png")}
+                "checkpoints": ("checkpoint_", 9, ".hdf5"), "maps": ("map_", 5, ".hdf5"),
+                "stills": ("still_", 5, ".png")}
 
     def own(n):
         if folder is None:
@@ -243,18 +245,20 @@ def _oracle(folder: str | None, name: str) -> bool:
 
 def _near(name: str):
     """Names one edit away from ``name`` (and the name itself)."""
-    alphabet = "a_0.9Xt"
+    chars = st.sampled_from("a_0.9Xt")
     return st.one_of(
         st.just(name),
-        st.integers(0, len(name) - 1).map(lambda i: name[:i] + name[i + 1:]),
-        st.tuples(st.integers(0, len(name)), st.sampled_from(alphabet)).map(lambda t: name[: t[0]] + t[1] + name[t[0]:]),
-        st.tuples(st.integers(0, len(name) - 1), st.sampled_from(alphabet)).map(lambda t: name[: t[0]] + t[1] + name[t[0] + 1:]),
+        st.integers(0, len(name) - 1).map(lambda i: name[:i] + name[i + 1:]),  # a character less
+        st.tuples(st.integers(0, len(name)), chars).map(lambda t: name[: t[0]] + t[1] + name[t[0]:]),  # one more
+        # one character other
+        st.tuples(st.integers(0, len(name) - 1), chars).map(lambda t: name[: t[0]] + t[1] + name[t[0] + 1:]),
     )
 
 
 SEEDS = {None: ["summary.json", "movie.mp4", ".scene.yaml.abcdefgh.tmp", ".movie.partial.gif"],
          "frames": ["frame_00012.vtp", ".frame_00003.vtp.k2j4h5g6.tmp"], "snapshots": ["snapshot_00000.hdf5"],
-         "checkpoints": ["checkpoint_000000120.hdf5"], "stills": ["still_00004_contact.png"], "maps": ["map_00031.hdf5"]}
+         "checkpoints": ["checkpoint_000000120.hdf5"], "stills": ["still_00004_contact.png"],
+         "maps": ["map_00031.hdf5"]}
 NAMES = st.sampled_from(list(SEEDS)).flatmap(lambda f: st.tuples(st.just(f), st.sampled_from(SEEDS[f]).flatmap(_near)))
 
 

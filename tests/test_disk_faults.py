@@ -118,7 +118,8 @@ def test_resume_removes_stale_temporaries(tmp_path):
     with pytest.raises(warpsph.errors.Interrupted):
         warpsph.run(small_scene(), out_dir=out, should_stop=lambda: "SIGINT")
     # mkstemp's names (io/atomic.py): .NAME. + 8 random characters + .tmp
-    stale = [out / ".diagnostics.csv.abc123_x.tmp", out / "snapshots" / ".snapshot_00001.hdf5.xyz0w9qq.tmp", out / "checkpoints" / ".checkpoint_000000009.hdf5.q1234567.tmp"]
+    stale = [out / ".diagnostics.csv.abc123_x.tmp", out / "snapshots" / ".snapshot_00001.hdf5.xyz0w9qq.tmp",
+             out / "checkpoints" / ".checkpoint_000000009.hdf5.q1234567.tmp"]
     for path in stale:
         path.parent.mkdir(exist_ok=True)
         path.write_bytes(b"partial")

@@ -59,7 +59,9 @@ class Layout:
 
     def names(self, folder: str | None = None) -> re.Pattern:
         """warpsph's file names in ``folder`` (None: the top level) and their temporaries."""
-        return _names(self.files if folder is None else (self.folders[folder],), self.temporaries if folder is None else ())
+        if folder is None:
+            return _names(self.files, self.temporaries)
+        return _names((self.folders[folder],), ())
 
     def temporary_names(self, folder: str | None = None) -> re.Pattern:
         """Only the temporaries of warpsph's names in ``folder``."""
@@ -121,7 +123,7 @@ def read_marker(folder) -> str | None:
     except ValueError:
         doc = None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("kind") not in LAYOUTS:
-        raise SceneError(f"{path}: not a warpsph folder marker (expected JSON with format {FORMAT} and kind run or study)")
+        raise SceneError(f"{path}: not a warpsph folder marker (expected JSON with format {FORMAT}, kind run or study)")
     return doc["kind"]
 
 
@@ -333,7 +335,8 @@ def _clear_points(study_fd: int, study: Path) -> list[Path]:
         if pfd is None:
             return removed
         with os.scandir(pfd) as entries:
-            names = sorted(e.name for e in entries if POINT_FOLDER.fullmatch(e.name) and e.is_dir(follow_symlinks=False))
+            names = sorted(e.name for e in entries
+                           if POINT_FOLDER.fullmatch(e.name) and e.is_dir(follow_symlinks=False))
         for name in names:
             where = study / POINTS / name
             with _opened(name, dir_fd=pfd) as fd:
