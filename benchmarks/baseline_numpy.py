@@ -2,7 +2,7 @@
 
 A faithful reimplementation of what the student report did for Sod's shock tube: every pair
 (i, j) is evaluated with N x N numpy arrays (no neighbour search), the equations are those of
-/work/shared/design/physics.md
+docs/physics.md
 
     kernel        cubic spline, 1-D, alpha_1 = 1/h                         (1)-(2)
     density       rho_i = sum_j m_j W_ij (self-pair included)              (6)
@@ -108,7 +108,7 @@ def rhs_dense(x, v, e, m, h, gamma=GAMMA, alpha=1.0, beta=1.0, adiabatic_c=False
     v_ij = v_i - v_j; Pi_ij only where v_ij x_ij < 0; phi = 0.1 h; sound speed
     c = sqrt((gamma - 1) e) (eq. 13 as the lab used it); the self-pair contributes to the
     density but not to the forces (its kernel gradient is zero).  ``adiabatic_c=True`` uses
-    the adiabatic sound speed sqrt(gamma (gamma - 1) e) inside Pi instead (physics.md, note on
+    the adiabatic sound speed sqrt(gamma (gamma - 1) e) inside Pi instead (docs/physics.md, note on
     eq. 13); the default is the lab's form.
     """
     x = np.asarray(x, dtype=np.float64)

@@ -93,7 +93,7 @@ class MapGrid:
 
 
 def cubic_spline_3d_shape(r: np.ndarray) -> np.ndarray:
-    """sigma_3 f(r) of the cubic spline for h = 1 (physics.md eqs. 1, 5)."""
+    """sigma_3 f(r) of the cubic spline for h = 1 (docs/physics.md eqs. 1, 5)."""
     r = np.asarray(r, dtype=np.float64)
     f = np.where(r < 1.0, 2.0 / 3.0 - r * r + 0.5 * r**3, np.where(r < 2.0, (2.0 - r) ** 3 / 6.0, 0.0))
     return 1.5 / np.pi * f

@@ -1,6 +1,6 @@
 """Self-gravity: the Warp direct sum (15)-(16) against independent float64 references.
 
-References written here in numpy from physics.md: the softened force phi'(r, h) and potential
+References written here in numpy from docs/physics.md: the softened force phi'(r, h) and potential
 phi(r, h) of the M4 kernel (Price & Monaghan 2007), the pair sum with phi' averaged over h_i and
 h_j, Newton's law beyond the softening, the analytic field of a uniform sphere, and energy
 consistency: the force is minus the gradient of the softened potential energy, with adaptive h
@@ -37,7 +37,7 @@ def phi_prime(r, h):
 
 
 def phi(r, h):
-    """Softened potential per unit G m (physics.md), -> -1/r for R >= 2."""
+    """Softened potential per unit G m (docs/physics.md), -> -1/r for R >= 2."""
     R = r / h
     inner = (2 / 3 * R**2 - 3 / 10 * R**4 + R**5 / 10 - 7 / 5) / h
     with np.errstate(divide="ignore", invalid="ignore"):

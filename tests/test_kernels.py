@@ -102,7 +102,7 @@ def test_dw_dh_is_finite_difference(dim):
 
 
 def test_softened_gravity_matches_newton_beyond_2h():
-    """phi' = 1/r^2 and phi = -1/r exactly for R >= 2 (physics.md eq. 16)."""
+    """phi' = 1/r^2 and phi = -1/r exactly for R >= 2 (docs/physics.md eq. 16)."""
     r = np.array([2.0, 2.5, 7.0, 100.0])
     v = evaluate(r, 1.0)
     assert np.allclose(v["force"], 1 / r**2, rtol=1e-15)

@@ -1,6 +1,6 @@
 """Tests for warpsph.initial.polytrope: Lane–Emden solution, polytrope structure, placement.
 
-Reference values: physics.md "Polytropes" (Chandrasekhar 1939) and closed forms for n = 0, 1;
+Reference values: docs/physics.md "Polytropes" (Chandrasekhar 1939) and closed forms for n = 0, 1;
 scipy (tests only) gives an independent high-accuracy integration of the Lane–Emden equation.
 """
 
@@ -44,8 +44,8 @@ def test_n1_matches_closed_form():
 @pytest.mark.parametrize(
     "n, xi1_ref, omega_ref",
     [
-        (1.5, 3.65375, 2.71406),  # physics.md
-        (2.5, 5.35528, 2.18720),  # physics.md
+        (1.5, 3.65375, 2.71406),  # docs/physics.md
+        (2.5, 5.35528, 2.18720),  # docs/physics.md
         (3.0, 6.89685, 2.01824),  # standard value (Chandrasekhar 1939, ch. IV)
     ],
 )
@@ -145,7 +145,7 @@ def test_central_concentration_n25():
     poly = build_polytrope(2.5, M_PLANET, R_PLANET, G_SI)
     rho_mean = 3 * M_PLANET / (4 * math.pi * R_PLANET**3)
     assert poly.mean_density == pytest.approx(rho_mean)
-    assert poly.rho_c / rho_mean == pytest.approx(23.41, abs=0.005)  # physics.md
+    assert poly.rho_c / rho_mean == pytest.approx(23.41, abs=0.005)  # docs/physics.md
 
 
 def test_n0_is_uniform_sphere():

@@ -75,7 +75,7 @@ def test_sod_shock_speed_and_rarefaction_head():
 
 
 def test_lab_tube_star_state():
-    # physics.md values, 5 decimals -> rounding tolerance 5e-6.
+    # docs/physics.md values, 5 decimals -> rounding tolerance 5e-6.
     solution = _solve((1, 0, 1), (0.25, 0, 0.1795))
     _assert_tabulated(solution.p_star, "0.42935")
     _assert_tabulated(solution.u_star, "0.67310")

@@ -1,7 +1,7 @@
 """Polytropic gas spheres: Lane–Emden solution, stellar structure and particle placement.
 
 A polytrope (Chandrasekhar 1939, *An Introduction to the Study of Stellar Structure*, ch. IV;
-physics.md, "Polytropes") is a self-gravitating sphere in hydrostatic equilibrium with
+docs/physics.md, "Polytropes") is a self-gravitating sphere in hydrostatic equilibrium with
 
     p = K ρ^(1 + 1/n)                                                       (polytropic law)
 
@@ -286,7 +286,7 @@ class Polytrope:
 
     @property
     def dynamical_time(self) -> float:
-        """t_dyn = sqrt(R³ / (G M)) (physics.md)."""
+        """t_dyn = sqrt(R³ / (G M)) (docs/physics.md)."""
         return math.sqrt(self.radius**3 / (self.G * self.mass))
 
     # --- profiles -----------------------------------------------------------------------------

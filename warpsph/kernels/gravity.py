@@ -1,4 +1,4 @@
-"""Self-gravity with cubic-spline softening (physics.md eqs. 15-16): the exact pair interaction
+"""Self-gravity with cubic-spline softening (docs/physics.md eqs. 15-16): the exact pair interaction
 shared by the direct sum and the tree walk (kernels/tree.py), the direct-sum kernel and zeta.
 
 Gather form: thread i loops over all j != i and adds only to its own row of F, so forces are

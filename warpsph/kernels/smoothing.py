@@ -1,4 +1,4 @@
-"""Smoothing kernel and softened gravity as Warp functions (physics.md eqs. 1-5, 16).
+"""Smoothing kernel and softened gravity as Warp functions (docs/physics.md eqs. 1-5, 16).
 
 Every function is generic over the scalar type (float32 or float64): literals are written
 as ``type(x)(...)`` so that a float64 run never silently drops to float32. Fractions are written
@@ -108,7 +108,7 @@ def softened_force(r: Any, h: Any):
 
 @wp.func
 def softened_potential(r: Any, h: Any):
-    """phi(r, h) per unit G m, the integral of eq. (16) with phi -> -1/r for R >= 2 (physics.md)."""
+    """phi(r, h) per unit G m, the integral of eq. (16) with phi -> -1/r for R >= 2 (docs/physics.md)."""
     R = r / h
     one = type(r)(1.0)
     two = type(r)(2.0)

@@ -1,6 +1,6 @@
 """Artificial viscosity Pi_ij of one approaching pair, for the scheme's form, switch and Balsara factor.
 
-form monaghan (physics.md eqs. 10-12):
+form monaghan (docs/physics.md eqs. 10-12):
     phi_ij = h_ij v_ij.x_ij / (r^2 + (eps h_ij)^2),  Pi_ij = (-alpha_ij cbar phi + beta_ij phi^2) / rhobar
 form signal_velocity (Monaghan 1997; GADGET-2, Springel 2005 eq. 14):
     w_ij = v_ij.x_ij / r,  v_sig = c_i + c_j - beta_ij w_ij,  Pi_ij = -1/2 alpha_ij v_sig w_ij / rhobar
