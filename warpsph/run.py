@@ -18,7 +18,7 @@ import warp as wp
 
 from . import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
-from .io.checkpoint import latest_valid, make_checkpoint, restore_checkpoint
+from .io.checkpoint import check_next_output, latest_valid, make_checkpoint, restore_checkpoint
 from .initial import build_initial
 from .integrators import make_integrator
 from .physics import ForceModel
@@ -144,6 +144,15 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     wp.synchronize_device(sim.device)
     t_startup = clock.perf_counter() - t_wall0
 
+    t_end = sim.t_end
+    interval = scene["time"]["output_interval"] / units.time
+    n_outputs = int(math.floor(t_end / interval + 1e-9))
+    output_times = [k * interval for k in range(1, n_outputs + 1)]
+    if not output_times or output_times[-1] < t_end * (1 - 1e-12):
+        output_times.append(t_end)
+    if resume_from is not None:
+        check_next_output(resume_from, output_times, units.time)  # before anything is written
+
     writer = None
     if out_dir is not None:
         from .io.outputs import OutputWriter
@@ -155,12 +164,6 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         if writer.lock is not None:
             held.append(writer.lock)
 
-    t_end = sim.t_end
-    interval = scene["time"]["output_interval"] / units.time
-    n_outputs = int(math.floor(t_end / interval + 1e-9))
-    output_times = [k * interval for k in range(1, n_outputs + 1)]
-    if not output_times or output_times[-1] < t_end * (1 - 1e-12):
-        output_times.append(t_end)
     records = [] if resume_from is None else list(resume_from.records)
 
     def output(t, step=None):
