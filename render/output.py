@@ -14,7 +14,10 @@ Nothing here renders; pyvista is imported only to read a VTK frame.
 
 from __future__ import annotations
 
+import math
+import os
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -71,6 +74,65 @@ def _attr_str(value) -> str:
 def _attr_scalar(value):
     arr = np.asarray(value)
     return arr.reshape(-1)[0].item() if arr.size >= 1 else None
+
+
+@contextmanager
+def _checked(path: Path):
+    """A snapshot opened for checked reading (warpsph/io/hdf5_checks.py: no links out of the
+    file, types, shapes and sizes before reading); its refusals become RenderErrors."""
+    from warpsph.errors import SceneError
+    from warpsph.io.hdf5_checks import CheckedFile
+
+    try:
+        with CheckedFile(path, what="snapshot") as checked:
+            if checked.group("/Header", required=False) is None or checked.group("/PartType0", required=False) is None:
+                raise SceneError(f"{path}: not a snapshot (expected groups /Header and /PartType0)")
+            yield checked
+    except SceneError as exc:
+        raise RenderError(str(exc)) from None
+
+
+def _header(checked, group: str = "/Header") -> dict:
+    """Every attribute of ``group`` (numbers, short arrays, strings), as first values."""
+    names = list(checked.group(group).attrs.keys())
+    if len(names) > 256:
+        raise checked.fail(group, f"{len(names)} attributes; at most 256")
+    return {name: _attr_scalar(checked.attribute(group, name, "fius", max_values=64, max_bytes=4096)) for name in names}
+
+
+def _time(checked) -> float:
+    from warpsph.io.hdf5_checks import check_number
+
+    time = checked.attribute("/Header", "Time", "fiu")
+    check_number(checked, "/Header/@Time", float(time))
+    return float(time)
+
+
+#: Value rules of the snapshot datasets a frame uses (as warpsph's read_snapshot checks them).
+_RULES = {"Masses": "positive", "SmoothingLengths": "positive", "InternalEnergies": "nonnegative"}
+
+
+def _particle_datasets(checked, names) -> tuple[np.ndarray, dict]:
+    """Coordinates (N,) or (N, 1..3), N >= 1, and the /PartType0 datasets ``names`` that exist,
+    each (N,) or (N, k), numeric and finite (masses and h > 0, energies >= 0)."""
+    from warpsph.io.hdf5_checks import check_values
+
+    coords = checked.dataset("/PartType0/Coordinates", "f", ((None,), (None, 1), (None, 2), (None, 3)))
+    n = coords.shape[0]
+    if n == 0:
+        raise checked.fail("/PartType0/Coordinates", "no particles; nothing to render")
+    planned = {}
+    for name in names:
+        ds = checked.dataset(f"/PartType0/{name}", "fiu", ((n,), (n, None)), required=False)
+        if ds is not None:
+            planned[name] = ds
+    coordinates = checked.read(coords)
+    check_values(checked, "/PartType0/Coordinates", coordinates)
+    out = {}
+    for name, ds in planned.items():
+        out[name] = checked.read(ds)
+        check_values(checked, f"/PartType0/{name}", out[name], _RULES.get(name))
+    return coordinates, out
 
 
 def _number(path: Path) -> int:
@@ -151,11 +213,17 @@ class RunOutput:
         import pyvista as pv
 
         _check_complete(path, index)  # VTK reads a cut-off file with a screenful of errors
+        _check_frame_size(path)
         mesh = _read_vtk_quietly(pv, path)
         names = mesh.point_data.keys()
-        return Frame(float(time), np.asarray(mesh.points, dtype=np.float64),
-                     {name: np.asarray(mesh.point_data[name]) for name in names if arrays is None or name in arrays},
-                     tuple(names))
+        points = np.asarray(mesh.points, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
+            raise RenderError(f"{path}: frame {index} holds no particles (points of shape {points.shape}); nothing to render")
+        data = {name: np.asarray(mesh.point_data[name]) for name in names if arrays is None or name in arrays}
+        for name, values in data.items():
+            if values.shape[:1] != (len(points),):
+                raise RenderError(f"{path}: point array {name!r} has shape {values.shape}; expected one value per point ({len(points)})")
+        return Frame(float(time), points, data, tuple(names))
 
     # --- snapshots ----------------------------------------------------------------------------
     @cached_property
@@ -164,35 +232,27 @@ class RunOutput:
 
     def read_snapshot(self, index: int = -1) -> dict:
         """Header attrs and PartType0 datasets of a snapshot, as ``{'Time':..., 'Coordinates':...}``."""
-        import h5py
-
         if not self.snapshots:
             raise RenderError(f"{self.dir}: no snapshots/snapshot_*.hdf5")
         path = self.snapshots[index]
-        try:
-            with h5py.File(path, "r") as f:
-                out = {k: _attr_scalar(v) for k, v in f["Header"].attrs.items()}
-                for name, ds in f["PartType0"].items():
-                    out[name] = ds[()]
-                if "Coordinates" in out:
-                    out["Coordinates"] = _positions(out["Coordinates"], f["Header"].attrs)
-        except (OSError, KeyError) as exc:
-            raise RenderError(f"{path}: not a readable snapshot ({exc})") from None
+        with _checked(path) as checked:
+            out = _header(checked)
+            coordinates, arrays = _particle_datasets(checked, [n for n in checked.members("/PartType0") if n != "Coordinates"])
+            out.update(arrays)
+            out["Coordinates"] = _positions(coordinates, _shift(checked))
         out["path"] = path
         return out
 
     @cached_property
     def _first_snapshot_meta(self) -> dict:
-        import h5py
-
         if not self.snapshots:
             return {}
-        try:
-            with h5py.File(self.snapshots[0], "r") as f:
-                header = {k: _attr_scalar(v) for k, v in f["Header"].attrs.items()} if "Header" in f else {}
-                units = {k: _attr_str(v) for k, v in f["Units"].attrs.items()} if "Units" in f else {}
-        except OSError as exc:
-            raise RenderError(f"{self.snapshots[0]}: not a readable snapshot ({exc})") from None
+        with _checked(self.snapshots[0]) as checked:
+            header = _header(checked)
+            units = {k: _attr_str(v) for k, v in _header(checked, "/Units").items()} if checked.group("/Units", required=False) else {}
+        for key, value in units.items():
+            if key.startswith("Unit ") and not _positive_number(value):
+                raise RenderError(f"{self.snapshots[0]}: /Units/@{key}: {value!r}; a unit is a finite number > 0")
         return {"header": header, "units": units}
 
     # --- metadata -----------------------------------------------------------------------------
@@ -234,45 +294,66 @@ class RunOutput:
         return int(dim)
 
 
-def _positions(coordinates, header) -> np.ndarray:
+def _shift(checked) -> np.ndarray | None:
+    """Header/Shift (3 finite numbers), or None for files of the earlier layout without one."""
+    from warpsph.io.hdf5_checks import check_values
+
+    shift = checked.attribute("/Header", "Shift", "fiu", max_values=3, required=False)
+    if shift is not None:
+        shift = np.asarray(shift, dtype=np.float64).reshape(-1)
+        check_values(checked, "/Header/@Shift", shift)
+        if len(shift) != 3:
+            raise checked.fail("/Header/@Shift", f"{len(shift)} values; expected 3")
+    return shift
+
+
+def _positive_number(value) -> bool:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(number) and number > 0
+
+
+def _positions(coordinates, shift) -> np.ndarray:
     """A snapshot's Coordinates in the simulator's frame, float64: SWIFT's box frame less
-    Header/Shift (warpsph/io/snapshot.py); files without a Shift are in it already."""
+    Header/Shift (warpsph/io/snapshot.py); files without a Shift (None) are in it already."""
     coords = np.asarray(coordinates, dtype=np.float64)
-    if "Shift" not in header:
+    if shift is None:
         return coords
-    shift = np.asarray(header["Shift"], dtype=np.float64).reshape(-1)
     return coords - (shift[: coords.shape[1]] if coords.ndim == 2 else shift[0])
 
 
 def _snapshot_time(path: Path) -> float:
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as f:
-            return float(_attr_scalar(f["Header"].attrs["Time"]))
-    except (OSError, KeyError) as exc:
-        raise RenderError(f"{path}: not a readable snapshot ({exc})") from None
+    with _checked(path) as checked:
+        return _time(checked)
 
 
 def _read_snapshot_frame(path: Path, arrays) -> Frame:
     """A snapshot as a frame: positions (N, 3) in the run's frame (Coordinates - Header/Shift,
     padded with zeros below 3-D) and the datasets of SNAPSHOT_ARRAYS under their VTK names."""
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as f:
-            header, part = f["Header"].attrs, f["PartType0"]
-            time = float(_attr_scalar(header["Time"]))
-            coords = _positions(part["Coordinates"][()], header)
-            coords = coords.reshape(len(coords), -1)
-            available = tuple(name for ds, name in SNAPSHOT_ARRAYS.items() if ds in part)
-            out = {name: part[ds][()] for ds, name in SNAPSHOT_ARRAYS.items()
-                   if ds in part and (arrays is None or name in arrays)}
-    except (OSError, KeyError) as exc:  # a truncated file, a missing group or dataset
-        raise RenderError(f"{path}: not a readable snapshot ({exc})") from None
+    with _checked(path) as checked:
+        time = _time(checked)
+        present = set(checked.members("/PartType0"))
+        available = tuple(name for ds, name in SNAPSHOT_ARRAYS.items() if ds in present)
+        wanted = [ds for ds, name in SNAPSHOT_ARRAYS.items() if ds in present and (arrays is None or name in arrays)]
+        coordinates, values = _particle_datasets(checked, wanted)
+        coords = _positions(coordinates, _shift(checked))
+        coords = coords.reshape(len(coords), -1)
+        out = {SNAPSHOT_ARRAYS[ds]: data for ds, data in values.items()}
     points = np.zeros((len(coords), 3))
     points[:, : min(3, coords.shape[1])] = coords[:, :3]
     return Frame(time, points, out, available)
+
+
+def _check_frame_size(path: Path) -> None:
+    """A frame larger than the memory available cannot be read (VTK holds the whole file and
+    its arrays): refused before reading."""
+    from warpsph.preflight import available_memory_bytes
+
+    size, limit = os.stat(path).st_size, available_memory_bytes()
+    if limit is not None and size > limit:
+        raise RenderError(f"{path}: {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB of memory available; refused before reading")
 
 
 def _check_complete(path: Path, index: int) -> None:

@@ -4,7 +4,8 @@ Format: plain text, no header, one particle per line, whitespace-separated, SI u
 
     x  y  z  vx  vy  vz  m  rho  p        [m, m, m, m/s, m/s, m/s, kg, kg/m³, Pa]
 
-Blank lines are ignored. Every value must be a finite number, and m, rho and p must be > 0.
+Blank lines are ignored. A file is read only if it is a regular file of at most MAX_FILE_BYTES.
+Every value must be a finite number, and m, rho and p must be > 0.
 Anything else raises :class:`warpsph.errors.SceneError` with one line that names the file, the
 1-based line number and what is allowed. The lab's files use ``%.6e`` for every value (7
 significant digits), and :func:`write_lab_planet` does the same.
@@ -17,6 +18,7 @@ Only numpy is used.
 from __future__ import annotations
 
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +34,14 @@ COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "m", "rho", "p")
 _UNITS = ("m", "m", "m", "m/s", "m/s", "m/s", "kg", "kg/m^3", "Pa")
 _POSITIVE = {6: "mass", 7: "density", 8: "pressure"}
 _FORMAT_HINT = "x y z vx vy vz m rho p, SI units"
+#: Bytes of one row in the lab's format: 9 values of "%.6e" (12 or 13 characters) and their
+#: separators; the lab's Planet2400.dat is 284 505 bytes, 118.5 per particle.
+BYTES_PER_ROW = 118
+#: Largest planet file read [bytes], checked before reading (a huge or sparse file otherwise
+#: ends in a MemoryError): 256 MiB is about 2.3 million particles, 900x the lab's largest file
+#: (2400 particles, 278 KiB) and more than a run on one workstation relaxes in a day. Parsing
+#: holds several times the file's size in memory (a list of Python floats per row).
+MAX_FILE_BYTES = 256 << 20
 
 
 @dataclass
@@ -115,17 +125,29 @@ def read_lab_planet(path: str | os.PathLike) -> ParticleTable:
     is not > 0.
     """
     p = Path(path)
-    if not p.exists():
-        raise _fail(p, None, "no such planet file")
-    if not p.is_file():
-        raise _fail(p, None, "not a regular file (expected a planet file: " + _FORMAT_HINT + ")")
     try:
-        text = p.read_text(encoding="utf-8")
+        info = os.stat(p)
+    except FileNotFoundError:
+        raise _fail(p, None, "no such planet file") from None
+    except OSError as exc:
+        raise _fail(p, None, f"cannot be read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise _fail(p, None, "not a regular file (expected a planet file: " + _FORMAT_HINT + ")")
+    if info.st_size > MAX_FILE_BYTES:
+        raise _fail(p, None, f"{info.st_size} bytes; a planet file is at most {MAX_FILE_BYTES} bytes "
+                    f"(about {MAX_FILE_BYTES // BYTES_PER_ROW} particles)")
+    try:
+        with open(p, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)  # the file may grow after the stat
+    except OSError as exc:
+        raise _fail(p, None, f"cannot be read ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise _fail(p, None, f"more than {MAX_FILE_BYTES} bytes; a planet file is at most {MAX_FILE_BYTES} bytes")
+    try:
+        text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise _fail(p, None, "not a text file (expected whitespace-separated numbers: "
                     + _FORMAT_HINT + ")") from None
-    except OSError as exc:
-        raise _fail(p, None, f"cannot be read ({exc.strerror or exc})") from None
 
     rows: list[list[float]] = []
     linenos: list[int] = []

@@ -95,7 +95,12 @@ def _resolve_file(scene, k: int, body: dict) -> Path:
 
 
 def _file_digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    """sha256 of a file, read in pieces (a snapshot may be larger than the data read from it)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for piece in iter(lambda: f.read(1 << 20), b""):
+            digest.update(piece)
+    return digest.hexdigest()
 
 
 def _polytrope_body(scene, k: int, body: dict) -> Body:
@@ -170,6 +175,12 @@ def _snapshot_body(scene, k: int, body: dict) -> Body:
             f[name] = float(value) / si
         except (TypeError, ValueError):
             raise SceneError(f"initial.bodies[{k}].file: {path}: /Units attribute {attr!r} is not a number") from None
+        if not (math.isfinite(f[name]) and f[name] > 0):
+            raise SceneError(f"initial.bodies[{k}].file: {path}: /Units/@{attr}: {value!r}; a unit is a finite number > 0")
+    for name in ("positions", "velocities"):
+        if np.shape(snap[name])[1:] != (3,):
+            dataset = "Coordinates" if name == "positions" else "Velocities"
+            raise SceneError(f"initial.bodies[{k}].file: {path}: /PartType0/{dataset}: shape {np.shape(snap[name])}; a planet needs (N, 3)")
     L, M, T = f["length"], f["mass"], f["time"]
     m = np.asarray(snap["masses"], dtype=np.float64) * M
     if np.any(m <= 0):
@@ -255,7 +266,14 @@ def cache_dir(scene) -> Path:
 
 
 def cache_key(scene, body: Body) -> str:
-    """Hash of everything that determines a relaxed body (not its placement, spin or offsets)."""
+    """Hash of everything that determines a relaxed body (not its placement, spin or offsets):
+    the name of its cache entry."""
+    return hashlib.sha256(cache_key_text(scene, body).encode()).hexdigest()[:16]
+
+
+def cache_key_text(scene, body: Body) -> str:
+    """Everything that determines a relaxed body, as canonical JSON (stored in its cache entry
+    and compared on read: a hash names the file, the text proves what it was made for)."""
     relax = scene["initial"]["relax"]
     integ = scene["integrator"]
     hydro = json.loads(json.dumps(scene["hydro"]))
@@ -276,8 +294,7 @@ def cache_key(scene, body: Body) -> str:
         "damping_time": relax["damping_time"],
         "precision": scene["scene"]["precision"],
     }
-    text = json.dumps(key, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return json.dumps(key, sort_keys=True)
 
 
 def _body_units(body: Body, G: float) -> Units:
@@ -306,26 +323,87 @@ def _entropy_internal(body: Body, u: Units) -> np.ndarray:
     return body.entropy / (u.pressure / u.density**body.gamma_poly)
 
 
-def _read_cached(path: Path, body: Body) -> Body | None:
-    from ..io.snapshot import read_snapshot
+#: Group of a cache entry holding what it was made for (attributes ``key``: cache_key_text,
+#: ``sha256``: :func:`_particle_digest` of its particle data); other readers ignore it.
+CACHE_GROUP = "RelaxedPlanet"
+
+
+def _particle_digest(datasets: dict, shift) -> str:
+    """sha256 of a snapshot's /PartType0 datasets (name, dtype, shape, bytes, in DATASETS order)
+    and its Header/Shift: a cache entry changed after it was written no longer matches."""
+    from ..io.snapshot import DATASETS
+
+    digest = hashlib.sha256()
+    for name in DATASETS:
+        data = np.ascontiguousarray(datasets[name])
+        digest.update(f"{name}|{data.dtype.str}|{data.shape}|".encode())
+        digest.update(data.tobytes())
+    digest.update(np.ascontiguousarray(shift, dtype=np.float64).tobytes())
+    return digest.hexdigest()
+
+
+class _BadCacheEntry(Exception):
+    """A cache entry that is not the relaxed body asked for (the message says why)."""
+
+
+def _stored_digest(path: Path, key_text: str) -> None:
+    """Check a cache entry's stored key against ``key_text`` and its particle data against its
+    stored checksum; raise _BadCacheEntry saying what is wrong."""
+    from ..io.hdf5_checks import CheckedFile
+    from ..io.snapshot import DATASETS
 
     try:
+        with CheckedFile(path, what="cached planet") as checked:
+            if checked.group(f"/{CACHE_GROUP}", required=False) is None:
+                raise _BadCacheEntry(f"no /{CACHE_GROUP} group (written by an earlier warpsph?)")
+            stored_key = checked.attribute(f"/{CACHE_GROUP}", "key", "s", max_bytes=1 << 16)
+            stored_sum = checked.attribute(f"/{CACHE_GROUP}", "sha256", "s", max_bytes=64)
+            if stored_key != key_text:
+                raise _BadCacheEntry(f"made for another body or settings ({CACHE_GROUP}/@key differs from this body's key)")
+            coords = checked.dataset("/PartType0/Coordinates", "f", (None, 3))
+            n = coords.shape[0]
+            planned = {name: checked.dataset(f"/PartType0/{name}", "fiu", coords.shape if name in ("Coordinates", "Velocities") else (n,)) for name in DATASETS}
+            shift = checked.attribute("/Header", "Shift", "f", max_values=3)
+            datasets = {name: checked.read(ds) for name, ds in planned.items()}
+    except SceneError as exc:
+        raise _BadCacheEntry(str(exc).removeprefix(f"{path}: ")) from None
+    if _particle_digest(datasets, shift) != stored_sum:
+        raise _BadCacheEntry(f"its particle data do not match its checksum ({CACHE_GROUP}/@sha256): changed after it was written")
+
+
+def _read_cached(path: Path, scene, k: int, body: Body) -> Body:
+    """The relaxed body in cache entry ``path``, after checking that it was made for ``body``
+    (stored key), is unchanged (checksum), and passes the checks of any body; raises
+    _BadCacheEntry saying what is wrong."""
+    from ..io.snapshot import read_snapshot
+
+    _stored_digest(path, cache_key_text(scene, body))
+    try:
         snap = read_snapshot(path)
-    except SceneError:
-        return None
+    except SceneError as exc:
+        raise _BadCacheEntry(str(exc).removeprefix(f"{path}: ")) from None
     if len(snap["masses"]) != len(body.masses):
-        return None
+        raise _BadCacheEntry(f"{len(snap['masses'])} particles; this body has {len(body.masses)}")
     x = np.asarray(snap["positions"], dtype=np.float64)
     m = np.asarray(snap["masses"], dtype=np.float64)
-    return Body(
+    if not abs(float(np.sum(m)) - body.mass) <= 1e-9 * body.mass:
+        raise _BadCacheEntry(f"total mass {float(np.sum(m)):.6g} kg; this body has {body.mass:.6g} kg")
+    cached = Body(
         x, np.zeros_like(x), m, np.asarray(snap["internal_energy"], dtype=np.float64),
         np.asarray(snap["smoothing_length"], dtype=np.float64), body.entropy, body.gamma_poly, body.radius, False, body.key,
     )
+    try:
+        _check_body(scene, k, cached)
+    except SceneError as exc:
+        raise _BadCacheEntry(str(exc).split(": ", 1)[-1]) from None
+    return cached
 
 
 def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> bool:
-    """Save a relaxed body in the cache; False (with a notice) if it cannot be written."""
-    from ..io.snapshot import write_snapshot
+    """Save a relaxed body in the cache, with the key it was made for and the checksum of its
+    particle data; False (with a notice) if it cannot be written."""
+    from ..io.atomic import atomic_write_bytes
+    from ..io.snapshot import snapshot_layout
 
     particles = {
         "positions": relaxed.positions * u.length,
@@ -349,9 +427,14 @@ def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: U
             "steps": report["steps"],
         },
     }
+    layout = snapshot_layout(particles, 0.0, 3, u, meta, None)
+    part = layout.members["PartType0"].members
+    stamp = layout.create_group(CACHE_GROUP)
+    stamp.attrs["key"] = cache_key_text(scene, body)
+    stamp.attrs["sha256"] = _particle_digest({name: ds.data for name, ds in part.items()}, layout.members["Header"].attrs["Shift"])
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_snapshot(path, particles, 0.0, 3, u, meta, None)
+        atomic_write_bytes(path, layout.image())
     except OSError as exc:
         _notice(f"could not cache the relaxed planet in {path.parent} ({exc.strerror or exc}); continuing without")
         return False
@@ -373,11 +456,11 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
         memo[digest] = out = relaxed_body(scene, k, body, device)
         return out
     path = cache_dir(scene) / f"planet-{digest}.hdf5"
-    if relax["cache"] and path.is_file():
-        cached = _read_cached(path, body)
-        if cached is not None:
-            return cached
-        _notice(f"ignoring unreadable cached planet {path}")
+    if relax["cache"] and (path.exists() or path.is_symlink()):
+        try:
+            return _read_cached(path, scene, k, body)
+        except _BadCacheEntry as exc:
+            _notice(f"ignoring the cached planet {path}: {exc}; relaxing body {k} again")
     from ..relax import relax_body
     from ..relax_criterion import SettleCriterion
 
@@ -404,9 +487,10 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
             # Later runs start from the file, whose coordinates are stored shifted into the box
             # (SWIFT's layout) and so come back rounded in the last bit: this run starts from
             # the same bits, so that running a scene twice gives the same outputs.
-            cached = _read_cached(path, body)
-            if cached is not None:
-                return cached
+            try:
+                return _read_cached(path, scene, k, body)
+            except _BadCacheEntry as exc:  # written just now: only a file system that changes it
+                _notice(f"the cached planet {path} does not read back ({exc}); using the relaxed body")
     return out
 
 

@@ -87,7 +87,7 @@ class CheckedFile:
         try:
             self.file = h5py.File(self.path, "r")
         except OSError:
-            raise SceneError(f"{self.label}: not a readable HDF5 file (truncated, or another format)") from None
+            raise SceneError(f"{self.label}: not an HDF5 file (or truncated)") from None
         return self
 
     def __exit__(self, *exc) -> bool:
@@ -276,9 +276,12 @@ def check_values(checked: CheckedFile, name: str, values: np.ndarray, rule: str 
     not >= 0 ("nonnegative"); ``what`` explains the rule in the message."""
     values = np.asarray(values)
     if values.dtype.kind == "f":
-        bad = int(np.count_nonzero(~np.isfinite(values)))
+        finite = np.isfinite(values)
+        bad = int(np.count_nonzero(~finite))
         if bad:
-            raise checked.fail(name, f"{bad} value{'s are' if bad > 1 else ' is'} not finite (NaN or inf); all values must be finite")
+            row = int(np.argwhere(~finite.reshape(len(values), -1).any(axis=1))[0, 0]) if values.ndim else 0
+            held = "a non-finite value" if bad == 1 else f"{bad} non-finite values, the first"
+            raise checked.fail("", f"{name} holds {held} (row {row}); all values must be finite numbers")
     if rule == "positive":
         bad = int(np.count_nonzero(~(values > 0)))
         if bad:

@@ -551,49 +551,70 @@ def _first(value):
     return item.item() if isinstance(item, np.generic) else item
 
 
+#: Value rules of the /PartType0 datasets read (hdf5_checks.check_values) and what they mean.
+_RULES = {
+    "Masses": ("positive", "masses must be positive"),
+    "SmoothingLengths": ("positive", "smoothing lengths must be positive"),
+    "InternalEnergies": ("nonnegative", "internal energies must be >= 0"),
+    "ParticleIDs": ("nonnegative", "particle IDs are >= 0"),
+}
+_VECTOR_SHAPES = ((None,), (None, 1), (None, 2), (None, 3))
+
+
 def read_snapshot(path) -> dict:
-    """Read a warpsph (or SWIFT-layout) snapshot; bad files raise SceneError naming the dataset.
+    """Read a warpsph (or SWIFT-layout) snapshot, checking every attribute and dataset it uses
+    (io/hdf5_checks.py: no links out of the file, dtypes, shapes against the particle count,
+    sizes before reading, finite values, masses and h > 0, energies >= 0); a bad file raises
+    SceneError naming the file and the dataset.
 
     Positions come back in warpsph's frame (Coordinates - Header/Shift); ``units`` holds the /Units
     cgs factors by attribute name; ``layout`` is "swift" or "warpsph-0" (files of the earlier layout)."""
-    import h5py
+    from .hdf5_checks import CheckedFile, check_number, check_values
 
     path = Path(path)
-    if not path.is_file():
-        raise SceneError(f"{path}: no such snapshot file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise SceneError(f"{path}: not an HDF5 file (or truncated)") from None
-    with f:
-        if "PartType0" not in f or "Header" not in f:
+    with CheckedFile(path, what="snapshot file") as checked:
+        if checked.group("/PartType0", required=False) is None or checked.group("/Header", required=False) is None:
             raise SceneError(f"{path}: not a snapshot (expected groups /Header and /PartType0)")
-        head = f["Header"].attrs
-        out = {"time": float(_first(head.get("Time", 0.0))), "dimension": int(_first(head.get("Dimension", 3)))}
-        out["layout"] = "swift" if "Shift" in head else "warpsph-0"
-        units = {k: _first(f["Units"].attrs[k]) for k in f["Units"].attrs} if "Units" in f else {}
+        time = checked.attribute("/Header", "Time", "fiu", required=False)
+        time = 0.0 if time is None else float(time)
+        check_number(checked, "/Header/@Time", time)
+        dimension = checked.attribute("/Header", "Dimension", "iu", required=False)
+        dimension = 3 if dimension is None else int(dimension)
+        if dimension not in (1, 2, 3):
+            raise checked.fail("/Header/@Dimension", f"{dimension}; expected 1, 2 or 3")
+        out = {"time": time, "dimension": dimension}
+        shift = checked.attribute("/Header", "Shift", "f", max_values=3, required=False)
+        out["layout"] = "swift" if shift is not None else "warpsph-0"
+        if shift is not None:
+            check_values(checked, "/Header/@Shift", shift)
+        units = {}
+        if checked.group("/Units", required=False) is not None:
+            names = list(checked.group("/Units").attrs.keys())
+            if len(names) > 64:
+                raise checked.fail("/Units", f"{len(names)} attributes; a unit system has 5")
+            units = {k: checked.attribute("/Units", k, "fius", max_bytes=256) for k in names}
         out["units"] = units
-        shift = np.asarray(head["Shift"], dtype=np.float64).reshape(-1) if "Shift" in head else None
-        part = f["PartType0"]
-        n = None
+        coords = checked.dataset("/PartType0/Coordinates", "f", _VECTOR_SHAPES)
+        n = coords.shape[0]
+        if shift is not None and len(coords.shape) == 2 and len(shift) < coords.shape[1]:
+            raise checked.fail("/Header/@Shift", f"{len(shift)} values for {coords.shape[1]}-column Coordinates")
+        planned = {"Coordinates": coords}
+        for name in DATASETS:
+            if name != "Coordinates":
+                shape = coords.shape if name == "Velocities" else (n,)
+                planned[name] = checked.dataset(f"/PartType0/{name}", "iu" if name == "ParticleIDs" else "f", shape)
+        body = checked.dataset("/PartType0/BodyIDs", "iu", (n,), required=False)
         for name, (key, *_rest) in DATASETS.items():
-            if name not in part:
-                raise SceneError(f"{path}: missing dataset /PartType0/{name}")
-            try:
-                data = part[name][...]
-            except OSError:
-                raise SceneError(f"{path}: dataset /PartType0/{name} cannot be read (truncated file?)") from None
-            if n is None:
-                n = len(data)
-            if len(data) != n:
-                raise SceneError(f"{path}: /PartType0/{name} has {len(data)} rows, expected {n}")
-            if data.dtype.kind == "f" and not np.all(np.isfinite(data)):
-                bad = int(np.argwhere(~np.isfinite(data.reshape(len(data), -1)).any(axis=1))[0, 0])
-                raise SceneError(f"{path}: /PartType0/{name} holds a non-finite value (row {bad})")
+            data = checked.read(planned[name])
+            rule, what = _RULES.get(name, (None, ""))
+            check_values(checked, f"/PartType0/{name}", data, rule, what)
             if name == "Coordinates" and shift is not None:
                 data = (data - shift[: data.shape[1]].astype(data.dtype)) if data.ndim == 2 else data - data.dtype.type(shift[0])
             out[key] = data
-        out["body"] = part["BodyIDs"][...] if "BodyIDs" in part else None
+        out["body"] = None
+        if body is not None:
+            out["body"] = checked.read(body)
+            check_values(checked, "/PartType0/BodyIDs", out["body"], "nonnegative", "body numbers are >= 0")
     if n == 0:
         raise SceneError(f"{path}: the snapshot holds no particles")
     return out
