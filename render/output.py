@@ -237,6 +237,7 @@ class RunOutput:
         path = self.snapshots[index]
         with _checked(path) as checked:
             out = _header(checked)
+            out["Time"] = _time(checked)
             coordinates, arrays = _particle_datasets(checked, [n for n in checked.members("/PartType0") if n != "Coordinates"])
             out.update(arrays)
             out["Coordinates"] = _positions(coordinates, _shift(checked))

@@ -204,7 +204,9 @@ def _state_arrays(checked: CheckedFile) -> dict:
     n = y.shape[0]
     if n < 1:
         raise checked.fail("/State/Y", "no particles; a checkpoint holds at least one")
-    planned = {name: checked.dataset(f"/State/{name}", kinds, (n,) if cols is None else (n, cols)) for name, kinds, cols, _, _ in _STATE}
+    planned = {"Y": y}
+    for name, kinds, cols, _, _ in _STATE[1:]:
+        planned[name] = checked.dataset(f"/State/{name}", kinds, (n,) if cols is None else (n, cols))
     body = checked.dataset("/State/BodyIDs", "iu", (n,), required=False)
     extra = {}
     if checked.group("/State/Extra", required=False) is not None:
@@ -316,8 +318,7 @@ def check_next_output(ckpt: Checkpoint, output_times: list, scale: float) -> Non
     time unit in scene units, for the message)."""
     k, t = ckpt.next_output, ckpt.time
     after = k < len(output_times) and output_times[k] >= t * (1 - 1e-9)
-    before = k == 0 or output_times[k - 1] <= t * (1 + 1e-9)
-    if not (after and before):
+    if not (after and (k == 0 or output_times[k - 1] <= t * (1 + 1e-9))):
         raise SceneError(
             f"{ckpt.path}: /Run/@next_output: {k} is not the next of the {len(output_times)} output times "
             f"after the checkpoint's time {t * scale:g}"

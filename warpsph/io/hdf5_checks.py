@@ -73,7 +73,7 @@ class CheckedFile:
 
     # ------------------------------------------------------------------ opening
 
-    def __enter__(self) -> "CheckedFile":
+    def __enter__(self) -> CheckedFile:
         import h5py
 
         try:
@@ -279,7 +279,7 @@ def check_values(checked: CheckedFile, name: str, values: np.ndarray, rule: str 
         finite = np.isfinite(values)
         bad = int(np.count_nonzero(~finite))
         if bad:
-            row = int(np.argwhere(~finite.reshape(len(values), -1).any(axis=1))[0, 0]) if values.ndim else 0
+            row = int(np.argwhere((~finite).reshape(len(values), -1).any(axis=1))[0, 0]) if values.ndim else 0
             held = "a non-finite value" if bad == 1 else f"{bad} non-finite values, the first"
             raise checked.fail("", f"{name} holds {held} (row {row}); all values must be finite numbers")
     if rule == "positive":
