@@ -375,3 +375,119 @@ def test_render_of_a_declared_2_40_row_snapshot_end_to_end(sod_run, tmp_path):
                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
     line = one_line(proc.stderr)
     assert proc.returncode == 2 and "refused before reading" in line
+
+
+# --------------------------------------------------------------------------- the relaxed-planet cache
+
+
+def _relax_once(tmp_path, monkeypatch, mass=6e24):
+    """A planets scene whose body is relaxed (0.2 t_dyn, 60 particles) into tmp_path/cache;
+    returns the scene, its cache entry and a counter of later relaxations."""
+    from warpsph import relax
+    from warpsph.initial.planets import planets_setup
+
+    path = planet_scene(tmp_path, {"particles": 60, "mass": mass, "radius": 6.4e6},
+                        {"dynamical_times": 0.2, "max_dynamical_times": 0.2})
+    scene = warpsph.load_scene(path)
+    first = planets_setup(scene).particles
+    entries = list((tmp_path / "cache").glob("planet-*.hdf5"))
+    assert len(entries) == 1
+    calls = []
+    real = relax.relax_body
+    monkeypatch.setattr(relax, "relax_body", lambda *a, **k: calls.append(1) or real(*a, **k))
+    return scene, entries[0], calls, first
+
+
+def _rechecksum(f):
+    """Make the stored checksum match the (changed) particle data: a crafted entry that only the
+    body checks can refuse."""
+    from warpsph.initial.planets import _particle_digest
+    from warpsph.io.snapshot import DATASETS
+
+    data = {name: f["PartType0"][name][...] for name in DATASETS}
+    f["RelaxedPlanet"].attrs["sha256"] = _particle_digest(data, f["Header"].attrs["Shift"])
+
+
+def _one_point(f):
+    f["PartType0/Coordinates"][...] = f["PartType0/Coordinates"][0]
+    _rechecksum(f)
+
+
+def _double_mass(f):
+    f["PartType0/Masses"][...] = 2 * f["PartType0/Masses"][...]
+    _rechecksum(f)
+
+
+CACHE_CASES = {
+    # name: (mutation of the cache entry, words of the notice)
+    "every particle at one point": (_one_point, "share one position"),
+    "another mass, checksum redone": (_double_mass, "total mass"),
+    "particles changed": (lambda f: f["PartType0/Masses"].__setitem__(0, 1.0), "do not match its checksum"),
+    "key of another body": (lambda f: f["RelaxedPlanet"].attrs.__setitem__("key", f["RelaxedPlanet"].attrs["key"].replace("60", "61")),
+                            "made for another body"),
+    "no key (an earlier warpsph)": (lambda f: f.__delitem__("RelaxedPlanet"), "no /RelaxedPlanet group"),
+    "negative h, checksum redone": (lambda f: f["PartType0/SmoothingLengths"].__setitem__(0, -1.0) or _rechecksum(f), "not > 0"),
+    "NaN energy, checksum redone": (lambda f: f["PartType0/InternalEnergies"].__setitem__(0, np.nan) or _rechecksum(f), "non-finite"),
+    "2^40 rows": (lambda f: replace(f["PartType0"], "Masses", shape=(HUGE,), chunks=(4096,), dtype="f8", compression="gzip"), "shape"),
+    "external link": (lambda f: f["PartType0"].__delitem__("Masses") or f["PartType0"].__setitem__(
+        "Masses", h5py.ExternalLink("other.hdf5", "/Masses")), "external link"),
+    "virtual dataset": (lambda f: f["PartType0"].__delitem__("Masses") or f["PartType0"].create_virtual_dataset(
+        "Masses", _vds_layout_of(60)), "virtual dataset"),
+    "not HDF5": (None, "not an HDF5 file"),
+}
+
+
+def _vds_layout_of(n):
+    layout = h5py.VirtualLayout(shape=(n,), dtype="f8")
+    layout[:] = h5py.VirtualSource("other.hdf5", "Masses", shape=(n,))
+    return layout
+
+
+@pytest.mark.parametrize("case", CACHE_CASES)
+def test_bad_cache_entry_is_ignored_with_one_notice_and_relaxed_again(case, tmp_path, monkeypatch, capsys):
+    from warpsph.initial.planets import planets_setup
+
+    scene, entry, calls, first = _relax_once(tmp_path, monkeypatch)
+    mutate, words = CACHE_CASES[case]
+    if mutate is None:
+        entry.write_bytes(b"not an HDF5 file\n" * 10)
+    else:
+        with h5py.File(entry, "r+") as f:
+            mutate(f)
+    capsys.readouterr()
+    again = planets_setup(scene).particles
+    notices = [line for line in capsys.readouterr().err.splitlines() if "ignoring the cached planet" in line]
+    assert len(notices) == 1 and str(entry) in notices[0] and words in notices[0], notices
+    assert len(calls) == 1  # relaxed again, with the same result as the first time
+    for name in ("positions", "masses", "internal_energy", "smoothing_length"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(first, name), err_msg=name)
+    # the entry was rewritten: the next run reads it without a notice or a relaxation
+    planets_setup(scene)
+    assert len(calls) == 1 and "ignoring" not in capsys.readouterr().err
+
+
+def test_cache_entry_of_another_mass_under_this_name_is_not_used(tmp_path, monkeypatch, capsys):
+    """A relaxed planet of another mass copied over this body's entry: the stored key differs."""
+    from warpsph.initial.planets import planets_setup
+
+    (tmp_path / "other").mkdir()
+    other_scene, other_entry, _, _ = _relax_once(tmp_path / "other", monkeypatch, mass=3e24)
+    scene, entry, calls, first = _relax_once(tmp_path, monkeypatch)
+    shutil.copy(other_entry, entry)
+    capsys.readouterr()
+    again = planets_setup(scene).particles
+    assert "made for another body" in capsys.readouterr().err and len(calls) == 1
+    np.testing.assert_array_equal(again.masses, first.masses)
+
+
+def test_run_with_a_bad_cache_entry_ends_with_the_right_planet(tmp_path, monkeypatch, capsys):
+    """Through the command line: exit 0, one notice, the run's planet is the relaxed one."""
+    scene, entry, calls, first = _relax_once(tmp_path, monkeypatch)
+    with h5py.File(entry, "r+") as f:
+        _one_point(f)
+    capsys.readouterr()
+    assert warpsph_main([str(tmp_path / "planet.yaml"), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("ignoring the cached planet") == 1 and len(calls) == 1
+    snap = warpsph.read_snapshot(sorted((tmp_path / "out" / "snapshots").glob("*.hdf5"))[0])
+    assert len(np.unique(snap["positions"], axis=0)) == 60
