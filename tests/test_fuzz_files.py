@@ -23,15 +23,26 @@ from warpsph.cli import main as warpsph_main
 from conftest import SCENES
 from test_read_validation import folder_state, one_line, planet_scene
 
-FUZZ = settings(derandomize=True, deadline=None, database=None, max_examples=60,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    derandomize=True,
+    deadline=None,
+    database=None,
+    max_examples=60,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 HUGE = 2**40
 VALUES = [np.nan, np.inf, -np.inf, -1.0, 0.0, 1e300, -1e300, 0.5]
 DTYPES = ["f4", "i8", "S8", "compound", "vlen-str"]
 
 
 def _dtype(name):
-    return np.dtype([("a", "f8"), ("b", "i4")]) if name == "compound" else h5py.string_dtype() if name == "vlen-str" else np.dtype(name)
+    return (
+        np.dtype([("a", "f8"), ("b", "i4")])
+        if name == "compound"
+        else h5py.string_dtype()
+        if name == "vlen-str"
+        else np.dtype(name)
+    )
 
 
 def _recast(data: np.ndarray, name: str) -> np.ndarray:
@@ -48,11 +59,13 @@ def dataset_mutation(datasets, int_datasets):
     """(dataset, operation, argument) for one dataset of a group."""
     name = st.sampled_from(datasets)
     return st.one_of(
-        st.tuples(name, st.just("value"), st.tuples(st.sampled_from(VALUES), st.integers(0, 10 ** 6), st.integers(0, 6))),
+        st.tuples(name, st.just("value"), st.tuples(st.sampled_from(VALUES), st.integers(0, 10**6), st.integers(0, 6))),
         st.tuples(name, st.just("dtype"), st.sampled_from(DTYPES)),
-        st.tuples(name, st.just("rows"), st.sampled_from([-1, 1, -10 ** 6])),
+        st.tuples(name, st.just("rows"), st.sampled_from([-1, 1, -(10**6)])),
         st.tuples(name, st.just("columns"), st.sampled_from([-1, 1])),
-        st.tuples(name, st.sampled_from(["delete", "huge", "external", "virtual", "soft", "unknown sibling"]), st.none()),
+        st.tuples(
+            name, st.sampled_from(["delete", "huge", "external", "virtual", "soft", "unknown sibling"]), st.none()
+        ),
     )
 
 
@@ -91,7 +104,9 @@ def apply_dataset(f, group: str, name: str, op: str, arg, tmp) -> bool:
     if op == "delete":
         return True
     if op == "huge":
-        g.create_dataset(name, shape=(HUGE, *data.shape[1:]), chunks=(1024, *data.shape[1:]), dtype=data.dtype, compression="gzip")
+        g.create_dataset(
+            name, shape=(HUGE, *data.shape[1:]), chunks=(1024, *data.shape[1:]), dtype=data.dtype, compression="gzip"
+        )
         return True
     other = tmp / "elsewhere.hdf5"
     with h5py.File(other, "w") as e:
@@ -114,8 +129,18 @@ def apply_dataset(f, group: str, name: str, op: str, arg, tmp) -> bool:
 
 
 #: dtype kinds each dataset may have
-KINDS = {"Y": "f", "F": "f", "SmoothingLengths": "f", "Masses": "f", "ParticleIDs": "iu",
-         "Coordinates": "f", "Velocities": "f", "InternalEnergies": "f", "Densities": "f", "Pressures": "f"}
+KINDS = {
+    "Y": "f",
+    "F": "f",
+    "SmoothingLengths": "f",
+    "Masses": "f",
+    "ParticleIDs": "iu",
+    "Coordinates": "f",
+    "Velocities": "f",
+    "InternalEnergies": "f",
+    "Densities": "f",
+    "Pressures": "f",
+}
 
 
 def breaks_value(group, name, index, value) -> bool:
@@ -138,9 +163,15 @@ def breaks_value(group, name, index, value) -> bool:
 
 #: /Run attribute -> (kind, low, low allowed?) of its rule
 RUN_ATTRIBUTES = {
-    "time": ("f", 0.0, True), "dt_next": ("f", 0.0, False), "grid_cell": ("f", 0.0, False),
-    "elapsed_stepping_s": ("f", 0.0, True), "step": ("i", 0, True), "next_output": ("i", 0, True),
-    "output_index": ("i", 1, True), "evaluations": ("i", 0, True), "rejected_steps": ("i", 0, True),
+    "time": ("f", 0.0, True),
+    "dt_next": ("f", 0.0, False),
+    "grid_cell": ("f", 0.0, False),
+    "elapsed_stepping_s": ("f", 0.0, True),
+    "step": ("i", 0, True),
+    "next_output": ("i", 0, True),
+    "output_index": ("i", 1, True),
+    "evaluations": ("i", 0, True),
+    "rejected_steps": ("i", 0, True),
 }
 ATTRIBUTE_VALUES = [np.nan, np.inf, -1.0, 0.0, 1e300, -1, 0, 2**40, "5"]
 
@@ -148,12 +179,23 @@ ATTRIBUTE_VALUES = [np.nan, np.inf, -1.0, 0.0, 1e300, -1, 0, 2**40, "5"]
 def attribute_mutation():
     return st.one_of(
         st.tuples(st.sampled_from(sorted(RUN_ATTRIBUTES)), st.just("set"), st.sampled_from(ATTRIBUTE_VALUES)),
-        st.tuples(st.sampled_from(["grid_dims"]), st.just("set"), st.sampled_from(
-            [[0, 1, 1], [2**30, 2**30, 1], [77.0, 1.0, 1.0], [77, 1], "77", [-1, 1, 1]])),
-        st.tuples(st.sampled_from(["records"]), st.just("set"), st.sampled_from(
-            ["[" * 20000, "{}", "[]", "not json", '[{"time": "a"}, {}]', "[1, 2]", '[{"t": Infinity}, {"t": 0}]'])),
-        st.tuples(st.sampled_from(sorted(RUN_ATTRIBUTES) + ["grid_dims", "records", "integrator", "scene", "format"]),
-                  st.just("delete"), st.none()),
+        st.tuples(
+            st.sampled_from(["grid_dims"]),
+            st.just("set"),
+            st.sampled_from([[0, 1, 1], [2**30, 2**30, 1], [77.0, 1.0, 1.0], [77, 1], "77", [-1, 1, 1]]),
+        ),
+        st.tuples(
+            st.sampled_from(["records"]),
+            st.just("set"),
+            st.sampled_from(
+                ["[" * 20000, "{}", "[]", "not json", '[{"time": "a"}, {}]', "[1, 2]", '[{"t": Infinity}, {"t": 0}]']
+            ),
+        ),
+        st.tuples(
+            st.sampled_from(sorted(RUN_ATTRIBUTES) + ["grid_dims", "records", "integrator", "scene", "format"]),
+            st.just("delete"),
+            st.none(),
+        ),
         st.tuples(st.just("unknown"), st.just("add"), st.none()),
     )
 
@@ -180,7 +222,9 @@ def apply_attribute(f, name, op, value) -> bool:
 @pytest.fixture(scope="module")
 def sod_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("fuzz_sod") / "run"
-    scene = warpsph.load_scene(SCENES / "sod.yaml", {"time.t_end": 0.02, "time.output_interval": 0.01, "checkpoints.interval": 0.01})
+    scene = warpsph.load_scene(
+        SCENES / "sod.yaml", {"time.t_end": 0.02, "time.output_interval": 0.01, "checkpoints.interval": 0.01}
+    )
     warpsph.run(scene, out_dir=out)
     return out
 
@@ -195,10 +239,14 @@ def check_outcome(code: int, stderr: str, refuse: bool, what: str) -> None:
 
 
 @FUZZ
-@given(mutation=st.one_of(
-    dataset_mutation(["Y", "F", "SmoothingLengths", "Masses", "ParticleIDs"], ["ParticleIDs"]).map(lambda m: ("dataset", m)),
-    attribute_mutation().map(lambda m: ("attribute", m)),
-))
+@given(
+    mutation=st.one_of(
+        dataset_mutation(["Y", "F", "SmoothingLengths", "Masses", "ParticleIDs"], ["ParticleIDs"]).map(
+            lambda m: ("dataset", m)
+        ),
+        attribute_mutation().map(lambda m: ("attribute", m)),
+    )
+)
 def test_mutated_checkpoints_resume_or_are_refused(mutation, sod_run, tmp_path, capsys):
     out = tmp_path / "run"
     shutil.rmtree(out, ignore_errors=True)
@@ -224,43 +272,60 @@ def cached_planet(tmp_path_factory):
     from warpsph.initial.planets import planets_setup
 
     folder = tmp_path_factory.mktemp("fuzz_cache")
-    scene = warpsph.load_scene(planet_scene(folder, {"particles": 60, "mass": 6e24, "radius": 6.4e6},
-                                            {"dynamical_times": 0.2, "max_dynamical_times": 0.2}))
+    scene = warpsph.load_scene(
+        planet_scene(
+            folder,
+            {"particles": 60, "mass": 6e24, "radius": 6.4e6},
+            {"dynamical_times": 0.2, "max_dynamical_times": 0.2},
+        )
+    )
     planets_setup(scene)
     entry = next((folder / "cache").glob("planet-*.hdf5"))
     return scene, entry, entry.read_bytes()
 
 
 def cache_mutation():
-    particle = dataset_mutation(["Coordinates", "Velocities", "Masses", "SmoothingLengths", "InternalEnergies", "ParticleIDs"],
-                                ["ParticleIDs"])
+    particle = dataset_mutation(
+        ["Coordinates", "Velocities", "Masses", "SmoothingLengths", "InternalEnergies", "ParticleIDs"], ["ParticleIDs"]
+    )
     return st.one_of(
         particle.map(lambda m: ("dataset", m)),
-        st.tuples(st.sampled_from([("RelaxedPlanet", "key"), ("RelaxedPlanet", "sha256"), ("Header", "Shift")]),
-                  st.sampled_from(["delete", "garble"])).map(lambda m: ("stamp", m)),
-        st.tuples(st.sampled_from([("Header", "Time"), ("Header", "Dimension"), ("Units", "Unit length in cgs (U_L)")]),
-                  st.sampled_from([np.nan, 7, -1.0, "x"])).map(lambda m: ("header", m)),
+        st.tuples(
+            st.sampled_from([("RelaxedPlanet", "key"), ("RelaxedPlanet", "sha256"), ("Header", "Shift")]),
+            st.sampled_from(["delete", "garble"]),
+        ).map(lambda m: ("stamp", m)),
+        st.tuples(
+            st.sampled_from([("Header", "Time"), ("Header", "Dimension"), ("Units", "Unit length in cgs (U_L)")]),
+            st.sampled_from([np.nan, 7, -1.0, "x"]),
+        ).map(lambda m: ("header", m)),
     )
+
+
+def _signature(group, name):
+    """(dtype, shape, bytes) of an ordinary dataset of ``group``; None for anything else."""
+    link = group.get(name, getlink=True)
+    if not isinstance(link, h5py.HardLink) or group[name].is_virtual or group[name].external:
+        return None
+    ds = group[name]
+    return (ds.dtype.str, ds.shape, ds[...].tobytes()) if ds.size < 10**6 else None
 
 
 def apply_cache(f, kind, args, tmp) -> bool | None:
     """Apply one mutation; True: the entry must be ignored, None: either outcome is allowed."""
     if kind == "dataset":
         name, op, arg = args
-        if op == "soft":
-            apply_dataset(f, "PartType0", name, op, arg, tmp)
-            return None  # same values, linked inside the file
-        result = apply_dataset(f, "PartType0", name, op, arg, tmp)
-        if op == "unknown sibling":
-            return None  # an extra dataset, outside the checksum: either outcome
-        return None if result is None else True  # any change alters the checksum
+        before = _signature(f["PartType0"], name)
+        apply_dataset(f, "PartType0", name, op, arg, tmp)
+        if op in ("soft", "unknown sibling") or _signature(f["PartType0"], name) == before:
+            return None  # the same values (linked inside the file), or an extra dataset: either outcome
+        return True  # any change of type, shape, values or storage alters the checksum or is refused
     if kind == "stamp":
         (group, name), op = args
         if op == "delete":
             del f[group].attrs[name]
         else:
             value = f[group].attrs[name]
-            f[group].attrs[name] = (value[::-1] if isinstance(value, str) else np.asarray(value) + 1.0)
+            f[group].attrs[name] = value[::-1] if isinstance(value, str) else np.asarray(value) + 1.0
         return True
     (group, name), value = args
     f[group].attrs[name] = value if isinstance(value, str) else np.array([value])
@@ -272,7 +337,9 @@ def apply_cache(f, kind, args, tmp) -> bool | None:
 
 @FUZZ
 @given(mutation=cache_mutation())
-def test_mutated_cache_entries_are_used_or_ignored_with_one_notice(mutation, cached_planet, tmp_path, monkeypatch, capsys):
+def test_mutated_cache_entries_are_used_or_ignored_with_one_notice(
+    mutation, cached_planet, tmp_path, monkeypatch, capsys
+):
     from warpsph import relax
     from warpsph.initial.planets import planets_setup
 

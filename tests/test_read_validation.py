@@ -32,7 +32,9 @@ HUGE = 2**40  # rows of a declared dataset: 8 TiB of float64, a few hundred byte
 def sod_run(tmp_path_factory):
     """A short 1-D run with one checkpoint (step 5, t = 0.01) and three snapshots."""
     out = tmp_path_factory.mktemp("sod") / "run"
-    scene = warpsph.load_scene(SCENES / "sod.yaml", {"time.t_end": 0.02, "time.output_interval": 0.01, "checkpoints.interval": 0.01})
+    scene = warpsph.load_scene(
+        SCENES / "sod.yaml", {"time.t_end": 0.02, "time.output_interval": 0.01, "checkpoints.interval": 0.01}
+    )
     warpsph.run(scene, out_dir=out)
     assert len(list((out / "checkpoints").glob("checkpoint_*.hdf5"))) == 1
     return out
@@ -88,29 +90,73 @@ def _negative_masses(f):
 CHECKPOINT_CASES = {
     # name: (mutation of the checkpoint opened r+, dataset or attribute named, words of the message)
     "negative masses": (_negative_masses, "/State/Masses", "2 values are not > 0 (masses must be positive)"),
-    "masses as strings": (lambda f: replace(f["State"], "Masses", data=np.array([b"1.0"] * N)), "/State/Masses", "strings"),
-    "masses as objects": (lambda f: replace(f["State"], "Masses", data=["m"] * N, dtype=h5py.string_dtype()), "/State/Masses", "strings"),
-    "compound masses": (lambda f: replace(f["State"], "Masses", data=np.zeros(N, dtype=[("a", "f8"), ("b", "i4")])), "/State/Masses", "compound"),
-    "short h": (lambda f: replace(f["State"], "SmoothingLengths", data=np.ones(N - 1)), "/State/SmoothingLengths", "shape (399,)"),
+    "masses as strings": (
+        lambda f: replace(f["State"], "Masses", data=np.array([b"1.0"] * N)),
+        "/State/Masses",
+        "strings",
+    ),
+    "masses as objects": (
+        lambda f: replace(f["State"], "Masses", data=["m"] * N, dtype=h5py.string_dtype()),
+        "/State/Masses",
+        "strings",
+    ),
+    "compound masses": (
+        lambda f: replace(f["State"], "Masses", data=np.zeros(N, dtype=[("a", "f8"), ("b", "i4")])),
+        "/State/Masses",
+        "compound",
+    ),
+    "short h": (
+        lambda f: replace(f["State"], "SmoothingLengths", data=np.ones(N - 1)),
+        "/State/SmoothingLengths",
+        "shape (399,)",
+    ),
     "F of 6 columns": (lambda f: replace(f["State"], "F", data=np.zeros((N, 6))), "/State/F", "shape (400, 6)"),
     "Y transposed": (lambda f: replace(f["State"], "Y", data=f["State/Y"][...].T.copy()), "/State/Y", "shape (7, 400)"),
     "NaN in Y": (lambda f: f["State/Y"].__setitem__((5, 0), np.nan), "/State/Y", "non-finite"),
     "inf in F": (lambda f: f["State/F"].__setitem__((9, 3), np.inf), "/State/F", "non-finite"),
     "negative energy": (lambda f: f["State/Y"].__setitem__((2, 6), -1.0), "/State/Y", "negative"),
     "y in a 1-D run": (lambda f: f["State/Y"].__setitem__((2, 1), 0.5), "/State/Y", "unused in a 1-D run"),
-    "float IDs": (lambda f: replace(f["State"], "ParticleIDs", data=np.arange(N, dtype=float)), "/State/ParticleIDs", "integer"),
-    "body 5": (lambda f: f["State"].create_dataset("BodyIDs", data=np.full(N, 5, dtype=np.int32)), "/State/BodyIDs", "0 and 1"),
-    "Extra NaN": (lambda f: f["State"].create_group("Extra").create_dataset("X", data=np.full(N, np.nan)), "/State/Extra/X", "non-finite"),
-    "Extra short": (lambda f: f["State"].create_group("Extra").create_dataset("X", data=np.ones(3)), "/State/Extra/X", "shape (3,)"),
+    "float IDs": (
+        lambda f: replace(f["State"], "ParticleIDs", data=np.arange(N, dtype=float)),
+        "/State/ParticleIDs",
+        "integer",
+    ),
+    "body 5": (
+        lambda f: f["State"].create_dataset("BodyIDs", data=np.full(N, 5, dtype=np.int32)),
+        "/State/BodyIDs",
+        "0 and 1",
+    ),
+    "Extra NaN": (
+        lambda f: f["State"].create_group("Extra").create_dataset("X", data=np.full(N, np.nan)),
+        "/State/Extra/X",
+        "non-finite",
+    ),
+    "Extra short": (
+        lambda f: f["State"].create_group("Extra").create_dataset("X", data=np.ones(3)),
+        "/State/Extra/X",
+        "shape (3,)",
+    ),
     "Y declared 2^40 rows": (
-        lambda f: replace(f["State"], "Y", shape=(HUGE, 7), maxshape=(None, 7), chunks=(1024, 7), dtype="f8", compression="gzip"),
-        "/State/F", "shape (400, 7)",  # the particle count is Y's: the other arrays do not match it
+        lambda f: replace(
+            f["State"], "Y", shape=(HUGE, 7), maxshape=(None, 7), chunks=(1024, 7), dtype="f8", compression="gzip"
+        ),
+        "/State/F",
+        "shape (400, 7)",  # the particle count is Y's: the other arrays do not match it
     ),
     "everything declared 2^40 rows": (
-        lambda f: [replace(f["State"], name, shape=(HUGE, 7) if name in "YF" else (HUGE,), chunks=(1024, 7) if name in "YF" else (1024,),
-                           dtype="i8" if name == "ParticleIDs" else "f8", compression="gzip")
-                   for name in ("Y", "F", "SmoothingLengths", "Masses", "ParticleIDs")],
-        "/State/Y", "refused before reading",
+        lambda f: [
+            replace(
+                f["State"],
+                name,
+                shape=(HUGE, 7) if name in "YF" else (HUGE,),
+                chunks=(1024, 7) if name in "YF" else (1024,),
+                dtype="i8" if name == "ParticleIDs" else "f8",
+                compression="gzip",
+            )
+            for name in ("Y", "F", "SmoothingLengths", "Masses", "ParticleIDs")
+        ],
+        "/State/Y",
+        "refused before reading",
     ),
     "no masses": (lambda f: f["State"].__delitem__("Masses"), "/State/Masses", "missing"),
     "negative step": (lambda f: f["Run"].attrs.__setitem__("step", np.int64(-3)), "/Run/@step", ">= 0"),
@@ -118,15 +164,46 @@ CHECKPOINT_CASES = {
     "step as string": (lambda f: f["Run"].attrs.__setitem__("step", "5"), "/Run/@step", "a string"),
     "zero dt": (lambda f: f["Run"].attrs.__setitem__("dt_next", 0.0), "/Run/@dt_next", "> 0"),
     "grid dims 0": (lambda f: f["Run"].attrs.__setitem__("grid_dims", np.array([0, 1, 1])), "/Run/@grid_dims", ">= 1"),
-    "grid dims 2 values": (lambda f: f["Run"].attrs.__setitem__("grid_dims", np.array([77, 1])), "/Run/@grid_dims", "3 cell counts"),
-    "grid of 2^40 cells": (lambda f: f["Run"].attrs.__setitem__("grid_dims", np.array([2**20, 2**20, 1])), "/Run/@grid_dims", "cells for 400"),
-    "grid dims float": (lambda f: f["Run"].attrs.__setitem__("grid_dims", np.array([77.0, 1, 1])), "/Run/@grid_dims", "integer"),
-    "records nested": (lambda f: f["Run"].attrs.__setitem__("records", "[" * 100000 + "]" * 100000), "/Run/@records", "nested too deeply"),
-    "records not rows": (lambda f: f["Run"].attrs.__setitem__("records", json.dumps([[1, 2], {"a": 1}])), "/Run/@records", "list of {name: number}"),
-    "records NaN": (lambda f: f["Run"].attrs.__setitem__("records", '[{"time": NaN}, {"time": 1}]'), "/Run/@records", "finite number"),
+    "grid dims 2 values": (
+        lambda f: f["Run"].attrs.__setitem__("grid_dims", np.array([77, 1])),
+        "/Run/@grid_dims",
+        "3 cell counts",
+    ),
+    "grid of 2^40 cells": (
+        lambda f: f["Run"].attrs.__setitem__("grid_dims", np.array([2**20, 2**20, 1])),
+        "/Run/@grid_dims",
+        "cells for 400",
+    ),
+    "grid dims float": (
+        lambda f: f["Run"].attrs.__setitem__("grid_dims", np.array([77.0, 1, 1])),
+        "/Run/@grid_dims",
+        "integer",
+    ),
+    "records nested": (
+        lambda f: f["Run"].attrs.__setitem__("records", "[" * 100000 + "]" * 100000),
+        "/Run/@records",
+        "nested too deeply",
+    ),
+    "records not rows": (
+        lambda f: f["Run"].attrs.__setitem__("records", json.dumps([[1, 2], {"a": 1}])),
+        "/Run/@records",
+        "list of {name: number}",
+    ),
+    "records NaN": (
+        lambda f: f["Run"].attrs.__setitem__("records", '[{"time": NaN}, {"time": 1}]'),
+        "/Run/@records",
+        "finite number",
+    ),
     "records one short": (
-        lambda f: f["Run"].attrs.__setitem__("records", json.dumps(json.loads(f["Run"].attrs["records"])[:1])), "/Run/@records", "1 rows"),
-    "next output beyond the last": (lambda f: f["Run"].attrs.__setitem__("next_output", np.int64(7)), "/Run/@next_output", "not the next"),
+        lambda f: f["Run"].attrs.__setitem__("records", json.dumps(json.loads(f["Run"].attrs["records"])[:1])),
+        "/Run/@records",
+        "1 rows",
+    ),
+    "next output beyond the last": (
+        lambda f: f["Run"].attrs.__setitem__("next_output", np.int64(7)),
+        "/Run/@next_output",
+        "not the next",
+    ),
     "scene of 5 MiB": (lambda f: f["Run"].attrs.__setitem__("scene", "#" * (5 << 20)), "/Run/@scene", "at most"),
 }
 
@@ -153,9 +230,10 @@ def test_links_and_virtual_datasets_out_of_a_checkpoint_are_refused(sod_run, tmp
     other = _other_file(tmp_path)
     layouts = {
         "external link": lambda state: state.__setitem__("Masses", h5py.ExternalLink(str(other), "/Masses")),
-        "virtual dataset": lambda state: state.create_virtual_dataset(
-            "Masses", _vds_layout(other)),
-        "external storage": lambda state: state.create_dataset("Masses", shape=(N,), dtype="f8", external=[(str(other), 0, N * 8)]),
+        "virtual dataset": lambda state: state.create_virtual_dataset("Masses", _vds_layout(other)),
+        "external storage": lambda state: state.create_dataset(
+            "Masses", shape=(N,), dtype="f8", external=[(str(other), 0, N * 8)]
+        ),
     }
     for kind, make in [*layouts.items(), ("external group link", None)]:
         out, ckpt = copy_run(sod_run, tmp_path / kind.replace(" ", "_"))
@@ -168,8 +246,12 @@ def test_links_and_virtual_datasets_out_of_a_checkpoint_are_refused(sod_run, tmp
             else:
                 del f["State/Masses"]
                 make(f["State"])
-        words = {"external link": "external link", "external group link": "external link",
-                 "virtual dataset": "virtual dataset", "external storage": "external files"}[kind]
+        words = {
+            "external link": "external link",
+            "external group link": "external link",
+            "virtual dataset": "virtual dataset",
+            "external storage": "external files",
+        }[kind]
         refused_resume(out, capsys, ckpt.name, "/State", words, "not followed")
 
 
@@ -215,8 +297,13 @@ def test_resume_of_a_crafted_checkpoint_end_to_end_has_no_traceback(sod_run, tmp
         f["State/F"] = h5py.ExternalLink(str(tmp_path / "elsewhere.hdf5"), "/F")
     before = folder_state(out)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run([sys.executable, "-m", "warpsph", "--resume", str(out), *RESUME_ARGS],
-                          capture_output=True, text=True, env=env, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "warpsph", "--resume", str(out), *RESUME_ARGS],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     line = one_line(proc.stderr)
     assert proc.returncode == 2 and ckpt.name in line and "/State/F" in line and "external link" in line
     assert folder_state(out) == before
@@ -246,15 +333,25 @@ def planet_snapshot(tmp_path_factory):
     from warpsph.initial.planets import planets_setup
 
     folder = tmp_path_factory.mktemp("planet")
-    scene = warpsph.load_scene(planet_scene(folder, {"particles": 100, "mass": 6e24, "radius": 6.4e6}, {"dynamical_times": 0, "cache": False}))
+    scene = warpsph.load_scene(
+        planet_scene(folder, {"particles": 100, "mass": 6e24, "radius": 6.4e6}, {"dynamical_times": 0, "cache": False})
+    )
     setup = planets_setup(scene)
     from warpsph.io.snapshot import write_snapshot
 
     p, u = setup.particles, setup.units
     path = folder / "body.hdf5"
-    particles = {"positions": p.positions * u.length, "velocities": p.velocities * u.velocity, "masses": p.masses * u.mass,
-                 "smoothing_length": p.smoothing_length * u.length, "internal_energy": np.full(p.count, 1e6),
-                 "density": np.ones(p.count), "pressure": np.ones(p.count), "particle_id": p.particle_id, "body": None}
+    particles = {
+        "positions": p.positions * u.length,
+        "velocities": p.velocities * u.velocity,
+        "masses": p.masses * u.mass,
+        "smoothing_length": p.smoothing_length * u.length,
+        "internal_energy": np.full(p.count, 1e6),
+        "density": np.ones(p.count),
+        "pressure": np.ones(p.count),
+        "particle_id": p.particle_id,
+        "body": None,
+    }
     write_snapshot(path, particles, 0.0, 3, u, scene.data)
     return path
 
@@ -262,17 +359,50 @@ def planet_snapshot(tmp_path_factory):
 SNAPSHOT_CASES = {
     "negative mass": (lambda f: f["PartType0/Masses"].__setitem__(0, -5.0), "/PartType0/Masses", "not > 0"),
     "zero h": (lambda f: f["PartType0/SmoothingLengths"].__setitem__(4, 0.0), "/PartType0/SmoothingLengths", "not > 0"),
-    "negative energy": (lambda f: f["PartType0/InternalEnergies"].__setitem__(1, -1.0), "/PartType0/InternalEnergies", "negative"),
-    "inf velocity": (lambda f: f["PartType0/Velocities"].__setitem__((0, 2), np.inf), "/PartType0/Velocities", "non-finite"),
-    "string masses": (lambda f: replace(f["PartType0"], "Masses", data=np.array([b"x"] * 100)), "/PartType0/Masses", "strings"),
-    "2-D coordinates": (lambda f: replace(f["PartType0"], "Coordinates", data=np.ones((100, 2))), "/PartType0/Velocities", "shape (100, 3)"),
-    "masses of 2^40 rows": (lambda f: replace(f["PartType0"], "Masses", shape=(HUGE,), chunks=(4096,), dtype="f8", compression="gzip"),
-                            "/PartType0/Masses", "shape"),
-    "external link": (lambda f: f["PartType0"].__delitem__("Masses") or f["PartType0"].__setitem__(
-        "Masses", h5py.ExternalLink("elsewhere.hdf5", "/Masses")), "/PartType0/Masses", "external link"),
-    "zero length unit": (lambda f: f["Units"].attrs.__setitem__("Unit length in cgs (U_L)", np.array([0.0])), "Unit length", "finite number > 0"),
+    "negative energy": (
+        lambda f: f["PartType0/InternalEnergies"].__setitem__(1, -1.0),
+        "/PartType0/InternalEnergies",
+        "negative",
+    ),
+    "inf velocity": (
+        lambda f: f["PartType0/Velocities"].__setitem__((0, 2), np.inf),
+        "/PartType0/Velocities",
+        "non-finite",
+    ),
+    "string masses": (
+        lambda f: replace(f["PartType0"], "Masses", data=np.array([b"x"] * 100)),
+        "/PartType0/Masses",
+        "strings",
+    ),
+    "2-D coordinates": (
+        lambda f: replace(f["PartType0"], "Coordinates", data=np.ones((100, 2))),
+        "/PartType0/Velocities",
+        "shape (100, 3)",
+    ),
+    "masses of 2^40 rows": (
+        lambda f: replace(f["PartType0"], "Masses", shape=(HUGE,), chunks=(4096,), dtype="f8", compression="gzip"),
+        "/PartType0/Masses",
+        "shape",
+    ),
+    "external link": (
+        lambda f: (
+            f["PartType0"].__delitem__("Masses")
+            or f["PartType0"].__setitem__("Masses", h5py.ExternalLink("elsewhere.hdf5", "/Masses"))
+        ),
+        "/PartType0/Masses",
+        "external link",
+    ),
+    "zero length unit": (
+        lambda f: f["Units"].attrs.__setitem__("Unit length in cgs (U_L)", np.array([0.0])),
+        "Unit length",
+        "finite number > 0",
+    ),
     "NaN time": (lambda f: f["Header"].attrs.__setitem__("Time", np.array([np.nan])), "/Header/@Time", "not finite"),
-    "dimension 7": (lambda f: f["Header"].attrs.__setitem__("Dimension", np.array([7], dtype=np.int32)), "/Header/@Dimension", "1, 2 or 3"),
+    "dimension 7": (
+        lambda f: f["Header"].attrs.__setitem__("Dimension", np.array([7], dtype=np.int32)),
+        "/Header/@Dimension",
+        "1, 2 or 3",
+    ),
 }
 
 
@@ -287,7 +417,9 @@ def test_invalid_snapshot_body_is_refused(case, planet_snapshot, tmp_path, capsy
     capsys.readouterr()
     code = warpsph_main([str(scene), "--out", str(tmp_path / "out"), "--quiet"])
     line = one_line(capsys.readouterr().err)
-    assert code == 2 and "initial.bodies[0].file" in line and str(body) in line and dataset in line and words in line, line
+    assert code == 2 and "initial.bodies[0].file" in line and str(body) in line and dataset in line and words in line, (
+        line
+    )
     assert not (tmp_path / "out").exists()
 
 
@@ -340,15 +472,38 @@ def _empty(f):
 RENDER_CASES = {
     "0 particles": (_empty, "/PartType0/Coordinates", "no particles"),
     "2^40 rows everywhere": (
-        lambda f: [replace(f["PartType0"], name, shape=(HUGE, 3) if name in ("Coordinates", "Velocities") else (HUGE,),
-                           chunks=(4096, 3) if name in ("Coordinates", "Velocities") else (4096,), dtype="f8", compression="gzip")
-                   for name in list(f["PartType0"])],
-        "/PartType0/", "refused before reading"),
-    "compound densities": (lambda f: replace(f["PartType0"], "Densities", data=np.zeros(400, dtype=[("a", "f8"), ("b", "f8")])),
-                           "/PartType0/Densities", "compound"),
-    "short densities": (lambda f: replace(f["PartType0"], "Densities", data=np.ones(17)), "/PartType0/Densities", "shape (17,)"),
-    "external link": (lambda f: f["PartType0"].__delitem__("Densities") or f["PartType0"].__setitem__(
-        "Densities", h5py.ExternalLink("x.hdf5", "/D")), "/PartType0/Densities", "external link"),
+        lambda f: [
+            replace(
+                f["PartType0"],
+                name,
+                shape=(HUGE, 3) if name in ("Coordinates", "Velocities") else (HUGE,),
+                chunks=(4096, 3) if name in ("Coordinates", "Velocities") else (4096,),
+                dtype="f8",
+                compression="gzip",
+            )
+            for name in list(f["PartType0"])
+        ],
+        "/PartType0/",
+        "refused before reading",
+    ),
+    "compound densities": (
+        lambda f: replace(f["PartType0"], "Densities", data=np.zeros(400, dtype=[("a", "f8"), ("b", "f8")])),
+        "/PartType0/Densities",
+        "compound",
+    ),
+    "short densities": (
+        lambda f: replace(f["PartType0"], "Densities", data=np.ones(17)),
+        "/PartType0/Densities",
+        "shape (17,)",
+    ),
+    "external link": (
+        lambda f: (
+            f["PartType0"].__delitem__("Densities")
+            or f["PartType0"].__setitem__("Densities", h5py.ExternalLink("x.hdf5", "/D"))
+        ),
+        "/PartType0/Densities",
+        "external link",
+    ),
     "NaN time": (lambda f: f["Header"].attrs.__setitem__("Time", np.array([np.nan])), "/Header/@Time", "not finite"),
 }
 
@@ -364,15 +519,26 @@ def test_render_refuses_invalid_snapshots(case, sod_run, tmp_path, capsys):
     capsys.readouterr()
     code = render_main([str(out), "--no-progress"])
     line = one_line(capsys.readouterr().err)
-    assert code == 2 and line.startswith("render: error: ") and "snapshot_0000" in line and dataset in line and words in line, line
+    assert (
+        code == 2
+        and line.startswith("render: error: ")
+        and "snapshot_0000" in line
+        and dataset in line
+        and words in line
+    ), line
     assert folder_state(out) == before
 
 
 def test_render_of_a_declared_2_40_row_snapshot_end_to_end(sod_run, tmp_path):
     out = snapshot_only_run(sod_run, tmp_path)
     _all_snapshots(out, RENDER_CASES["2^40 rows everywhere"][0])
-    proc = subprocess.run([sys.executable, "-m", "render", str(out), "--no-progress"], capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "render", str(out), "--no-progress"],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=120,
+    )
     line = one_line(proc.stderr)
     assert proc.returncode == 2 and "refused before reading" in line
 
@@ -386,8 +552,9 @@ def _relax_once(tmp_path, monkeypatch, mass=6e24):
     from warpsph import relax
     from warpsph.initial.planets import planets_setup
 
-    path = planet_scene(tmp_path, {"particles": 60, "mass": mass, "radius": 6.4e6},
-                        {"dynamical_times": 0.2, "max_dynamical_times": 0.2})
+    path = planet_scene(
+        tmp_path, {"particles": 60, "mass": mass, "radius": 6.4e6}, {"dynamical_times": 0.2, "max_dynamical_times": 0.2}
+    )
     scene = warpsph.load_scene(path)
     first = planets_setup(scene).particles
     entries = list((tmp_path / "cache").glob("planet-*.hdf5"))
@@ -423,16 +590,36 @@ CACHE_CASES = {
     "every particle at one point": (_one_point, "share one position"),
     "another mass, checksum redone": (_double_mass, "total mass"),
     "particles changed": (lambda f: f["PartType0/Masses"].__setitem__(0, 1.0), "do not match its checksum"),
-    "key of another body": (lambda f: f["RelaxedPlanet"].attrs.__setitem__("key", f["RelaxedPlanet"].attrs["key"].replace("60", "61")),
-                            "made for another body"),
+    "key of another body": (
+        lambda f: f["RelaxedPlanet"].attrs.__setitem__("key", f["RelaxedPlanet"].attrs["key"].replace("60", "61")),
+        "made for another body",
+    ),
     "no key (an earlier warpsph)": (lambda f: f.__delitem__("RelaxedPlanet"), "no /RelaxedPlanet group"),
-    "negative h, checksum redone": (lambda f: f["PartType0/SmoothingLengths"].__setitem__(0, -1.0) or _rechecksum(f), "not > 0"),
-    "NaN energy, checksum redone": (lambda f: f["PartType0/InternalEnergies"].__setitem__(0, np.nan) or _rechecksum(f), "non-finite"),
-    "2^40 rows": (lambda f: replace(f["PartType0"], "Masses", shape=(HUGE,), chunks=(4096,), dtype="f8", compression="gzip"), "shape"),
-    "external link": (lambda f: f["PartType0"].__delitem__("Masses") or f["PartType0"].__setitem__(
-        "Masses", h5py.ExternalLink("other.hdf5", "/Masses")), "external link"),
-    "virtual dataset": (lambda f: f["PartType0"].__delitem__("Masses") or f["PartType0"].create_virtual_dataset(
-        "Masses", _vds_layout_of(60)), "virtual dataset"),
+    "negative h, checksum redone": (
+        lambda f: f["PartType0/SmoothingLengths"].__setitem__(0, -1.0) or _rechecksum(f),
+        "not > 0",
+    ),
+    "NaN energy, checksum redone": (
+        lambda f: f["PartType0/InternalEnergies"].__setitem__(0, np.nan) or _rechecksum(f),
+        "non-finite",
+    ),
+    "2^40 rows": (
+        lambda f: replace(f["PartType0"], "Masses", shape=(HUGE,), chunks=(4096,), dtype="f8", compression="gzip"),
+        "shape",
+    ),
+    "external link": (
+        lambda f: (
+            f["PartType0"].__delitem__("Masses")
+            or f["PartType0"].__setitem__("Masses", h5py.ExternalLink("other.hdf5", "/Masses"))
+        ),
+        "external link",
+    ),
+    "virtual dataset": (
+        lambda f: (
+            f["PartType0"].__delitem__("Masses") or f["PartType0"].create_virtual_dataset("Masses", _vds_layout_of(60))
+        ),
+        "virtual dataset",
+    ),
     "not HDF5": (None, "not an HDF5 file"),
 }
 

@@ -11,8 +11,10 @@ and restored into a Simulation (make_checkpoint, restore_checkpoint).
                   switch); absent when the scene has none
 
 Written atomically (temporary file, fsync, rename) so that a crash mid-write leaves the previous
-checkpoint intact; old ones are pruned to the newest ``keep``. ``latest_valid`` skips files that
-cannot be read (a truncated or foreign file) and takes the newest good one.
+checkpoint intact; old ones are pruned to the newest ``keep``. Reading checks every attribute and
+dataset (io/hdf5_checks.py; docs/robustness.md, "What is validated on read"). ``latest_valid``
+skips files that are not readable warpsph checkpoints (a truncated or foreign file) and takes the
+newest good one, but refuses a warpsph checkpoint whose contents break a rule.
 """
 
 from __future__ import annotations

@@ -81,7 +81,9 @@ class CheckedFile:
         except FileNotFoundError:
             raise SceneError(f"{self.label}: no such {self.what}") from None
         except OSError as exc:
-            raise SceneError(f"{self.label}: cannot read the {self.what} ({exc.strerror or exc.__class__.__name__})") from None
+            raise SceneError(
+                f"{self.label}: cannot read the {self.what} ({exc.strerror or exc.__class__.__name__})"
+            ) from None
         if not stat.S_ISREG(info.st_mode):
             raise SceneError(f"{self.label}: not a regular file (a {self.what} is an HDF5 file)")
         try:
@@ -120,10 +122,13 @@ class CheckedFile:
             if link is None:
                 return None
             if isinstance(link, h5py.ExternalLink):
-                raise self.fail(here, f"an external link to {link.filename}:{link.path}; links to other files are refused, not followed")
+                raise self.fail(
+                    here,
+                    f"an external link to {link.filename}:{link.path}; links to other files are refused, not followed",
+                )
             if isinstance(link, h5py.SoftLink):
                 target = link.path if link.path.startswith("/") else f"{here.rsplit('/', 1)[0]}/{link.path}"
-                rest = "/".join(parts[i + 1:])
+                rest = "/".join(parts[i + 1 :])
                 return self._resolve(f"{target}/{rest}" if rest else target, depth + 1)
             if not isinstance(link, h5py.HardLink):  # a user-defined link class
                 raise self.fail(here, "a link of an unknown kind; only links inside the file are followed")
@@ -185,7 +190,9 @@ class CheckedFile:
         if dtype.kind not in kinds:
             raise self.fail(name, f"holds {_describe_dtype(dtype)}; expected {_kinds(kinds)} values")
         allowed = shape if shape and isinstance(shape[0], tuple) else (shape,)
-        if actual is None or not any(len(actual) == len(s) and all(w is None or w == a for w, a in zip(s, actual)) for s in allowed):
+        if actual is None or not any(
+            len(actual) == len(s) and all(w is None or w == a for w, a in zip(s, actual)) for s in allowed
+        ):
             expected = " or ".join(_shape_text(s) for s in allowed)
             raise self.fail(name, f"shape {actual}; expected {expected}")
         self.declared += math.prod(actual) * dtype.itemsize
@@ -215,8 +222,15 @@ class CheckedFile:
 
     # ------------------------------------------------------------------ attributes
 
-    def attribute(self, group: str, name: str, kinds: str, max_values: int = 1, required: bool = True,
-                  max_bytes: int = MAX_STRING_BYTES):
+    def attribute(
+        self,
+        group: str,
+        name: str,
+        kinds: str,
+        max_values: int = 1,
+        required: bool = True,
+        max_bytes: int = MAX_STRING_BYTES,
+    ):
         """Attribute ``name`` of ``group``: a string (kinds contains "s"), or a number / numeric
         array of one of ``kinds`` with at most ``max_values`` values. A 1-element array (SWIFT's
         style) comes back as its element. None if absent and not ``required``."""
@@ -285,11 +299,15 @@ def check_values(checked: CheckedFile, name: str, values: np.ndarray, rule: str 
     if rule == "positive":
         bad = int(np.count_nonzero(~(values > 0)))
         if bad:
-            raise checked.fail(name, f"{bad} value{'s are' if bad > 1 else ' is'} not > 0{f' ({what})' if what else ''}")
+            raise checked.fail(
+                name, f"{bad} value{'s are' if bad > 1 else ' is'} not > 0{f' ({what})' if what else ''}"
+            )
     elif rule == "nonnegative":
         bad = int(np.count_nonzero(~(values >= 0)))
         if bad:
-            raise checked.fail(name, f"{bad} value{'s are' if bad > 1 else ' is'} negative{f' ({what})' if what else ''}")
+            raise checked.fail(
+                name, f"{bad} value{'s are' if bad > 1 else ' is'} negative{f' ({what})' if what else ''}"
+            )
 
 
 def check_number(checked: CheckedFile, where: str, value, low=None, low_open: bool = False, what: str = "") -> None:
