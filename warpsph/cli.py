@@ -42,10 +42,13 @@ def _parser() -> argparse.ArgumentParser:
 
 def _format_summary(summary: dict, out_dir) -> str:
     wall = summary["wall_time_s"]
+    rate = summary["particle_updates_per_s"]
+    # the rate leaves out the first step (it loads the kernels): a run of one step has none to time
+    rate_text = f"{rate:.3g} particle updates/s" if rate is not None else "particle updates/s not measured (no step after the first)"
     lines = [
         f"{summary['scene']}: {summary['particles']} particles, {summary['steps']} steps ({summary['integrator']}, {summary['precision']}, {summary['device']}) to t = {summary['t_end']:.6g}",
-        f"  wall time {wall['total']:.2f} s (start-up {wall['startup']:.2f} s, stepping {wall['stepping']:.2f} s, output {wall['output']:.2f} s); "
-        f"{summary['particle_updates_per_s']:.3g} particle updates/s",
+        f"  wall time {wall['total']:.2f} s (start-up {wall['startup']:.2f} s, stepping {wall['stepping']:.2f} s, "
+        f"output {wall['output']:.2f} s); {rate_text}",
     ]
     if "l1_errors" in summary:
         e = summary["l1_errors"]

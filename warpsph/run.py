@@ -5,6 +5,7 @@ The library entry point is :func:`run`; the command line (cli.py) calls it too.
 
 from __future__ import annotations
 
+import bisect
 import math
 import sys
 import time as clock
@@ -179,7 +180,9 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     if resume_from is None:
         t, step, k_out = 0.0, 0, 0
     else:
-        t, step, k_out = resume_from.time, resume_from.step, resume_from.next_output
+        # the next output is the first output time after the checkpoint's: the same as its
+        # next_output, except after a final checkpoint at a t_end that was no output time
+        t, step, k_out = resume_from.time, resume_from.step, bisect.bisect_right(output_times, resume_from.time)
     stepping_before = 0.0 if resume_from is None else resume_from.elapsed_stepping_s
 
     bar = None
@@ -242,6 +245,11 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     t_startup += stepper.first_step_seconds
     if bar is not None:
         bar.close()
+    # every finished run can be continued (--resume OUT --set time.t_end=LATER): a checkpoint of
+    # the final state, after the last output and before summary.json (which vouches for it)
+    wall = clock.perf_counter()
+    final_checkpoint = checkpoint()
+    final_checkpoint_s = clock.perf_counter() - wall
 
     final = sim.host_particles()
     n = sim.state.count
@@ -260,11 +268,14 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
             "startup": t_startup,
             "stepping": t_stepping,
             "output": first_output_s + stepper.output_seconds,
+            "final_checkpoint": final_checkpoint_s,
             "total": clock.perf_counter() - t_wall0,
         },
         "particle_updates_per_s": n * timed_steps / t_stepping if t_stepping > 0 and timed_steps > 0 else None,
         "cost_per_particle_step_s": t_stepping / (n * timed_steps) if timed_steps > 0 else None,
     }
+    if final_checkpoint is not None:
+        summary["checkpoint"] = final_checkpoint.relative_to(writer.out_dir).as_posix()  # the same in a moved folder
     if resume_from is not None:
         summary["resumed_from"] = str(resume_from.path)
     if hasattr(integ, "rejected_steps"):
@@ -369,8 +380,44 @@ def resume(out_dir, device: str | None = None, progress: bool = False, should_st
         raise SceneError(f"{out_dir}: no such run folder to resume")
     lock = FolderLock(out_dir)
     try:
+        _check_resumable(out_dir, overrides or {})
         ckpt = latest_valid(out_dir / "checkpoints")
         scene = resumable_scene(out_dir, ckpt, overrides or {})
         return run(scene, out_dir=out_dir, device=device, progress=progress, should_stop=should_stop, resume_from=ckpt)
     finally:
         lock.release()
+
+
+def _check_resumable(out_dir: Path, overrides: dict) -> None:
+    """Refuse, in one line saying how to go on, a completed run resumed without a later t_end
+    and a folder without any checkpoint (a run killed, e.g. by SIGKILL or a power cut, before
+    its first). Such a folder is not resumed from its last snapshot: a snapshot lacks what a
+    bitwise continuation needs (derivative rows, integrator and time-bin state, the step size)."""
+    from .io.checkpoint import PATTERN
+
+    status = _summary_status(out_dir / "summary.json")
+    if status == "completed" and "time.t_end" not in overrides:
+        raise SceneError(
+            f"{out_dir}: the run is complete; to continue it to a later time: "
+            f"python -m warpsph --resume {out_dir} --set time.t_end=LATER"
+        )
+    if not any((out_dir / "checkpoints").glob(PATTERN)):
+        how = "it completed before warpsph wrote a final checkpoint" if status == "completed" else (
+            "the run was stopped before its first checkpoint (checkpoints are written every "
+            "checkpoints.wall_interval, 600 s by default, or checkpoints.interval of simulated time, "
+            "on SIGINT/SIGTERM/SIGHUP and at the end)"
+        )
+        raise SceneError(f"{out_dir}: no checkpoint to resume from: {how}; start the run again with --overwrite")
+
+
+def _summary_status(path: Path) -> str | None:
+    """The status recorded in a run's summary.json, None where there is none readable."""
+    import json
+
+    try:
+        if path.is_file() and path.stat().st_size <= 1 << 20:
+            status = json.loads(path.read_text()).get("status")
+            return status if isinstance(status, str) else None
+    except (OSError, ValueError, AttributeError):
+        return None
+    return None
