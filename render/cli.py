@@ -23,6 +23,15 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, no usage dump
         raise RenderError(message)
 
+    def parse_args(self, args=None, namespace=None):
+        from warpsph.argparsing import empty_value
+
+        namespace = super().parse_args(args, namespace)
+        message = empty_value(self, namespace)  # '--movie ""' is no movie path, not the default
+        if message:
+            raise RenderError(message)
+        return namespace
+
 
 def make_parser() -> argparse.ArgumentParser:
     p = _Parser(

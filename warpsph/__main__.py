@@ -2,7 +2,11 @@ import gc
 import os
 import sys
 
-from .cli import main
+from .console import guard_standard_streams
+
+guard_standard_streams()  # before any file is opened: a closed or full console must not fail the run
+
+from .cli import main  # noqa: E402
 
 # The objects made by the imports (Warp's builtins and kernels: most of the process's) live as
 # long as the process: keep the garbage collector from scanning them again and again during the
@@ -11,7 +15,8 @@ gc.freeze()
 code = main()
 # Every file of the run is written, closed and synced by now: leave without the interpreter's
 # teardown, which frees Warp's modules and kernels object by object (0.2-0.5 s on this machine,
-# a quarter of a 400-particle tube's whole process).
+# a quarter of a 400-particle tube's whole process). The console streams drop what they cannot
+# write (warpsph/console.py), so these flushes cannot fail.
 sys.stdout.flush()
 sys.stderr.flush()
 os._exit(code)

@@ -7,8 +7,8 @@
 
 Exit codes: 0 success, 2 bad input (one line, nothing written), 3 numerical failure (last good
 snapshot kept), 4 an output could not be written (including an output folder that cannot be
-created), 130 / 143 stopped by SIGINT / SIGTERM after writing a checkpoint (a second signal stops
-at once). docs/robustness.md gives the rules.
+created), 130 / 143 / 129 stopped by SIGINT / SIGTERM / SIGHUP after writing a checkpoint (a second
+signal stops at once, with the same code: 128 + its number). docs/robustness.md gives the rules.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Smoothed particle hydrodynamics of compressible gas (Warp kernels).",
         epilog="Also: 'python -m warpsph keys' lists every scene key; 'python -m warpsph study STUDY.yaml' "
         "sweeps scene keys and measures the speed-accuracy trade. Exit codes: 0 done, 2 bad input, "
-        "3 numerical failure, 4 output not writable, 130/143 stopped by SIGINT/SIGTERM.",
+        "3 numerical failure, 4 output not writable, 130/143/129 stopped by SIGINT/SIGTERM/SIGHUP.",
     )
     p.add_argument("scene", nargs="?", help="scene file (YAML)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its newest valid checkpoint")
@@ -139,9 +139,9 @@ def main(argv=None) -> int:
     except Interrupted as exc:
         print(f"warpsph: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # a second signal (StopNow), or SIGINT before the handler is in place
         print("warpsph: interrupted", file=sys.stderr)
-        return 130
+        return getattr(exc, "exit_code", 130)
     print(_format_summary(result.summary, result.out_dir))
     render = (scene or _scene_of(result.out_dir))["render"] if result.out_dir is not None else None
     if render is not None:
@@ -158,9 +158,17 @@ def _scene_of(out_dir):
     return Scene(resolve(load_file(Path(out_dir) / "scene.yaml", "resolved scene")))
 
 
+class StopNow(KeyboardInterrupt):
+    """A second stop signal: the run ends at once, without a checkpoint, with exit 128 + signum."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.exit_code = 128 + signum
+
+
 class _SignalStop:
-    """SIGINT/SIGTERM: the first asks the run to stop after the current step (it writes a
-    checkpoint); a second one stops at once."""
+    """SIGINT/SIGTERM/SIGHUP (a closed terminal or ssh session): the first asks the run to stop
+    after the current step (it writes a checkpoint); a second one stops at once."""
 
     def __init__(self):
         self.received = None
@@ -173,7 +181,7 @@ class _SignalStop:
         import signal
 
         if self.received is not None:
-            raise KeyboardInterrupt
+            raise StopNow(signum)
         self.received = signal.Signals(signum).name
         print(f"\nwarpsph: {self.received} received: finishing the step and writing a checkpoint (again to stop at once)", file=sys.stderr)
 
@@ -182,7 +190,7 @@ class _SignalStop:
         import threading
 
         if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
                 self.previous[sig] = signal.signal(sig, self._handle)
         return self
 

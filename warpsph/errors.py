@@ -3,8 +3,10 @@
 SceneError      bad input (scene, override, input file): exit 2, one line, nothing written.
 NumericalError  a run met a non-finite value: exit 3, last good snapshot kept.
 OutputError     a file could not be written (full disk, read-only folder): exit 4.
-Interrupted     SIGINT/SIGTERM: checkpoint written, exit 130 (SIGINT) or 143 (SIGTERM).
+Interrupted     SIGINT/SIGTERM/SIGHUP: checkpoint written, exit 128 + the signal's number (130, 143, 129).
 """
+
+import signal
 
 
 class SceneError(ValueError):
@@ -31,4 +33,4 @@ class Interrupted(RuntimeError):
     def __init__(self, message: str, reason: str = "SIGINT"):
         super().__init__(message)
         self.reason = reason
-        self.exit_code = 143 if reason == "SIGTERM" else 130
+        self.exit_code = 128 + int(getattr(signal.Signals, reason, signal.SIGINT))  # 130, 143, 129 (SIGHUP)

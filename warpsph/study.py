@@ -394,7 +394,7 @@ def point_command(study: Study, point: Point, point_dir: Path) -> list[str]:
 
 
 def _status_of(code: int) -> str:
-    return {0: "completed", 2: "refused", 3: "failed", 4: "output error", 130: "interrupted", 143: "interrupted"}.get(code, "error")
+    return {0: "completed", 2: "refused", 3: "failed", 4: "output error", 129: "interrupted", 130: "interrupted", 143: "interrupted"}.get(code, "error")
 
 
 def run_point(study: Study, point: Point, point_dir: Path) -> dict:
@@ -594,6 +594,10 @@ def main(argv) -> int:
     try:
         if args.workers is not None and args.workers < 1:
             raise SceneError(f"--workers: expected a whole number >= 1, got {args.workers}")
+        if args.scheduler is not None:
+            from .study_dask import check_scheduler
+
+            check_scheduler(args.scheduler)
         study = load_study(args.study, out=args.out, workers=args.workers)
         if args.list:
             for p in study.points:

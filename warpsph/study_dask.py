@@ -20,8 +20,29 @@ import contextlib
 import logging
 
 from .errors import SceneError
+from .yaml_safe import cut, short
 
 CONNECT_TIMEOUT_S = 10
+
+#: the address schemes of ``--scheduler`` (no scheme: tcp). tls:// and wss:// need certificates
+#: (a distributed.Security object, not set up here), ucx:// the UCX-Py package, inproc:// is
+#: within one process: refused rather than left to dask's TypeErrors.
+SCHEDULER_SCHEMES = ("tcp", "ws")
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse (SceneError, exit 2) a ``--scheduler`` address of a scheme warpsph cannot connect
+    with, before anything is written."""
+    scheme, rest = address.split("://", 1) if "://" in address else ("tcp", address)
+    shown = short(address, 80)
+    if scheme.lower() not in SCHEDULER_SCHEMES:
+        raise SceneError(
+            f"--scheduler {shown}: the scheme {cut(scheme, 20)}:// is not supported; give tcp://HOST:PORT, "
+            "ws://HOST:PORT or HOST:PORT (tls and wss need certificates, ucx the UCX-Py package)"
+        )
+    host, _, port = rest.rpartition(":")
+    if not host or not port.isdigit():
+        raise SceneError(f"--scheduler {shown}: expected HOST:PORT after the scheme, e.g. tcp://127.0.0.1:8786")
 
 
 @contextlib.contextmanager
