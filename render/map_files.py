@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from render.errors import RenderError
+from render.errors import RenderError, writing
 from render.maps import MapGrid
 
 MAPS_DIR = "maps"
@@ -50,11 +50,11 @@ def _write_panel(group, grid: MapGrid, sigma, layers: dict, units, time: float, 
 def write_map(path: Path, time: float, panels: list, units, frame: str, slice_at: float | None = None) -> None:
     """``panels``: [(MapGrid, main map, {layer name: array})]; the first at the root. The main
     map is ``surface_density``, or ``density`` (a slice at ``slice_at`` along the line of sight)."""
-    import h5py
+    from warpsph.io.atomic import atomic_hdf5
 
-    from warpsph.io.atomic import atomic_path
-
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    # built in memory and written as plain bytes (as the run's HDF5 files): a full disk or the
+    # file-size limit is an OSError naming the file, not an HDF5 error deep inside h5py
+    with writing(path), atomic_hdf5(path) as f:
         for k, (grid, sigma, layers) in enumerate(panels):
             group = f if k == 0 else f.create_group(f"projection_{grid.axis}")
             _write_panel(group, grid, sigma, layers, units, time, frame,

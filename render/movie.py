@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from render.errors import RenderOutputError, writing
+
 NO_MP4_ENV = "WARPSPH_RENDER_NO_MP4"
 
 
@@ -56,20 +58,21 @@ class MovieWriter:
         self._gif = None
 
     def __enter__(self):
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        if self.fmt == "mp4":
-            import imageio_ffmpeg
+        with writing(self.path):
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            if self.fmt == "mp4":
+                import imageio_ffmpeg
 
-            self._gen = imageio_ffmpeg.write_frames(
-                str(self._tmp), self.size, fps=self.fps, codec="libx264", quality=self.quality,
-                pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=1,
-                output_params=["-movflags", "+faststart"], ffmpeg_log_level="error",
-            )
-            self._gen.send(None)  # start ffmpeg
-        else:
-            import imageio.v3 as iio
+                self._gen = imageio_ffmpeg.write_frames(
+                    str(self._tmp), self.size, fps=self.fps, codec="libx264", quality=self.quality,
+                    pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=1,
+                    output_params=["-movflags", "+faststart"], ffmpeg_log_level="error",
+                )
+                self._gen.send(None)  # start ffmpeg
+            else:
+                import imageio.v3 as iio
 
-            self._gif = iio.imopen(self._tmp, "w", extension=".gif")
+                self._gif = iio.imopen(self._tmp, "w", extension=".gif")
         return self
 
     def append(self, rgb: np.ndarray) -> None:
@@ -77,28 +80,61 @@ class MovieWriter:
         if rgb.shape != (self.size[1], self.size[0], 3):
             raise ValueError(f"frame shape {rgb.shape} does not match movie size {self.size}")
         if self._gen is not None:
-            self._gen.send(rgb)
+            try:
+                self._gen.send(rgb)
+            except OSError:  # ffmpeg went away (it could not write, or was killed): a broken pipe
+                raise RenderOutputError(f"cannot write {self.path}: {self._why_incomplete()}") from None
         else:
-            self._gif.write(rgb, duration=1000.0 / self.fps, loop=0)
+            with writing(self.path):
+                self._gif.write(rgb, duration=1000.0 / self.fps, loop=0)
         self.count += 1
 
     def __exit__(self, exc_type, exc, tb):
         try:
-            if self._gen is not None:
-                self._gen.close()
-            if self._gif is not None:
-                self._gif.close()
+            with writing(self.path):
+                if self._gen is not None:
+                    self._gen.close()
+                    if exc_type is None and self.count > 0:
+                        self._check_complete()
+                if self._gif is not None:
+                    self._gif.close()
         except BaseException:
             if exc_type is None:
                 with contextlib.suppress(FileNotFoundError):
                     self._tmp.unlink()
                 raise
         if exc_type is None and self.count > 0:
-            os.replace(self._tmp, self.path)
+            with writing(self.path):
+                os.replace(self._tmp, self.path)
         else:
             with contextlib.suppress(FileNotFoundError):
                 self._tmp.unlink()
         return False
+
+    def _check_complete(self) -> None:
+        """ffmpeg's exit status is not reported by imageio-ffmpeg: an encoder that stopped early
+        (killed by the file-size limit, SIGXFSZ; a full disk) leaves a truncated file and no error.
+        Count the frames of the file written (a stream copy, no decoding) against those sent."""
+        import imageio_ffmpeg
+
+        try:
+            frames, _ = imageio_ffmpeg.count_frames_and_secs(str(self._tmp))
+        except (RuntimeError, OSError, ValueError):
+            frames = None
+        if frames != self.count:
+            raise RenderOutputError(f"cannot write {self.path}: {self._why_incomplete()}")
+
+    def _why_incomplete(self) -> str:
+        import resource
+
+        limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+        try:
+            size = self._tmp.stat().st_size
+        except OSError:
+            size = 0
+        if limit != resource.RLIM_INFINITY and size >= limit:
+            return f"File too large (the file-size limit, ulimit -f, is {limit} bytes)"
+        return "the movie encoder (ffmpeg) stopped before the movie was complete (disk full, or no permission?)"
 
 
 def save_png(path: Path, img: np.ndarray) -> None:
@@ -107,5 +143,5 @@ def save_png(path: Path, img: np.ndarray) -> None:
 
     from warpsph.io.atomic import atomic_path
 
-    with atomic_path(path) as tmp:
+    with writing(path), atomic_path(path) as tmp:
         iio.imwrite(tmp, img, extension=".png")

@@ -110,7 +110,11 @@ class RunOutput:
 
     def __init__(self, out_dir):
         self.dir = Path(out_dir)
-        if not self.dir.is_dir():
+        try:
+            found = self.dir.is_dir()
+        except OSError as exc:  # a name too long, a parent folder that cannot be entered
+            raise RenderError(f"{out_dir}: cannot be read as an output folder ({exc.strerror})") from None
+        if not found:
             raise RenderError(f"{out_dir}: no such output folder")
 
     # --- frames -------------------------------------------------------------------------------

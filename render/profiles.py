@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from render.errors import RenderError
+from render.errors import RenderError, writing
 from render.output import RunOutput
 from render.units import TimeFormatter, Units
 
@@ -127,7 +127,7 @@ def profiles_figure(out_dir, path=None, *, snapshot: int = -1, dpi: int = 150, o
 
     from warpsph.io.atomic import atomic_path
 
-    with atomic_path(path) as tmp:
+    with writing(path), atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format="png")
     return path, fig
 

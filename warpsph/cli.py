@@ -139,9 +139,12 @@ def main(argv=None) -> int:
     except Interrupted as exc:
         print(f"warpsph: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt as exc:  # a second signal (StopNow), or SIGINT before the handler is in place
+    except StopNow as exc:
+        print(f"warpsph: interrupted by a second {exc.name}: stopped at once, without a checkpoint", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:  # SIGINT before the handler is in place
         print("warpsph: interrupted", file=sys.stderr)
-        return getattr(exc, "exit_code", 130)
+        return 130
     print(_format_summary(result.summary, result.out_dir))
     render = (scene or _scene_of(result.out_dir))["render"] if result.out_dir is not None else None
     if render is not None:
@@ -162,7 +165,10 @@ class StopNow(KeyboardInterrupt):
     """A second stop signal: the run ends at once, without a checkpoint, with exit 128 + signum."""
 
     def __init__(self, signum: int):
+        import signal
+
         super().__init__(signum)
+        self.name = signal.Signals(signum).name
         self.exit_code = 128 + signum
 
 

@@ -69,12 +69,13 @@ def free_disk_bytes(folder: Path) -> int | None:
     None if unknown (a pseudo file system such as /proc reports a size of 0)."""
     folder = Path(folder).absolute()
     for candidate in (folder, *folder.parents):
-        if candidate.exists():
-            try:
-                usage = shutil.disk_usage(candidate)
-            except OSError:
-                return None
-            return usage.free if usage.total > 0 else None
+        try:
+            if not candidate.exists():
+                continue
+            usage = shutil.disk_usage(candidate)
+        except OSError:  # a name too long, a folder that cannot be entered: the writes will say
+            return None
+        return usage.free if usage.total > 0 else None
     return None
 
 

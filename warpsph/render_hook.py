@@ -12,4 +12,6 @@ import sys
 
 def render_outputs(out_dir) -> int:
     """Render a finished run's folder; returns the renderer's exit code."""
+    sys.stdout.flush()  # the run's summary before the renderer's lines
+    sys.stderr.flush()
     return subprocess.call([sys.executable, "-m", "render", str(out_dir)])

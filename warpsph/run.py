@@ -376,7 +376,11 @@ def resume(out_dir, device: str | None = None, progress: bool = False, should_st
     from .resume_rules import resumable_scene
 
     out_dir = Path(out_dir)
-    if not out_dir.is_dir():
+    try:
+        found = out_dir.is_dir()
+    except OSError as exc:  # a name too long, a parent folder that cannot be entered
+        raise SceneError(f"{out_dir}: cannot be read as a run folder to resume ({exc.strerror})") from None
+    if not found:
         raise SceneError(f"{out_dir}: no such run folder to resume")
     lock = FolderLock(out_dir)
     try:

@@ -35,11 +35,16 @@ INDEX_INTERVAL_S = 1.0
 
 
 def check_output_dir(out_dir: Path, overwrite: bool) -> None:
-    """Refuse an existing non-empty output folder (exit 2) unless ``overwrite``; nothing written."""
-    if out_dir.exists() and not out_dir.is_dir():
-        raise SceneError(f"{out_dir}: exists and is not a folder")
-    if out_dir.is_dir() and any(out_dir.iterdir()) and not overwrite:
-        raise SceneError(f"{out_dir}: output folder exists and is not empty (choose another --out or pass --overwrite)")
+    """Refuse an existing non-empty output folder (exit 2) unless ``overwrite``; nothing written.
+    A folder the operating system will not look at (a name too long, a parent that cannot be
+    entered) is an output that cannot be written (exit 4)."""
+    try:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise SceneError(f"{out_dir}: exists and is not a folder")
+        if out_dir.is_dir() and any(out_dir.iterdir()) and not overwrite:
+            raise SceneError(f"{out_dir}: output folder exists and is not empty (choose another --out or pass --overwrite)")
+    except OSError as exc:
+        raise OutputError(f"cannot create the output folder {out_dir}: {exc.strerror or exc}") from None
 
 
 class OutputWriter:
