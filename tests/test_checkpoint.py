@@ -235,3 +235,82 @@ def test_truncated_and_non_finite_snapshots_rejected(reference, tmp_path):
         f["PartType0/Densities"][5] = np.nan
     with pytest.raises(SceneError, match=r"/PartType0/Densities holds a non-finite value \(row 5\)"):
         read_snapshot(bad)
+
+
+# ---------------------------------------------------------------- finished runs can be continued
+
+
+def same_outputs(a, b, drop=()):
+    """The outputs of two run folders hold the same bits: frames, diagnostics and summary (as
+    files_of), snapshots by their datasets and header time (their attributes carry the scene,
+    whose t_end differs between a continued run's early snapshots and a direct run's)."""
+    fa, fb = files_of(a), files_of(b)
+    for files in (fa, fb):
+        for rel in [r for r in files if r.startswith("snapshots/") or r == "scene.yaml"]:
+            files.pop(rel)
+        if "summary.json" in files:
+            s = json.loads(files["summary.json"])
+            for key in drop:
+                s.pop(key, None)
+            files["summary.json"] = json.dumps(s, sort_keys=True).encode()
+    assert fa == fb
+    snaps_a, snaps_b = (sorted((Path(d) / "snapshots").glob("*.hdf5")) for d in (a, b))
+    assert [p.name for p in snaps_a] == [p.name for p in snaps_b] and snaps_a
+    for pa, pb in zip(snaps_a, snaps_b):
+        with h5py.File(pa) as ha, h5py.File(pb) as hb:
+            assert ha["Header"].attrs["Time"] == hb["Header"].attrs["Time"]
+            names = sorted(ha["PartType0"])
+            assert names == sorted(hb["PartType0"])
+            for name in names:
+                np.testing.assert_array_equal(ha["PartType0"][name][...], hb["PartType0"][name][...], err_msg=f"{pa.name} {name}")
+
+
+@pytest.mark.parametrize("method", ["rk45", "leapfrog"])
+def test_finished_run_continues_bitwise_like_one_longer_run(method, reference, tmp_path):
+    """A run to t = 0.03 leaves a checkpoint of its final state; resumed with t_end = 0.05 it
+    ends with the outputs of the run made straight to 0.05, bit for bit."""
+    out = tmp_path / "run"
+    first = warpsph.run(scene(**{"integrator.method": method, "time.t_end": 0.03}), out_dir=out)
+    final = out / first.summary["checkpoint"]
+    assert final.parent.name == "checkpoints" and ck.read_checkpoint(final).step == first.summary["steps"]
+    assert ck.read_checkpoint(final).time == pytest.approx(0.03)
+    result = warpsph.resume(out, overrides={"time.t_end": 0.05})
+    assert result.summary["status"] == "completed" and result.summary["resumed_from"] == str(final)
+    same_outputs(out, reference[method])
+    assert len(list((out / "checkpoints").glob("*.hdf5"))) <= scene()["checkpoints"]["keep"]
+
+
+def test_run_ending_between_outputs_continues_without_losing_one(tmp_path):
+    """t_end = 0.025 is no output time (outputs every 0.01): the continued run still writes the
+    outputs at 0.03, 0.04 and 0.05 after the extra one at 0.025."""
+    out = tmp_path / "run"
+    warpsph.run(scene(**{"time.t_end": 0.025}), out_dir=out)
+    warpsph.resume(out, overrides={"time.t_end": 0.05})
+    times = [row["time"] for row in warpsph.load_results(out)["diagnostics"]]
+    assert times == pytest.approx([0.0, 0.01, 0.02, 0.025, 0.03, 0.04, 0.05])
+
+
+def test_individual_time_steps_continue_bitwise(tmp_path):
+    """The planet with individual time steps (bins, the block's state in the checkpoint): to
+    250 s, continued to 500 s, equals the run straight to 500 s."""
+    steps = {"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "particle"}
+    planet = {"time.output_interval": 250.0, "output.vtk": False, **steps}
+    direct, out = tmp_path / "direct", tmp_path / "run"
+    warpsph.run(warpsph.load_scene(SCENES / "planet.yaml", {**planet, "time.t_end": 500.0}), out_dir=direct)
+    warpsph.run(warpsph.load_scene(SCENES / "planet.yaml", {**planet, "time.t_end": 250.0}), out_dir=out)
+    warpsph.resume(out, overrides={"time.t_end": 500.0})
+    # counters of this process's work only (a resumed process counts from its resume)
+    same_outputs(out, direct, drop=("substeps", "force_evaluations_per_particle", "gravity_evaluations_per_particle"))
+
+
+def test_resume_of_a_completed_run_without_a_later_t_end_changes_nothing(reference, tmp_path, capsys):
+    from warpsph import cli
+
+    out = tmp_path / "run"
+    warpsph.run(scene(**{"time.t_end": 0.02}), out_dir=out)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    code = cli.main(["--resume", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert "the run is complete" in err and f"--resume {out} --set time.t_end=" in err
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before

@@ -121,9 +121,9 @@ def test_unsafe_changes_on_resume_are_refused(override, expected, interrupted, c
 
 def test_t_end_before_the_checkpoint_is_refused(tmp_path, capsys):
     out = tmp_path / "run"
-    warpsph.run(small_scene(), out_dir=out)  # its last checkpoint is a step after t = 0.015
+    warpsph.run(small_scene(), out_dir=out)  # its last checkpoint is the final state's, at t_end = 0.02
     code, err = resume_cli(capsys, out, "--set", "time.t_end=0.012")
-    assert code == 2 and re.search(r"time.t_end: 0.012 is not after the checkpoint's time 0.01[5-9]\d* \(.*checkpoint_\d+.hdf5\)", err), err
+    assert code == 2 and re.search(r"time.t_end: 0.012 is not after the checkpoint's time 0.02 \(.*checkpoint_\d+.hdf5\)", err), err
 
 
 def test_non_finite_diagnostics_end_the_run_with_exit_3(tmp_path, capsys, monkeypatch):

@@ -89,7 +89,7 @@ def _guard_module_loads() -> None:
             _recompile(folder, f"{os.path.basename(truncated)} is truncated")
         try:
             return real(self, device, *args, **kwargs)
-        except Exception as exc:  # noqa: BLE001 - Warp raises a bare Exception for a failed CPU load; others re-raised
+        except Exception as exc:  # Warp raises a bare Exception for a failed CPU load; others re-raised
             if not _is_damage(exc) or _fresh is not None and warp.config.kernel_cache_dir.startswith(_fresh):
                 raise
             _recompile(folder, str(exc).splitlines()[0][:120])
