@@ -42,7 +42,7 @@ def check_scheduler(address: str) -> None:
         )
     host, _, port = rest.rpartition(":")
     if not host or not port.isdigit():
-        raise SceneError(f"--scheduler {shown}: expected HOST:PORT after the scheme, e.g. tcp://127.0.0.1:8786")
+        raise SceneError(f"--scheduler {shown}: expected tcp://HOST:PORT, ws://HOST:PORT or HOST:PORT, e.g. tcp://127.0.0.1:8786")
 
 
 @contextlib.contextmanager
