@@ -176,7 +176,7 @@ def test_empty_values_of_the_render_command_line_are_refused(plain_run, capsys):
     assert sorted(p.name for p in plain_run.iterdir()) == before
 
 
-@pytest.mark.parametrize("address", ["tls://127.0.0.1:8786", "wss://h:1", "ucx://127.0.0.1:8786", "inproc://x", "foo://h:1", "tcp://", "host"])
+@pytest.mark.parametrize("address", ["tls://127.0.0.1:8786", "wss://h:1", "ucx://127.0.0.1:8786", "foo://h:1", "tcp://", "host"])
 def test_scheduler_schemes_that_cannot_work_are_refused(address, tmp_path, capsys):
     out = tmp_path / "study"
     code = cli.main(["study", str(SCENES / "studies" / "quick.yaml"), "--out", str(out), "--scheduler", address])

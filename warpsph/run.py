@@ -139,7 +139,9 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
             else:
                 check_steps("the Courant and force limits at t = 0", sim.t_end, scalars["dt"], cfg["max_steps"])
     else:
-        if not resume_from.time < sim.t_end:
+        # a checkpoint at t_end itself (the final one, of a run whose summary could not be
+        # written) is resumed too: the run only writes what it still owes, the summary
+        if resume_from.time > sim.t_end * (1 + 1e-12):
             raise SceneError(f"time.t_end: {scene['time']['t_end']:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})")
         restore_checkpoint(sim, resume_from)
     wp.synchronize_device(sim.device)

@@ -287,7 +287,7 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
     if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0:
         fail("timeout_s", f"expected a number of seconds > 0, got {timeout!r}")
     out_value = out if out is not None else raw.get("out", str(Path("out") / "studies" / name))
-    if not isinstance(out_value, str) or not out_value:
+    if not isinstance(out_value, str) or not out_value.strip():
         fail("out", f"expected a folder name, got {out_value!r}")
 
     # expand and validate every point as a scene

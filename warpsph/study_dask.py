@@ -24,10 +24,10 @@ from .yaml_safe import cut, short
 
 CONNECT_TIMEOUT_S = 10
 
-#: the address schemes of ``--scheduler`` (no scheme: tcp). tls:// and wss:// need certificates
-#: (a distributed.Security object, not set up here), ucx:// the UCX-Py package, inproc:// is
-#: within one process: refused rather than left to dask's TypeErrors.
-SCHEDULER_SCHEMES = ("tcp", "ws")
+#: the address schemes of ``--scheduler`` (no scheme: tcp; inproc: a cluster in this process, as
+#: in library use and tests). tls:// and wss:// need certificates (a distributed.Security object,
+#: not set up here), ucx:// the UCX-Py package: refused rather than left to dask's TypeErrors.
+SCHEDULER_SCHEMES = ("tcp", "ws", "inproc")
 
 
 def check_scheduler(address: str) -> None:
@@ -41,7 +41,7 @@ def check_scheduler(address: str) -> None:
             "ws://HOST:PORT or HOST:PORT (tls and wss need certificates, ucx the UCX-Py package)"
         )
     host, _, port = rest.rpartition(":")
-    if not host or not port.isdigit():
+    if scheme.lower() != "inproc" and (not host or not port.isdigit()):
         raise SceneError(f"--scheduler {shown}: expected tcp://HOST:PORT, ws://HOST:PORT or HOST:PORT, e.g. tcp://127.0.0.1:8786")
 
 
