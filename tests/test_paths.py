@@ -207,10 +207,25 @@ def damage(cache: Path, pattern: str, keep) -> None:
         path.write_bytes(data[: keep(len(data))])
 
 
+def test_truncated_object_files_are_found_before_warp_loads_them(tiny_cache, tmp_path):
+    """Every cut of an object file (to 0, 10, 100 bytes, half, all but one byte) is found; the
+    whole file is not (what Warp's linker would otherwise report, with its own lines)."""
+    from warpsph.kernel_cache import _truncated_object
+
+    whole = next(tiny_cache.rglob("*.o"))
+    assert _truncated_object(str(whole.parent)) is None
+    data = whole.read_bytes()
+    for size in (0, 10, 100, len(data) // 2, len(data) - 1):
+        folder = tmp_path / str(size)
+        folder.mkdir()
+        (folder / whole.name).write_bytes(data[:size])
+        assert _truncated_object(str(folder)) == str(folder / whole.name), size
+
+
 @pytest.mark.parametrize(
     "pattern, keep",
-    [("*.o", lambda n: n // 2), ("*.o", lambda n: 0), ("*.meta", lambda n: 5)],
-    ids=["object-half", "object-empty", "meta-truncated"],
+    [("*.o", lambda n: n // 2), ("*.meta", lambda n: 5)],
+    ids=["object-half", "meta-truncated"],
 )
 def test_damaged_kernel_cache_is_compiled_afresh(pattern, keep, tiny_cache, tmp_path):
     """One notice naming the damaged module to delete, the right result, exit 0; the damaged
