@@ -286,7 +286,7 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
     if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0:
         fail("timeout_s", f"expected a number of seconds > 0, got {timeout!r}")
     out_value = out if out is not None else raw.get("out", str(Path("out") / "studies" / name))
-    if not isinstance(out_value, str) or not out_value:
+    if not isinstance(out_value, str) or not out_value.strip():
         fail("out", f"expected a folder name, got {out_value!r}")
 
     # expand and validate every point as a scene
@@ -397,7 +397,7 @@ def point_command(study: Study, point: Point, point_dir: Path, overwrite: bool =
 
 
 def _status_of(code: int) -> str:
-    return {0: "completed", 2: "refused", 3: "failed", 4: "output error", 130: "interrupted", 143: "interrupted"}.get(code, "error")
+    return {0: "completed", 2: "refused", 3: "failed", 4: "output error", 129: "interrupted", 130: "interrupted", 143: "interrupted"}.get(code, "error")
 
 
 def run_point(study: Study, point: Point, point_dir: Path) -> dict:
@@ -601,6 +601,10 @@ def main(argv) -> int:
     try:
         if args.workers is not None and args.workers < 1:
             raise SceneError(f"--workers: expected a whole number >= 1, got {args.workers}")
+        if args.scheduler is not None:
+            from .study_dask import check_scheduler
+
+            check_scheduler(args.scheduler)
         study = load_study(args.study, out=args.out, workers=args.workers)
         if args.list:
             for p in study.points:
