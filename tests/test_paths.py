@@ -49,7 +49,7 @@ def test_paths_the_system_refuses(make, tmp_path, capsys):
     path = make(tmp_path)
     before = sorted(p.name for p in tmp_path.iterdir())
     checks = [
-        (lambda: cli.main([SOD, "--out", str(path), "--quiet"]), 4, "cannot create the output folder"),
+        (lambda: cli.main([SOD, "--out", str(path), "--quiet"]), 4, "cannot"),  # "cannot create" or "cannot examine" the output folder
         (lambda: cli.main(["--resume", str(path), "--quiet"]), 2, "run folder"),
         (lambda: render_main([str(path)]), 2, "output folder"),
         (lambda: cli.main(["study", STUDY, "--out", str(path)]), 4, "cannot"),

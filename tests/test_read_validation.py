@@ -30,10 +30,11 @@ HUGE = 2**40  # rows of a declared dataset: 8 TiB of float64, a few hundred byte
 
 @pytest.fixture(scope="module")
 def sod_run(tmp_path_factory):
-    """A short 1-D run with one checkpoint (step 5, t = 0.01) and three snapshots."""
+    """A short 1-D run with three snapshots and one checkpoint: the final one (t = 0.02), the
+    only one kept."""
     out = tmp_path_factory.mktemp("sod") / "run"
     scene = warpsph.load_scene(
-        SCENES / "sod.yaml", {"time.t_end": 0.02, "time.output_interval": 0.01, "checkpoints.interval": 0.01}
+        SCENES / "sod.yaml", {"time.t_end": 0.02, "time.output_interval": 0.01, "checkpoints.keep": 1}
     )
     warpsph.run(scene, out_dir=out)
     assert len(list((out / "checkpoints").glob("checkpoint_*.hdf5"))) == 1
@@ -279,7 +280,7 @@ def test_invalid_newest_checkpoint_is_refused_not_skipped(sod_run, tmp_path, cap
     """An older good checkpoint is not used silently when the newest is a warpsph checkpoint
     with invalid contents; a newest file that is no checkpoint at all (cut short) is skipped."""
     out, ckpt = copy_run(sod_run, tmp_path)
-    newer = ckpt.with_name("checkpoint_000000006.hdf5")
+    newer = ckpt.with_name(f"checkpoint_{int(ckpt.stem.split('_')[-1]) + 1:09d}.hdf5")
     shutil.copy(ckpt, newer)
     with h5py.File(newer, "r+") as f:
         f["State/SmoothingLengths"][0] = -1.0

@@ -19,6 +19,7 @@ newest good one, but refuses a warpsph checkpoint whose contents break a rule.
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 from dataclasses import dataclass
@@ -320,10 +321,15 @@ def _check_dimension(ckpt: Checkpoint, dimension: int) -> None:
 def check_next_output(ckpt: Checkpoint, output_times: list, scale: float) -> None:
     """``next_output`` must be the index of the first output time after the checkpoint's time
     (a larger one would end the resumed run early with outputs missing; ``scale``: internal
-    time unit in scene units, for the message)."""
+    time unit in scene units, for the message). At an output time that output may be written
+    or not yet; the final checkpoint of a run whose t_end is no output time of the longer run
+    now resumed counts that extra output too (run.py resumes from the first output time after
+    the checkpoint's time)."""
     k, t = ckpt.next_output, ckpt.time
-    after = k < len(output_times) and output_times[k] >= t * (1 - 1e-9)
-    if not (after and (k == 0 or output_times[k - 1] <= t * (1 + 1e-9))):
+    done = bisect.bisect_right(output_times, t * (1 + 1e-9))  # output times up to the checkpoint's
+    at_output_time = done > 0 and output_times[done - 1] >= t * (1 - 1e-9)
+    allowed = {done, done - 1} if at_output_time else {done, done + 1}  # that output written or not yet
+    if k not in allowed or not 0 <= k <= len(output_times):
         raise SceneError(
             f"{ckpt.path}: /Run/@next_output: {k} is not the next of the {len(output_times)} output times "
             f"after the checkpoint's time {t * scale:g}"
