@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from render.errors import RenderError
 from render.scene3d import choose_gl_backend
 
 choose_gl_backend()
@@ -16,10 +17,21 @@ import pyvista as pv  # noqa: E402
 pv.OFF_SCREEN = True
 
 
+#: narrowest map panel (pixels): the colour bar keeps its column, the panels share the rest
+MIN_PANEL_PX = 8
+#: narrowest colour-bar column (pixels): its tick labels
+MIN_BAR_PX = 120
+
+
 def layout(size: tuple[int, int], n_panels: int) -> tuple[int, int, int]:
-    """(panel width, panel height, colour-bar column width) in pixels for a window of ``size``."""
+    """(panel width, panel height, colour-bar column width) in pixels for a window of ``size``;
+    a window too small for ``n_panels`` panels beside the colour bar is refused (RenderError)."""
     w, h = size
-    panel_w = (w - max(120, int(0.13 * w))) // n_panels
+    panel_w = (w - max(MIN_BAR_PX, int(0.13 * w))) // n_panels
+    if panel_w < MIN_PANEL_PX:
+        need = MIN_BAR_PX + n_panels * MIN_PANEL_PX
+        raise RenderError(f"--size {w}x{h} is too narrow for {n_panels} map panel(s) beside the colour bar: "
+                          f"maps need a width of at least {need} pixels (or --style particles)")
     return panel_w, h, w - n_panels * panel_w
 
 

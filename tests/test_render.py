@@ -7,6 +7,7 @@ toward each other, a 1-D Sod tube).
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -421,3 +422,18 @@ def test_unit_labels_and_time_format():
     assert TimeFormatter("s", 1800)(600) == "t = 10.0 min"
     assert TimeFormatter("s", 10 * 86400)(2.5 * 86400) == "t = 2.5 d"
     assert TimeFormatter("1", 0.2)(0.2) == "t = 0.200"
+
+
+@pytest.mark.parametrize("size, panels", [("64x64", "xy"), ("130x480", "xy,xz")])
+def test_window_too_narrow_for_the_map_panels_is_refused(collision, tmp_path, size, panels, capsys):
+    """The colour bar keeps its 120-pixel column and each map panel needs 8 pixels beside it: a
+    narrower window is bad input (exit 2, one line naming --size and the width needed), not a
+    traceback from a map grid of negative width; nothing is written."""
+    out = tmp_path / "run"
+    shutil.copytree(collision, out)
+    before = sorted(p.relative_to(out) for p in out.rglob("*"))
+    code = main([str(out), "--size", size, "--panels", panels, "--no-progress", "--movie", str(out / "movie.mp4")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"--size {size}" in err and "at least" in err, err
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == before
