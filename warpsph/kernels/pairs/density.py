@@ -24,9 +24,8 @@ import functools
 import warp as wp
 
 from ..smoothing import kernel_norm, kernel_shape, kernel_shape_df, softening_dh_shape, support_factor
-from ..split import split_index
-from .neighbour_loop import neighbour_loop
-from .structs import NO_ADJOINT, neighbours, particles, vector_type
+from .pass_kernel import PairPass, Traversal, inactive, never, pass_kernel, sweep_function
+from .structs import neighbours, particles, vector_type
 
 
 @functools.cache
@@ -54,7 +53,8 @@ def _particle_i(scalar):
     class DensityParticle:
         i: int
         part: int
-        hi: scalar
+        hi: scalar  # h_i (in the solve: the trial h)
+        support_h: scalar  # support radius / h
         support2: scalar  # (support h_i)^2: candidates are tested on r^2
         soft2: scalar  # (2 h_i)^2, the gravitational softening's support
         inv_h: scalar
@@ -70,6 +70,8 @@ def _sums(scalar):
         rho: scalar  # sum_j m_j f(R)
         dwdh: scalar  # sum_j m_j (d f + R f')
         dphidh: scalar  # sum_{j != i} m_j s(R) (smoothing.softening_dh_shape)
+        h: scalar  # adaptive h: the solved h_i (the sums above then are rho_i and its derivatives)
+        iterations: int
 
     return DensitySums
 
@@ -98,59 +100,66 @@ def _pair(scalar, KIND, DIM, MARK, ZETA, with_dh: bool):
     return pair
 
 
+def _traversal(scheme):
+    return Traversal.of(scheme, pair_support=False)
+
+
+def _skip(scheme, scalar):
+    return inactive(scalar) if scheme.individual else never
+
+
 @functools.cache
 def density_fixed_h_kernel(scheme, scalar):
     """rho_i at the particles' own (constant) h_i; Omega_i = 1."""
     KIND, DIM = scheme.kernel, scheme.dimension
-    Particle, Sums = _particle_i(scalar), _sums(scalar)
-    loop = neighbour_loop(_pair(scalar, KIND, DIM, False, False, False), periodic=scheme.periodic)
+    Particle, Sums, Context = _particle_i(scalar), _sums(scalar), density_context(scalar)
 
-    @wp.kernel(module="unique", module_options=NO_ADJOINT)
-    def density_fixed_h(part: int, parts: int, count: int, nb: neighbours(scalar), c: density_context(scalar)):
-        i = split_index(wp.tid(), part, parts)
-        if i >= count:
-            return
-        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
-        if wp.static(scheme.individual):
-            if c.p.active[i] == scalar(0.0):
-                return  # individual time steps: an inactive particle keeps its last evaluation
-        p = c.p
-        xi = p.points[i]
-        hi = p.h[i]
-        support = support_factor(KIND, hi) * hi
-        sigma = kernel_norm(KIND, DIM, hi)  # W = sigma f(r/h), eq. (1)
+    @wp.func
+    def init(c: Context, i: int, part: int):
+        hi = c.p.h[i]
         me = Particle()
         me.i = i
         me.hi = hi
+        me.support_h = support_factor(KIND, hi)
+        support = me.support_h * hi
         me.support2 = support * support
         me.inv_h = scalar(1.0) / hi
         sums = Sums()
         sums.rho = scalar(0.0)
-        sums = loop(p, nb, c, me, sums, i, xi, hi, support, hi, 0, scalar(0.0))
-        p.density[i] = sigma * sums.rho
-        p.omega[i] = scalar(1.0)
+        return me, sums
 
-    return density_fixed_h
+    @wp.func
+    def end(c: Context, nb: neighbours(scalar), me: Particle, sums: Sums):
+        sigma = kernel_norm(KIND, DIM, me.hi)  # W = sigma f(r/h), eq. (1)
+        c.p.density[me.i] = sigma * sums.rho
+        c.p.omega[me.i] = scalar(1.0)
+
+    return pass_kernel(
+        PairPass(
+            "density_fixed_h", Context, scalar, _traversal(scheme), init, end,
+            pair=_pair(scalar, KIND, DIM, False, False, False), skip=_skip(scheme, scalar),
+        )
+    )
 
 
 @functools.cache
 def density_adaptive_h_kernel(scheme, scalar):
     """h_i, rho_i, Omega_i (and the marks, zeta_i) by the Newton solve of the module docstring."""
     KIND, DIM, FAST, MARK, ZETA = scheme.kernel, scheme.dimension, scheme.fast_h, scheme.marks, scheme.zeta
-    Particle, Sums = _particle_i(scalar), _sums(scalar)
-    periodic = scheme.periodic
+    Particle, Sums, Context = _particle_i(scalar), _sums(scalar), density_context(scalar)
+    traversal = _traversal(scheme)
     # zeta is summed on the pass whose h is kept: the extra final pass, or with fast every pass
     # (the converged one is the last)
-    trial_loop = neighbour_loop(_pair(scalar, KIND, DIM, MARK, ZETA and FAST, True), periodic=periodic)
-    final_loop = neighbour_loop(_pair(scalar, KIND, DIM, MARK, ZETA, True), periodic=periodic)
+    trial_sweep = sweep_function(_pair(scalar, KIND, DIM, MARK, ZETA and FAST, True), traversal)
+    final_sweep = sweep_function(_pair(scalar, KIND, DIM, MARK, ZETA, True), traversal)
 
-    def sums_at(loop):
+    def sums_at(sweep):
         @wp.func
-        def sums(c: density_context(scalar), nb: neighbours(scalar), me: Particle, xi: vector_type(scalar)):
+        def sums(c: Context, nb: neighbours(scalar), me: Particle):
             """rho_i, sum_j m_j dW_ij/dh_i and the zeta sum at the trial h_i (one pass), with
             W = sigma f(R), dW/dh = -sigma/h (d f + R f'): sigma and 1/h are taken out of the sums."""
             hi = me.hi
-            support = support_factor(KIND, hi) * hi
+            support = me.support_h * hi
             me.support2 = support * support
             me.soft2 = scalar(4.0) * hi * hi
             me.inv_h = scalar(1.0) / hi
@@ -158,34 +167,32 @@ def density_adaptive_h_kernel(scheme, scalar):
             acc.rho = scalar(0.0)
             acc.dwdh = scalar(0.0)
             acc.dphidh = scalar(0.0)
-            acc = loop(c.p, nb, c, me, acc, me.i, xi, hi, support, hi, 0, scalar(0.0))
+            acc = sweep(c, nb, me, acc)
             sigma = kernel_norm(KIND, DIM, hi)
             # dphi/dh = -s(R)/h^2 (smoothing.softening_dh_shape)
             return sigma * acc.rho, -sigma * me.inv_h * acc.dwdh, -me.inv_h * me.inv_h * acc.dphidh
 
         return sums
 
-    trial_sums, final_sums = sums_at(trial_loop), sums_at(final_loop)
+    trial_sums, final_sums = sums_at(trial_sweep), sums_at(final_sweep)
 
-    @wp.kernel(module="unique", module_options=NO_ADJOINT)
-    def density_adaptive_h(part: int, parts: int, count: int, nb: neighbours(scalar), c: density_context(scalar)):
-        i = split_index(wp.tid(), part, parts)
-        if i >= count:
-            return
-        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
-        if wp.static(scheme.individual):
-            if c.p.active[i] == scalar(0.0):
-                return  # individual time steps: an inactive particle keeps its last evaluation
-        p = c.p
-        xi = p.points[i]
-        mi = p.mass[i]
-        hi = p.h[i]
-        d = scalar(float(DIM))
-        one = scalar(1.0)
+    @wp.func
+    def init(c: Context, i: int, part: int):
+        hi = c.p.h[i]
         me = Particle()
         me.i = i
         me.part = part
-        me.d = d
+        me.d = scalar(float(DIM))
+        me.hi = hi
+        me.support_h = support_factor(KIND, hi)
+        return me, Sums()
+
+    @wp.func
+    def solve(c: Context, nb: neighbours(scalar), me: Particle, out: Sums):
+        """The Newton solve for h_i: out.h, out.iterations and the sums at out.h."""
+        mi = c.p.mass[me.i]
+        hi = me.hi
+        d = me.d
         rho = scalar(0.0)
         sum_dwdh = scalar(0.0)
         sum_dphidh = scalar(0.0)
@@ -195,7 +202,7 @@ def density_adaptive_h_kernel(scheme, scalar):
         bracket_hi = c.h_max_allowed
         while it < c.max_iterations and converged == 0:
             me.hi = hi
-            rho, sum_dwdh, sum_dphidh = trial_sums(c, nb, me, xi)
+            rho, sum_dwdh, sum_dphidh = trial_sums(c, nb, me)
             rho_h = mi * wp.pow(c.eta / hi, d)
             f = rho - rho_h
             # Newton on the neighbour number rho h^d / m - eta^d, which increases monotonically
@@ -232,13 +239,24 @@ def density_adaptive_h_kernel(scheme, scalar):
             again = converged == 0
         if again:
             me.hi = hi
-            rho, sum_dwdh, sum_dphidh = final_sums(c, nb, me, xi)
+            rho, sum_dwdh, sum_dphidh = final_sums(c, nb, me)
+        out.h = hi
+        out.iterations = it
+        out.rho = rho
+        out.dwdh = sum_dwdh
+        out.dphidh = sum_dphidh
+        return out
+
+    @wp.func
+    def end(c: Context, nb: neighbours(scalar), me: Particle, out: Sums):
+        i, hi, rho, d = me.i, out.h, out.rho, me.d
+        p = c.p
         p.h[i] = hi
         p.density[i] = rho
-        p.omega[i] = one + hi / (d * rho) * sum_dwdh
-        c.iterations[i] = it
+        p.omega[i] = scalar(1.0) + hi / (d * rho) * out.dwdh
+        c.iterations[i] = out.iterations
         if wp.static(ZETA):
             # zeta_i = (dh_i/drho_i) sum_j m_j dphi(r_ij, h_i)/dh_i, dh/drho = -h/(3 rho)
-            c.zeta[i] = -hi / (scalar(3.0) * rho) * sum_dphidh
+            c.zeta[i] = -hi / (scalar(3.0) * rho) * out.dphidh
 
-    return density_adaptive_h
+    return pass_kernel(PairPass("density_adaptive_h", Context, scalar, traversal, init, end, solve=solve, skip=_skip(scheme, scalar)))
