@@ -111,6 +111,8 @@ class ForceModel:
         # the terms beyond the hydro pair loops, in the order of their end-of-step updates
         self.terms = []
         self.viscosity_switch = None
+        # what the force loop reads and writes for a switch (alpha_i; div v_i, v_signal_i), None without
+        self.alpha_particle = self.div_v = self.v_signal = None
         if self.switch:
             self.viscosity_switch = ViscositySwitch(scheme, state, visc, self.div_v_old, self.limiter, self.launcher)
             self.terms.append(self.viscosity_switch)
@@ -261,37 +263,25 @@ class ForceModel:
         found = self._context_cache.get(key)
         if found is not None:
             return found
-        st, s = self.state, self.state.scalar
-        p = pairs.particles(s)()
-        p.points, p.Y, p.mass, p.h = st.points, Y, st.mass, st.smoothing_length
-        p.density, p.pressure, p.p_over_rho2, p.sound_speed, p.omega = st.density, st.pressure, st.p_over_rho2, st.sound_speed, st.omega
-        p.active = st.active
-        dens = pairs.density_context(s)()
-        dens.p = p
+        st, s, fill = self.state, self.state.scalar, pairs.fill
+        p = fill(
+            pairs.particles(s), points=st.points, Y=Y, mass=st.mass, h=st.smoothing_length, density=st.density,
+            pressure=st.pressure, p_over_rho2=st.p_over_rho2, sound_speed=st.sound_speed, omega=st.omega, active=st.active,
+        )
+        solve = {}
         if self.adaptive_h:
-            dens.eta, dens.h_min, dens.h_max_allowed = self.eta, s(0.0), s(1.0e30)
-            dens.tolerance, dens.max_iterations, dens.iterations = self.h_tolerance, self.h_iterations, self.iterations
-        if self.marks:
-            dens.reach_parts = self.reach_parts
-        if self.want_zeta:
-            dens.zeta = self.zeta
-        force = pairs.force_context(s)()
-        force.p = p
-        force.alpha, force.beta, force.visc_eps, force.visc_c_factor, force.alpha_u = self.alpha, self.beta, self.visc_eps, self.visc_c_factor, self.alpha_u
-        force.viscous_phi_max = st.viscous_phi_max
-        if self.switch:
-            force.alpha_particle, force.div_v, force.v_signal = self.alpha_particle, self.div_v, self.v_signal
-        if self.scheme.individual:
-            force.div_v = self.div_v
-        if self.scheme.pair_kicks:
-            force.halo = self.halo
-        if self.balsara:
-            force.balsara = self.balsara_factor
+            solve = dict(eta=self.eta, h_min=s(0.0), h_max_allowed=s(1.0e30), tolerance=self.h_tolerance,
+                         max_iterations=self.h_iterations, iterations=self.iterations)
+        dens = fill(pairs.density_context(s), p=p, reach_parts=self.reach_parts, zeta=self.zeta, **solve)
+        force = fill(
+            pairs.force_context(s), p=p, alpha=self.alpha, beta=self.beta, visc_eps=self.visc_eps,
+            visc_c_factor=self.visc_c_factor, alpha_u=self.alpha_u, viscous_phi_max=st.viscous_phi_max,
+            alpha_particle=self.alpha_particle, div_v=self.div_v, v_signal=self.v_signal, halo=self.halo,
+            balsara=self.balsara_factor if self.balsara else None,
+        )
         grad = None
         if self.gradients:
-            grad = pairs.gradient_context(s)()
-            grad.p = p
-            grad.div_old, grad.balsara, grad.limiter = self.div_v_old, self.balsara_factor, self.limiter
+            grad = fill(pairs.gradient_context(s), p=p, div_old=self.div_v_old, balsara=self.balsara_factor, limiter=self.limiter)
         found = self._context_cache[key] = (dens, force, grad)
         return found
 
@@ -311,7 +301,9 @@ class ForceModel:
         self._after_density(Y)
         if self.gradients:
             split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
-        split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force, F], device=dev))
+        if force.F is not F:
+            force.F = F
+        split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force], device=dev))
         for term in self.terms:
             if gravity or term is not self.gravity:
                 term.accumulate(F)

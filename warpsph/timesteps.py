@@ -73,6 +73,7 @@ from .kernels import hydro
 from .kernels import timebins as tb
 from .kernels.pairs.limiter import limiter_context, limiter_kernel
 from .kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
+from .kernels.pairs.structs import fill
 
 
 class IndividualLeapfrog(Integrator):
@@ -258,22 +259,23 @@ class IndividualLeapfrog(Integrator):
         st, model, dev, n = self.state, self.model, self.device, self.state.count
         if self._kick_ctx is None:
             self._kick_ctx = {}
+            force = model.pair_contexts(self.Y_pred)[1]
             for flag in (0, 1):
-                ctx = pair_kick_context(self.scalar)()
-                ctx.f = model.pair_contexts(self.Y_pred)[1]
-                ctx.kick_close, ctx.kick_open, ctx.Y, ctx.pending, ctx.F, ctx.G = self.kick_close, self.kick_open, st.Y, self.pending, st.F, self.G
-                ctx.block_gravity, ctx.own, ctx.ticks, ctx.tick_dt = int(self.block_gravity), flag, self.ticks, self.tick_dt
-                self._kick_ctx[flag] = ctx
+                self._kick_ctx[flag] = fill(
+                    pair_kick_context(self.scalar), p=force.p, f=force, kick_close=self.kick_close, kick_open=self.kick_open,
+                    Y=st.Y, pending=self.pending, F=st.F, G=self.G, block_gravity=int(self.block_gravity), own=flag,
+                    ticks=self.ticks, tick_dt=self.tick_dt,
+                )
         nb, ctx, kernel = model.neighbour_struct(), self._kick_ctx[int(own)], self.pair_kicks
         model.launcher.split("pair_kicks", lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
 
     def _limiter_context(self):
         """The limiter's struct: the particle fields of the evaluation at Y_pred, bins, outputs."""
         if self._limiter_ctx is None:
-            ctx = limiter_context(self.scalar)()
-            ctx.p = self.model.pair_contexts(self.Y_pred)[0].p
-            ctx.time_bin, ctx.bin_floor, ctx.wake = self.time_bin, self.bin_floor, self.wake
-            self._limiter_ctx = ctx
+            self._limiter_ctx = fill(
+                limiter_context(self.scalar), p=self.model.pair_contexts(self.Y_pred)[0].p, time_bin=self.time_bin,
+                bin_floor=self.bin_floor, wake=self.wake,
+            )
         return self._limiter_ctx
 
     def _check_fit(self, scalars: dict, T: float) -> None:

@@ -24,7 +24,7 @@ import functools
 import warp as wp
 
 from ..smoothing import kernel_norm, kernel_shape, kernel_shape_df, softening_dh_shape, support_factor
-from .pass_kernel import PairPass, Traversal, inactive, never, pass_kernel, sweep_function
+from .pass_kernel import PairPass, Traversal, pass_kernel, skip_inactive, sweep_function
 from .structs import neighbours, particles, vector_type
 
 
@@ -104,10 +104,6 @@ def _traversal(scheme):
     return Traversal.of(scheme, pair_support=False)
 
 
-def _skip(scheme, scalar):
-    return inactive(scalar) if scheme.individual else never
-
-
 @functools.cache
 def density_fixed_h_kernel(scheme, scalar):
     """rho_i at the particles' own (constant) h_i; Omega_i = 1."""
@@ -137,7 +133,7 @@ def density_fixed_h_kernel(scheme, scalar):
     return pass_kernel(
         PairPass(
             "density_fixed_h", Context, scalar, _traversal(scheme), init, end,
-            pair=_pair(scalar, KIND, DIM, False, False, False), skip=_skip(scheme, scalar),
+            pair=_pair(scalar, KIND, DIM, False, False, False), skip=skip_inactive(scheme, scalar),
         )
     )
 
@@ -259,4 +255,4 @@ def density_adaptive_h_kernel(scheme, scalar):
             # zeta_i = (dh_i/drho_i) sum_j m_j dphi(r_ij, h_i)/dh_i, dh/drho = -h/(3 rho)
             c.zeta[i] = -hi / (scalar(3.0) * rho) * out.dphidh
 
-    return pass_kernel(PairPass("density_adaptive_h", Context, scalar, traversal, init, end, solve=solve, skip=_skip(scheme, scalar)))
+    return pass_kernel(PairPass("density_adaptive_h", Context, scalar, traversal, init, end, solve=solve, skip=skip_inactive(scheme, scalar)))

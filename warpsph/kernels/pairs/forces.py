@@ -22,10 +22,9 @@ import functools
 import warp as wp
 
 from ..smoothing import kernel_grad_w_k, kernel_norm, kernel_shape_df_over_R, support_factor
-from ..split import split_index
 from .conductivity import conductivity_term
-from .neighbour_loop import neighbour_loop
-from .structs import NO_ADJOINT, neighbours, particles, vector_type
+from .pass_kernel import PairPass, Traversal, pass_kernel, skip_inactive
+from .structs import neighbours, particles, vector_type
 from .viscosity import viscosity_term
 
 
@@ -49,6 +48,7 @@ def force_context(scalar):
         div_v: wp.array(dtype=scalar)  # out (switch): div v_i
         v_signal: wp.array(dtype=scalar)  # out (switch): v_signal_i
         halo: wp.array(dtype=scalar)  # out (pairwise kicks): 1 for an inactive particle an active one met
+        F: wp.array2d(dtype=scalar)  # out: the rows F[i] = dY_i/dt (x', v', e')
 
     return ForceContext
 
@@ -98,13 +98,13 @@ def _sums(scalar):
 @functools.cache
 def force_pair_terms(scheme, scalar):
     """The pieces of the force loop of ``scheme`` in precision ``scalar`` that the pair-kick pass
-    of individual time steps (pair_kicks.py) shares: ``(terms, particle_i, query)``.
+    of individual time steps (pair_kicks.py) shares: ``(terms, particle_i)``; both traverse
+    ``Traversal.of(scheme, pair_support=True)``.
 
-    ``particle_i(c, i)`` fills i's struct, ``query(nb, me) -> (radius, reach_i, level_i)`` is the
-    first query of i's loop, ``terms(c, me, j, dx, r2, h_j)`` is what the pair adds to i."""
+    ``particle_i(c, i)`` fills i's struct, ``terms(c, me, j, dx, r2, h_j)`` is what the pair adds
+    to i."""
     KIND, DIM = scheme.kernel, scheme.dimension
     GRAD_H, SWITCH, BALSARA, COND = scheme.adaptive_h, scheme.switch != 0, scheme.balsara, scheme.conductivity
-    REACH, LEVELS = scheme.reach, scheme.levels
     vec = vector_type(scalar)
     Particle = _particle_i(scalar)
     viscosity = viscosity_term(scheme.viscosity_form, SWITCH, BALSARA)
@@ -196,21 +196,7 @@ def force_pair_terms(scheme, scalar):
         me.s_i2 = me.support_h * me.support_h * hi * hi
         return me
 
-    @wp.func
-    def query(nb: neighbours(scalar), me: Particle):
-        hi = me.hi
-        reach_i = hi
-        radius = me.support_h * wp.max(hi, nb.reduced[nb.h_max_slot])
-        if wp.static(REACH):
-            reach_i = nb.reach[me.i]
-            radius = me.support_h * reach_i
-        level_i = int(0)
-        if wp.static(LEVELS > 0):
-            level_i = nb.level_of[me.i]
-            radius = me.support_h * wp.min(reach_i, nb.level_cap[level_i])
-        return radius, reach_i, level_i
-
-    return terms, particle_i, query
+    return terms, particle_i
 
 
 @functools.cache
@@ -219,13 +205,12 @@ def forces_kernel(scheme, scalar):
     SWITCH, COND = scheme.switch != 0, scheme.conductivity
     DIV_V = SWITCH or scheme.individual  # individual time steps: div v_i predicts h of inactive particles
     PAIR_KICKS = scheme.pair_kicks
-    LEVELS = scheme.levels
-    Particle, Sums = _particle_i(scalar), _sums(scalar)
+    Particle, Sums, Context = _particle_i(scalar), _sums(scalar), force_context(scalar)
     vec = vector_type(scalar)
-    terms, particle_i, query = force_pair_terms(scheme, scalar)
+    terms, particle_i = force_pair_terms(scheme, scalar)
 
     @wp.func
-    def pair(c: force_context(scalar), me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
+    def pair(c: Context, me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
         r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
         s_j2 = me.support_h * me.support_h * hj * hj
         if j != me.i and r2 < wp.max(me.s_i2, s_j2):
@@ -245,32 +230,23 @@ def forces_kernel(scheme, scalar):
                     c.halo[j] = scalar(1.0)  # an inactive neighbour: it takes its share of the pair's impulse (pair_kicks.py)
         return acc
 
-    loop = neighbour_loop(pair, cell_ordered=True, levels=LEVELS, periodic=scheme.periodic, with_h=True)
-
-    @wp.kernel(module="unique", module_options=NO_ADJOINT)
-    def hydro_forces(part: int, parts: int, count: int, nb: neighbours(scalar), c: force_context(scalar), F: wp.array2d(dtype=scalar)):
-        """Acceleration and de/dt of particle i (module docstring): row F[i]; viscous_phi_max[i]
-        and, with a switch, div_v[i] and v_signal[i]."""
-        i = split_index(wp.tid(), part, parts)
-        if i >= count:
-            return
-        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
-        if wp.static(scheme.individual):
-            if c.p.active[i] == scalar(0.0):
-                return  # individual time steps: an inactive particle keeps its last evaluation
-        p = c.p
-        xi = p.points[i]
-        zero = scalar(0.0)
+    @wp.func
+    def init(c: Context, i: int, part: int):
         me = particle_i(c, i)
-        hi = me.hi
+        zero = scalar(0.0)
         sums = Sums()
         sums.acc = vec(zero, zero, zero)
         sums.dedt = zero
         sums.max_phi = zero
         sums.div_sum = zero
-        sums.vsig_i = p.sound_speed[i]
-        radius, reach_i, level_i = query(nb, me)
-        sums = loop(p, nb, c, me, sums, i, xi, hi, radius, reach_i, level_i, me.support_h)
+        sums.vsig_i = c.p.sound_speed[i]
+        return me, sums
+
+    @wp.func
+    def end(c: Context, nb: neighbours(scalar), me: Particle, sums: Sums):
+        """Acceleration and de/dt of particle i (module docstring): row F[i]; viscous_phi_max[i]
+        and, with a switch, div_v[i] and v_signal[i]."""
+        i, F = me.i, c.F
         F[i, 0] = me.vi[0]
         F[i, 1] = me.vi[1]
         F[i, 2] = me.vi[2]
@@ -280,8 +256,9 @@ def forces_kernel(scheme, scalar):
         F[i, 6] = sums.dedt
         c.viscous_phi_max[i] = sums.max_phi
         if wp.static(DIV_V):
-            c.div_v[i] = -sums.div_sum / (p.omega[i] * me.rhoi)
+            c.div_v[i] = -sums.div_sum / (c.p.omega[i] * me.rhoi)
         if wp.static(SWITCH):
             c.v_signal[i] = sums.vsig_i
 
-    return hydro_forces
+    traversal = Traversal.of(scheme, pair_support=True)
+    return pass_kernel(PairPass("hydro_forces", Context, scalar, traversal, init, end, pair=pair, skip=skip_inactive(scheme, scalar)))

@@ -9,7 +9,7 @@ the first d axes).
               eq. 18), R_i = 1/rho_i sum_j sign(div v_j) m_j W_ij with the div v of the previous
               step (div_old); 1 where both terms vanish
 The candidates are the particles themselves in the plain grid's order (neighbour_loop.py with
-cell_ordered off).
+cell_ordered off): a PairPass (pass_kernel.py).
 """
 
 import functools
@@ -17,9 +17,8 @@ import functools
 import warp as wp
 
 from ..smoothing import kernel_grad_w_k, kernel_w_k, support_factor
-from ..split import split_index
-from .neighbour_loop import neighbour_loop
-from .structs import NO_ADJOINT, neighbours, particles, vector_type
+from .pass_kernel import PairPass, Traversal, pass_kernel, skip_inactive
+from .structs import neighbours, particles, vector_type
 
 
 @functools.cache
@@ -45,7 +44,8 @@ def _particle_i(scalar):
         i: int
         vi: vec
         hi: scalar
-        support: scalar
+        support_h: scalar  # support radius / h
+        support: scalar  # support h_i
 
     return GradientParticle
 
@@ -64,10 +64,10 @@ def _sums(scalar):
 def velocity_gradients_kernel(scheme, scalar):
     vec = vector_type(scalar)
     KIND, DIM = scheme.kernel, scheme.dimension
-    Particle, Sums = _particle_i(scalar), _sums(scalar)
+    Particle, Sums, Context = _particle_i(scalar), _sums(scalar), gradient_context(scalar)
 
     @wp.func
-    def pair(c: gradient_context(scalar), me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
+    def pair(c: Context, me: Particle, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
         r = wp.length(dx)
         if r < me.support:
             one = scalar(1.0)
@@ -81,34 +81,30 @@ def velocity_gradients_kernel(scheme, scalar):
                 acc.V -= mj * wp.outer(vij, kernel_grad_w_k(KIND, dx, r, me.hi, DIM))
         return acc
 
-    loop = neighbour_loop(pair, cell_ordered=False, periodic=scheme.periodic)
-
-    @wp.kernel(module="unique", module_options=NO_ADJOINT)
-    def velocity_gradients(part: int, parts: int, count: int, nb: neighbours(scalar), c: gradient_context(scalar)):
-        i = split_index(wp.tid(), part, parts)
-        if i >= count:
-            return
-        i = wp.hash_grid_point_id(nb.plain_grid, i)  # cell order: neighbouring threads share neighbours in cache
-        if wp.static(scheme.individual):
-            if c.p.active[i] == scalar(0.0):
-                return  # individual time steps: an inactive particle keeps its last evaluation
+    @wp.func
+    def init(c: Context, i: int, part: int):
         p = c.p
-        xi = p.points[i]
         hi = p.h[i]
-        zero = scalar(0.0)
-        half = scalar(0.5)
-        one = scalar(1.0)
         me = Particle()
         me.i = i
         me.hi = hi
-        me.support = support_factor(KIND, hi) * hi
+        me.support_h = support_factor(KIND, hi)
+        me.support = me.support_h * hi
         vi = vec(p.Y[i, 3], p.Y[i, 4], p.Y[i, 5])
         me.vi = vi
-        ci = p.sound_speed[i]
         sums = Sums()
         sums.V = wp.outer(vi - vi, vi - vi)
-        sums.R = zero
-        sums = loop(p, nb, c, me, sums, i, xi, hi, me.support, hi, 0, zero)
+        sums.R = scalar(0.0)
+        return me, sums
+
+    @wp.func
+    def end(c: Context, nb: neighbours(scalar), me: Particle, sums: Sums):
+        p = c.p
+        i, hi = me.i, me.hi
+        zero = scalar(0.0)
+        half = scalar(0.5)
+        one = scalar(1.0)
+        ci = p.sound_speed[i]
         rhoi = p.density[i]
         V = sums.V * (one / (p.omega[i] * rhoi))
         R = sums.R / rhoi
@@ -136,4 +132,5 @@ def velocity_gradients_kernel(scheme, scalar):
         c.balsara[i] = f
         c.limiter[i] = lim
 
-    return velocity_gradients
+    traversal = Traversal.of(scheme, pair_support=False, cell_ordered=False)
+    return pass_kernel(PairPass("velocity_gradients", Context, scalar, traversal, init, end, pair=pair, skip=skip_inactive(scheme, scalar)))

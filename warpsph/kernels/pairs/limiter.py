@@ -23,9 +23,8 @@ import functools
 import warp as wp
 
 from ..smoothing import support_factor
-from ..split import split_index
-from .neighbour_loop import neighbour_loop
-from .structs import NO_ADJOINT, neighbours, particles
+from .pass_kernel import PairPass, Traversal, inactive, pass_kernel, sweep_function
+from .structs import neighbours, particles
 
 #: the largest bin difference between neighbours (a factor 4 in step, Saitoh & Makino 2009)
 LIMITER_BINS = 2
@@ -53,6 +52,7 @@ def _particle_i(scalar):
     class LimiterParticle:
         i: int
         k: int  # final bin of i (second loop)
+        hi: scalar
         support_h: scalar
         s_i2: scalar  # (support h_i)^2
 
@@ -62,10 +62,9 @@ def _particle_i(scalar):
 @functools.cache
 def limiter_kernel(scheme, scalar):
     """The limiter pass (module docstring) of ``scheme`` in precision ``scalar``."""
-    KIND, REACH, LEVELS = scheme.kernel, scheme.reach, scheme.levels
+    KIND = scheme.kernel
     Particle = _particle_i(scalar)
     Context = limiter_context(scalar)
-    periodic = scheme.periodic
 
     @wp.func
     def finest(c: Context, me: Particle, acc: wp.vec2i, j: int, dx: wp.types.vector(3, scalar), hj: scalar):
@@ -87,41 +86,28 @@ def limiter_kernel(scheme, scalar):
                 acc += 1
         return acc
 
-    finest_loop = neighbour_loop(finest, levels=LEVELS, periodic=periodic, with_h=True)
-    wake_loop = neighbour_loop(wake, levels=LEVELS, periodic=periodic, with_h=True)
+    traversal = Traversal.of(scheme, pair_support=True)  # the pairs and query of the force pass
+    wake_sweep = sweep_function(wake, traversal)
 
-    @wp.kernel(module="unique", module_options=NO_ADJOINT)
-    def time_step_limiter(part: int, parts: int, count: int, nb: neighbours(scalar), c: Context):
-        i = split_index(wp.tid(), part, parts)
-        if i >= count:
-            return
-        i = nb.order[i]  # cell order: neighbouring threads share neighbours in cache
-        p = c.p
-        if p.active[i] == scalar(0.0):
-            return
-        hi = p.h[i]
+    @wp.func
+    def init(c: Context, i: int, part: int):
+        hi = c.p.h[i]
         me = Particle()
         me.i = i
+        me.hi = hi
         me.support_h = support_factor(KIND, hi)
         me.s_i2 = me.support_h * me.support_h * hi * hi
-        # the query of the force kernel (forces.py): reach and h levels where the scheme has them
-        reach_i = hi
-        radius = me.support_h * wp.max(hi, nb.reduced[nb.h_max_slot])
-        if wp.static(REACH):
-            reach_i = nb.reach[i]
-            radius = me.support_h * reach_i
-        level_i = int(0)
-        if wp.static(LEVELS > 0):
-            level_i = nb.level_of[i]
-            radius = me.support_h * wp.min(reach_i, nb.level_cap[level_i])
-        xi = p.points[i]
-        k_nb = finest_loop(p, nb, c, me, wp.vec2i(0, NO_BIN), i, xi, hi, radius, reach_i, level_i, me.support_h)
+        return me, wp.vec2i(0, NO_BIN)
+
+    @wp.func
+    def end(c: Context, nb: neighbours(scalar), me: Particle, k_nb: wp.vec2i):
         floor = k_nb[0] - LIMITER_BINS
-        c.bin_floor[i] = floor
-        me.k = wp.max(c.time_bin[i], floor)
+        c.bin_floor[me.i] = floor
+        me.k = wp.max(c.time_bin[me.i], floor)
         # the second pass only where some inactive neighbour is too coarse (rare once the bins of
         # neighbours are within LIMITER_BINS, which is what the limiter maintains)
         if k_nb[1] < me.k - LIMITER_BINS:
-            wake_loop(p, nb, c, me, int(0), i, xi, hi, radius, reach_i, level_i, me.support_h)
+            wake_sweep(c, nb, me, int(0))
 
-    return time_step_limiter
+    # only the active particles (the limiter runs with individual time steps only)
+    return pass_kernel(PairPass("time_step_limiter", Context, scalar, traversal, init, end, pair=finest, skip=inactive(scalar)))

@@ -52,16 +52,16 @@ import functools
 
 import warp as wp
 
-from ..split import split_index
 from .forces import _particle_i, force_context, force_pair_terms
-from .neighbour_loop import neighbour_loop
-from .structs import NO_ADJOINT, neighbours, vector_type
+from .pass_kernel import PairPass, Traversal, pass_kernel
+from .structs import neighbours, particles, vector_type
 
 
 @functools.cache
 def pair_kick_context(scalar):
     @wp.struct
     class PairKickContext:
+        p: particles(scalar)  # the particle fields of the evaluation (the force pass's f.p)
         f: force_context(scalar)  # the force pass's struct (its particle fields, coefficients, halo marks)
         kick_close: wp.array(dtype=scalar)  # c_i: half the step of i that ended at this tick (0: none)
         kick_open: wp.array(dtype=scalar)  # o_i: half the step of i that starts at this tick (0: none)
@@ -109,7 +109,7 @@ def pair_kicks_kernel(scheme, scalar):
     COND = scheme.conductivity
     vec = vector_type(scalar)
     Me, Sums, Context = _me(scalar), _sums(scalar), pair_kick_context(scalar)
-    terms, particle_i, query = force_pair_terms(scheme, scalar)
+    terms, particle_i = force_pair_terms(scheme, scalar)
 
     @wp.func
     def pair(k: Context, me: Me, acc: Sums, j: int, dx: vector_type(scalar), hj: scalar):
@@ -136,22 +136,21 @@ def pair_kicks_kernel(scheme, scalar):
                     acc.de_later += w_later * dedt
         return acc
 
-    loop = neighbour_loop(pair, cell_ordered=True, levels=scheme.levels, periodic=scheme.periodic, with_h=True)
+    @wp.func
+    def skip(k: Context, i: int):
+        """Inactive, and no active neighbour: nothing to exchange."""
+        out = False
+        if k.p.active[i] == scalar(0.0):
+            out = k.f.halo[i] == scalar(0.0)
+        return out
 
-    @wp.kernel(module="unique", module_options=NO_ADJOINT)
-    def pair_kicks(part: int, parts: int, count: int, nb: neighbours(scalar), k: Context):
-        i = split_index(wp.tid(), part, parts)
-        if i >= count:
-            return
-        i = nb.order[i]
+    @wp.func
+    def init(k: Context, i: int, part: int):
         zero = scalar(0.0)
-        p = k.f.p
         me = Me()
         me.active = int(0)
-        if p.active[i] != zero:
+        if k.p.active[i] != zero:
             me.active = 1
-        elif k.f.halo[i] == zero:
-            return  # inactive, and no active neighbour: nothing to exchange
         me.f = particle_i(k.f, i)
         me.c = k.kick_close[i]
         me.o = k.kick_open[i]
@@ -160,16 +159,23 @@ def pair_kicks_kernel(scheme, scalar):
         acc.de_now = zero
         acc.dv_later = vec(zero, zero, zero)
         acc.de_later = zero
-        radius, reach_i, level_i = query(nb, me.f)
-        acc = loop(p, nb, k, me, acc, i, p.points[i], me.f.hi, radius, reach_i, level_i, me.f.support_h)
+        return me, acc
+
+    @wp.func
+    def centre(me: Me):
+        return me.f.i, me.f.hi, me.f.support_h
+
+    @wp.func
+    def end(k: Context, nb: neighbours(scalar), me: Me, acc: Sums):
+        i = me.f.i
+        zero = scalar(0.0)
         t = scalar(float(k.ticks[1])) * k.tick_dt[0]  # the time of this tick within the block
         if me.active == 0:  # a halo particle: owed until its next closing kick
             for c in range(3):
                 k.pending[i, c + 3] = k.pending[i, c + 3] + acc.dv_later[c]
                 k.pending[i, c] = k.pending[i, c] + acc.dv_later[c] * t
             k.pending[i, 6] = k.pending[i, 6] + acc.de_later
-            return
-        if k.own == 0:
+        elif k.own == 0:
             # a block's start (t = 0): the opening kick o_i F_i was given (timebins.open_block);
             # the pairs owe sum_j min(o_i, o_j) a_ij (at the synchronised state) less its
             # hydrodynamic part
@@ -180,17 +186,18 @@ def pair_kicks_kernel(scheme, scalar):
                 k.pending[i, c + 3] = acc.dv_later[c] - me.o * hydro
                 k.pending[i, c] = zero
             k.pending[i, 6] = acc.de_later - me.o * k.F[i, 6]
-            return
-        # i's closing kick: what the pairs owed it over the step that ended, with the drift it
-        # would have made had each kick dv_k been given when earned, at t_k: sum dv_k (t - t_k);
-        # and this tick's closing parts. The opening parts are owed from now on.
-        for c in range(3):
-            owed = k.pending[i, c + 3]
-            k.Y[i, c] = k.Y[i, c] + (owed * t - k.pending[i, c])
-            k.Y[i, c + 3] = k.Y[i, c + 3] + (owed + acc.dv_now[c])
-            k.pending[i, c + 3] = acc.dv_later[c]
-            k.pending[i, c] = acc.dv_later[c] * t
-        k.Y[i, 6] = k.Y[i, 6] + (k.pending[i, 6] + acc.de_now)
-        k.pending[i, 6] = acc.de_later
+        else:
+            # i's closing kick: what the pairs owed it over the step that ended, with the drift it
+            # would have made had each kick dv_k been given when earned, at t_k: sum dv_k (t - t_k);
+            # and this tick's closing parts. The opening parts are owed from now on.
+            for c in range(3):
+                owed = k.pending[i, c + 3]
+                k.Y[i, c] = k.Y[i, c] + (owed * t - k.pending[i, c])
+                k.Y[i, c + 3] = k.Y[i, c + 3] + (owed + acc.dv_now[c])
+                k.pending[i, c + 3] = acc.dv_later[c]
+                k.pending[i, c] = acc.dv_later[c] * t
+            k.Y[i, 6] = k.Y[i, 6] + (k.pending[i, 6] + acc.de_now)
+            k.pending[i, 6] = acc.de_later
 
-    return pair_kicks
+    traversal = Traversal.of(scheme, pair_support=True)  # the force pass's
+    return pass_kernel(PairPass("pair_kicks", Context, scalar, traversal, init, end, pair=pair, skip=skip, centre=centre))

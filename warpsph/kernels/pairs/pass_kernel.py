@@ -127,6 +127,11 @@ def inactive(scalar):
     return skip
 
 
+def skip_inactive(scheme, scalar):
+    """The skip of a pass that evaluates only the active particles under individual time steps."""
+    return inactive(scalar) if scheme.individual else never
+
+
 @dataclass(frozen=True)
 class PairPass:
     """One pass over the pairs (module docstring): its hooks and how it traverses."""

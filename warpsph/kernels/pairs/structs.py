@@ -59,6 +59,16 @@ def neighbours(scalar):
 
     return Neighbours
 
+def fill(struct_type, **fields):
+    """A struct of ``struct_type`` with ``fields`` set; a field given as None stays unset (an
+    empty array, or 0: what a scheme without that option has, and none of its kernels reads)."""
+    out = struct_type()
+    for name, value in fields.items():
+        if value is not None:
+            setattr(out, name, value)
+    return out
+
+
 #: module options of the generated kernels: no adjoint (backward) code, which nothing
 #: differentiates and which would double the compile time
 NO_ADJOINT = {"enable_backward": False}
