@@ -22,7 +22,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ["sod.yaml", "sod_best.yaml", "sod_classic.yaml", "planet.yaml", "collision.yaml"]
-GENERATED = ("forces_kernel__", "density_fixed_h_kernel__", "density_adaptive_h_kernel__", "velocity_gradients_kernel__")
+GENERATED = ("pair_pass__",)  # the pair passes (kernels/pairs/pass_kernel.py names each module pair_pass__<pass>)
 LOAD = re.compile(r"Module (\S+) \S+ load on device '[^']+' took ([0-9.]+) ms\s+\((compiled|cached)\)")
 
 STEP_ONCE = """

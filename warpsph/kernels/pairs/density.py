@@ -1,4 +1,4 @@
-"""Summation density (eq. 6) and, for adaptive h, the h_i = eta (m_i/rho_i)^(1/d) solve.
+"""Summation density (docs/physics.md eq. 6) and, for adaptive h, the h_i = eta (m_i/rho_i)^(1/d) solve.
 
 Constant h: rho_i = sum_j m_j W(r_ij, h_i), self term included; Omega_i = 1.
 Adaptive h: Newton-Raphson for the root of f(h) = rho(h) - m_i (eta/h)^d (Price 2012, sec. 3.3),
@@ -126,7 +126,7 @@ def density_fixed_h_kernel(scheme, scalar):
 
     @wp.func
     def end(c: Context, nb: neighbours(scalar), me: Particle, sums: Sums):
-        sigma = kernel_norm(KIND, DIM, me.hi)  # W = sigma f(r/h), eq. (1)
+        sigma = kernel_norm(KIND, DIM, me.hi)  # W = sigma f(r/h), docs/physics.md eq. 1
         c.p.density[me.i] = sigma * sums.rho
         c.p.omega[me.i] = scalar(1.0)
 

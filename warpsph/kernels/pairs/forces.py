@@ -1,6 +1,6 @@
 """Pressure + viscosity (+ conductivity) forces and de/dt: the force kernel of a scheme.
 
-With P = p/rho^2 and h_ij = (h_i + h_j)/2, constant h (the report's scheme):
+With P = p/rho^2 and h_ij = (h_i + h_j)/2, constant h (the report's scheme, docs/physics.md eqs. 9, 14):
     dv_i/dt = -sum_j m_j (P_i + P_j + Pi_ij) grad_i W_ij(h_ij)                        (9)
     de_i/dt = 1/2 sum_j m_j (P_i + P_j + Pi_ij) v_ij . grad_i W_ij(h_ij)              (14)
 adaptive h with the grad-h terms (Springel & Hernquist 2002; Price 2012 eqs. 35, 39):
@@ -39,7 +39,7 @@ def force_context(scalar):
         p: P
         alpha: scalar  # alpha_Pi (alpha_max with a switch)
         beta: scalar
-        visc_eps: scalar  # eps of eq. (11)
+        visc_eps: scalar  # eps of docs/physics.md eq. 11
         visc_c_factor: scalar  # c in Pi = visc_c_factor x the adiabatic c
         alpha_u: scalar  # conductivity coefficient
         alpha_particle: wp.array(dtype=scalar)  # switch: alpha_i
@@ -65,7 +65,7 @@ def _particle_i(scalar):
         rhoi: scalar
         P_i: scalar  # p_i / rho_i^2
         P_i_omega: scalar  # P_i / Omega_i
-        grad_factor_i: scalar  # grad W(h_i) = dx grad_factor_i f'(R)/R, R = r/h_i (eq. 2)
+        grad_factor_i: scalar  # grad W(h_i) = dx grad_factor_i f'(R)/R, R = r/h_i (docs/physics.md eq. 2)
         inv_hi: scalar
         norm_unit: scalar  # sigma_d (W = sigma_d f(R) / h^d)
         ci: scalar  # sound speed inside Pi
@@ -144,7 +144,7 @@ def force_pair_terms(scheme, scalar):
             dedt = half * mj * coef * wp.dot(vij, gw)
             div = mj * wp.dot(vij, gw)
         else:
-            # grad W(h_i), grad W(h_j) (eq. 2) with the constants of h_i per thread and
+            # grad W(h_i), grad W(h_j) (docs/physics.md eq. 2) with the constants of h_i per thread and
             # one division for h_j
             gwi = dx * (me.grad_factor_i * kernel_shape_df_over_R(KIND, DIM, r * me.inv_hi))
             inv_hj = scalar(1.0) / hj

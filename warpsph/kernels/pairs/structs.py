@@ -29,7 +29,7 @@ def particles(scalar):
         h: wp.array(dtype=scalar)  # smoothing lengths
         density: wp.array(dtype=scalar)
         pressure: wp.array(dtype=scalar)
-        p_over_rho2: wp.array(dtype=scalar)  # P_i = p_i / rho_i^2, eqs. (9), (14)
+        p_over_rho2: wp.array(dtype=scalar)  # P_i = p_i / rho_i^2, docs/physics.md eqs. 9, 14
         sound_speed: wp.array(dtype=scalar)  # adiabatic c_i
         omega: wp.array(dtype=scalar)  # grad-h factor Omega_i (1 for constant h)
         active: wp.array(dtype=scalar)  # individual time steps: 1 where particle i is evaluated, else 0
