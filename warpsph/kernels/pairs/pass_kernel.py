@@ -5,7 +5,7 @@ A pass (density, gradients, forces, the limiter, the pair kicks) is described by
 
     kernel(part, parts, count, nb, c)
         i = the particle of this thread, in cell order (split_index: the same i for any parts)
-        if skip(c, i): return                      default: inactive under individual time steps
+        if skip(c, i): return                      e.g. inactive under individual time steps
         me, acc = init(c, i, part)                 particle i's values, the sums' start
         acc = sweep(c, nb, me, acc)                the query of i, then pair(...) over its candidates
         end(c, nb, me, acc)                        i's outputs
