@@ -29,7 +29,7 @@ def particles(scalar):
         h: wp.array(dtype=scalar)  # smoothing lengths
         density: wp.array(dtype=scalar)
         pressure: wp.array(dtype=scalar)
-        p_over_rho2: wp.array(dtype=scalar)  # P_i = p_i / rho_i^2, eqs. (9), (14)
+        p_over_rho2: wp.array(dtype=scalar)  # P_i = p_i / rho_i^2, docs/physics.md eqs. 9, 14
         sound_speed: wp.array(dtype=scalar)  # adiabatic c_i
         omega: wp.array(dtype=scalar)  # grad-h factor Omega_i (1 for constant h)
         active: wp.array(dtype=scalar)  # individual time steps: 1 where particle i is evaluated, else 0
@@ -58,6 +58,16 @@ def neighbours(scalar):
         level_of: wp.array(dtype=wp.int32)  # level of each particle
 
     return Neighbours
+
+def fill(struct_type, **fields):
+    """A struct of ``struct_type`` with ``fields`` set; a field given as None stays unset (an
+    empty array, or 0: what a scheme without that option has, and none of its kernels reads)."""
+    out = struct_type()
+    for name, value in fields.items():
+        if value is not None:
+            setattr(out, name, value)
+    return out
+
 
 #: module options of the generated kernels: no adjoint (backward) code, which nothing
 #: differentiates and which would double the compile time
