@@ -13,9 +13,10 @@ for CUDA. The modules checked are
   CPU at its own particle counts, to its first force evaluation (``--step``: and one step);
   planets are relaxed for zero dynamical times (the relaxation's force model is still built and
   evaluated) and not cached. Particle counts are kept because the scheme depends on them
-  (2-D/3-D adaptive h: h-level grids from 500 particles on). Each leapfrog scene is also set up
-  with ``integrator.timesteps=individual`` and with ``hydro_kicks=pairwise`` (the switches
-  docs/timesteps.md documents);
+  (2-D/3-D adaptive h: h-level grids from 500 particles on). Each scene is also set up with
+  ``scene.precision=float32`` and, if it steps with leapfrog, with
+  ``integrator.timesteps=individual`` and with ``hydro_kicks=pairwise`` (the switches
+  docs/accuracy.md and docs/timesteps.md document);
 * and any other module that one of those set-ups loaded.
 
 Compiled cubins are kept in ``--cache`` (default ``${XDG_CACHE_HOME:-~/.cache}/warpsph/cuda-aot``),
@@ -53,11 +54,13 @@ import warp as wp
 
 ARCHS = (80, 90)
 PACKAGES = ("warpsph", "render")
-#: documented switches of a leapfrog scene that change the generated kernels (docs/timesteps.md)
+#: documented switches that change a scene's generated kernels: (label, overrides, leapfrog only):
+#: individual time steps (docs/timesteps.md) and single precision (docs/accuracy.md)
 VARIANTS = (
-    ("", {}),
-    (" [individual]", {"integrator.timesteps": "individual"}),
-    (" [individual, pairwise]", {"integrator.timesteps": "individual", "integrator.hydro_kicks": "pairwise"}),
+    ("", {}, False),
+    (" [individual]", {"integrator.timesteps": "individual"}, True),
+    (" [individual, pairwise]", {"integrator.timesteps": "individual", "integrator.hydro_kicks": "pairwise"}, True),
+    (" [float32]", {"scene.precision": "float32"}, False),
 )
 #: planets: a relaxation of zero length builds and evaluates the same force model; nothing cached
 NO_RELAXATION = {"initial.relax.dynamical_times": 0.0, "initial.relax.cache": False}
@@ -117,10 +120,10 @@ def scene_variants(paths: list[Path]):
     for path in paths:
         base = warpsph.load_scene(path)
         extra = NO_RELAXATION if base["initial"]["kind"] == "planets" else {}
-        for suffix, switches in VARIANTS:
-            if switches and base["integrator"]["method"] != "leapfrog":
+        for suffix, switches, leapfrog_only in VARIANTS:
+            if leapfrog_only and base["integrator"]["method"] != "leapfrog":
                 continue  # individual time steps are leapfrog's
-            if switches and all(base["integrator"][k.split(".")[1]] == v for k, v in switches.items()):
+            if switches and all(base[k.split(".")[0]][k.split(".")[1]] == v for k, v in switches.items()):
                 continue  # the scene as shipped
             try:
                 scene = base.with_overrides({**extra, **switches}) if extra or switches else base
@@ -278,7 +281,8 @@ def failure_lines(checked: Checked, cache: Path, log_text: str) -> list[str]:
     module = checked.module
     stem = module.get_module_identifier()
     folder = cache_folder(cache, module)
-    leftovers = sorted(folder.parent.glob(folder.name + "_p*"))  # Warp's build folders of failed builds
+    # the build folders Warp leaves when a build of this process fails
+    leftovers = sorted(folder.parent.glob(f"{folder.name}_p{os.getpid()}_t*"))
     source = next((p / f"{stem}.cu" for p in leftovers if (p / f"{stem}.cu").is_file()), None)
     archs = ", ".join(f"sm_{a}" for a in sorted(checked.errors))
     out = []

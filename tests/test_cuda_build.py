@@ -103,10 +103,11 @@ def test_a_kernel_that_does_not_build_for_cuda_fails_the_check_with_its_name(tmp
     blamed = [line for line in result.stderr.splitlines() if line.startswith("does not build for CUDA: ")]
     text = "\n".join(blamed)
     # the file's own module: both broken kernels, each with the function where NVRTC stopped
-    assert "kernels_under_test: function host_only_0 (in kernel calls_it): " in text
-    assert "kernels_under_test: function host_only_too_0 (in kernel calls_it_through_a_function): " in text
+    both = "(sm_80, sm_90)"
+    assert f"kernels_under_test {both}: function host_only_0 (in kernel calls_it): " in text
+    assert f"kernels_under_test {both}: function host_only_too_0 (in kernel calls_it_through_a_function): " in text
     # the generic kernel's module, named once for both overloads
-    assert sum(f"{generic[0]}: function host_only_0 (in kernel generic_caller)" in line for line in blamed) == 1
+    assert sum(f"{generic[0]} {both}: function host_only_0 (in kernel generic_caller)" in line for line in blamed) == 1
     assert "innocent_bystander" not in text and not any(b in text for b in builds)
     assert result.stderr.splitlines()[-1] == f"2 of 3 modules do not build for CUDA: {generic[0]}, kernels_under_test"
     # nothing of a failed build is left in the cache, nor a cubin that a later run would take as built
