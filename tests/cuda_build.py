@@ -1,6 +1,6 @@
 """Every Warp module a shipped scene needs builds for CUDA (sm_80 and sm_90), checked without a GPU.
 
-    python tests/cuda_build.py [--arch 80 90] [--cache DIR] [--jobs N] [--step] [SCENE.yaml ...]
+    python tests/cuda_build.py [--arch 80 90] [--cache DIR] [--jobs N] [--step] [SCENE_OR_STUDY.yaml ...]
     python tests/cuda_build.py --modules-from FILE.py      (the Warp modules of one Python file)
 
 Warp compiles CUDA ahead of time with the NVRTC bundled in warp-lang (``wp.compile_aot_module``):
@@ -16,7 +16,8 @@ for CUDA. The modules checked are
   (2-D/3-D adaptive h: h-level grids from 500 particles on). Each scene is also set up with
   ``scene.precision=float32`` and, if it steps with leapfrog, with
   ``integrator.timesteps=individual`` and with ``hydro_kicks=pairwise`` (the switches
-  docs/accuracy.md and docs/timesteps.md document);
+  docs/accuracy.md and docs/timesteps.md document); and each point of every study file in
+  ``scenes/studies/`` as the study runs it (kernel, viscosity and conductivity options);
 * and any other module that one of those set-ups loaded.
 
 Compiled cubins are kept in ``--cache`` (default ``${XDG_CACHE_HOME:-~/.cache}/warpsph/cuda-aot``),
@@ -24,6 +25,9 @@ one folder per module named by the Warp version, the NVRTC version and Warp's co
 module (the code of its kernels and functions and its build options); the file in it names the
 arch. A cubin is only there if that exact build succeeded, so a module found there is not built
 again and a changed module always is. Failures are never cached.
+
+Warp's module registry (``warp._src.context.user_modules``) is what tells which modules exist;
+a module's hash and file names are Warp's own (``get_module_hash``, ``get_module_identifier``).
 
 Prints one line per module (time, what was done, name); a module that fails names its kernels
 (and the function where NVRTC's error is) on stderr. Exit status: 0 all built, 1 some module does
@@ -112,12 +116,36 @@ def registered() -> dict:
     return dict(wp._src.context.user_modules)
 
 
+def is_study(path: Path) -> bool:
+    """A study file names its scene file (``scene: ../sod.yaml``); a scene's ``scene`` is a section."""
+    from warpsph.yaml_safe import load_file
+
+    raw = load_file(path)
+    return isinstance(raw, dict) and isinstance(raw.get("scene"), str)
+
+
+def study_points(path: Path):
+    """(label, scene) for each point of a study file, as the study runs it."""
+    import warpsph
+    from warpsph.study import load_study
+
+    study = load_study(path)
+    extra = NO_RELAXATION if study.kind == "planets" else {}
+    for point in study.points:
+        scene = warpsph.load_scene(study.scene_path, {**point.overrides, **extra})
+        yield f"{path.parent.name}/{path.name} {point.label}", scene
+
+
 def scene_variants(paths: list[Path]):
-    """(label, scene) for each scene and each of its documented variants that the scene accepts."""
+    """(label, scene) for each scene and each of its documented variants that the scene accepts;
+    for a study file, each of its points."""
     import warpsph
     from warpsph.errors import SceneError
 
     for path in paths:
+        if is_study(path):
+            yield from study_points(path)
+            continue
         base = warpsph.load_scene(path)
         extra = NO_RELAXATION if base["initial"]["kind"] == "planets" else {}
         for suffix, switches, leapfrog_only in VARIANTS:
@@ -151,11 +179,16 @@ def scene_modules(paths: list[Path], step: bool = False) -> list[Checked]:
     """The kernel files' modules and those the scenes' set-ups make or load."""
     for name in kernel_files():
         importlib.import_module(name)
+    from warpsph.errors import NumericalError, SceneError
+
     found = {name: Checked(m, "kernel file") for name, m in registered().items() if project_module(m)}
     start_all = time.perf_counter()
     for label, scene in scene_variants(paths):
         start = time.perf_counter()
-        set_up(scene, step)
+        try:
+            set_up(scene, step)
+        except (SceneError, NumericalError) as exc:
+            raise SceneError(f"{label}: cannot be set up: {exc}") from None
         new = [n for n, m in registered().items() if n not in found and (project_module(m) or loaded(m))]
         for n in new:
             found[n] = Checked(wp._src.context.user_modules[n], label)
@@ -338,7 +371,8 @@ def check(modules: list[Checked], cache: Path, archs: tuple, jobs: int) -> int:
 
 def parse(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("scenes", nargs="*", type=Path, help="scene files (default: scenes/*.yaml)")
+    every = "scenes/*.yaml, scenes/studies/*.yaml"
+    p.add_argument("scenes", nargs="*", type=Path, help=f"scene or study files (default: {every})")
     p.add_argument("--modules-from", type=Path, help="check the Warp modules defined by this Python file instead")
     p.add_argument("--arch", type=int, nargs="+", default=list(ARCHS), help="CUDA compute capabilities (default 80 90)")
     p.add_argument("--cache", type=Path, default=default_cache(), help="cubin cache folder (default %(default)s)")
@@ -369,7 +403,8 @@ def main(argv: list[str]) -> int:
     else:
         from warpsph.errors import SceneError
 
-        paths = args.scenes or sorted((ROOT / "scenes").glob("*.yaml"))
+        shipped = sorted((ROOT / "scenes").glob("*.yaml")) + sorted((ROOT / "scenes" / "studies").glob("*.yaml"))
+        paths = args.scenes or shipped
         try:
             modules = scene_modules(paths, args.step)
         except SceneError as exc:
