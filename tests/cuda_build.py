@@ -355,7 +355,7 @@ def check(modules: list[Checked], cache: Path, archs: tuple, jobs: int) -> int:
                 print(f"{c.seconds:7.1f} s  {state:8s}  {c.module.name}  ({kernels}; {c.origin})", flush=True)
         log_text = log.read_text(encoding="utf-8", errors="replace")
     failed = sorted((c for c in modules if c.errors), key=lambda c: c.module.name)
-    if failed and log_text.strip():
+    if log_text.strip():  # NVRTC's log and any warning printed while building, after the module lines
         sys.stderr.write(log_text if log_text.endswith("\n") else log_text + "\n")
     wall = time.perf_counter() - start
     if not failed:
