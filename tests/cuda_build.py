@@ -136,9 +136,9 @@ def study_points(path: Path):
         yield f"{path.parent.name}/{path.name} {point.label}", scene
 
 
-def scene_variants(paths: list[Path]):
-    """(label, scene) for each scene and each of its documented variants that the scene accepts;
-    for a study file, each of its points."""
+def scene_variants(paths: list[Path], variants: bool = True):
+    """(label, scene) for each scene and (``variants``) each of its documented variants that the
+    scene accepts; for a study file, each of its points."""
     import warpsph
     from warpsph.errors import SceneError
 
@@ -148,7 +148,7 @@ def scene_variants(paths: list[Path]):
             continue
         base = warpsph.load_scene(path)
         extra = NO_RELAXATION if base["initial"]["kind"] == "planets" else {}
-        for suffix, switches, leapfrog_only in VARIANTS:
+        for suffix, switches, leapfrog_only in VARIANTS if variants else VARIANTS[:1]:
             if leapfrog_only and base["integrator"]["method"] != "leapfrog":
                 continue  # individual time steps are leapfrog's
             if switches and all(base[k.split(".")[0]][k.split(".")[1]] == v for k, v in switches.items()):
@@ -175,7 +175,7 @@ def set_up(scene, step: bool) -> None:
     wp.synchronize()
 
 
-def scene_modules(paths: list[Path], step: bool = False) -> list[Checked]:
+def scene_modules(paths: list[Path], step: bool = False, variants: bool = True) -> list[Checked]:
     """The kernel files' modules and those the scenes' set-ups make or load."""
     for name in kernel_files():
         importlib.import_module(name)
@@ -183,7 +183,7 @@ def scene_modules(paths: list[Path], step: bool = False) -> list[Checked]:
 
     found = {name: Checked(m, "kernel file") for name, m in registered().items() if project_module(m)}
     start_all = time.perf_counter()
-    for label, scene in scene_variants(paths):
+    for label, scene in scene_variants(paths, variants):
         start = time.perf_counter()
         try:
             set_up(scene, step)

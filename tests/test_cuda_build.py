@@ -4,6 +4,7 @@ a function called through another one, a generic kernel's overloads), kernels be
 blamed, and the cubin cache is keyed by the module's content. The real modules are built by the
 check's own step in .ci/run, not here."""
 
+import json
 import os
 import re
 import subprocess
@@ -150,3 +151,37 @@ def test_bad_arguments_are_one_line_and_exit_2(tmp_path, args, named):
     assert result.returncode == 2
     lines = [line for line in result.stderr.splitlines() if not line.startswith("Warp CUDA warning")]
     assert len(lines) == 1 and lines[0].startswith(named) and not list(tmp_path.iterdir())
+
+
+RUN_AND_LIST = """
+import json, sys
+import warp as wp
+import warpsph
+scene = warpsph.load_scene(sys.argv[1], {"time.t_end": 0.02, "time.output_interval": 0.01})
+warpsph.run(scene)
+print(json.dumps(sorted(n for n, m in wp._src.context.user_modules.items() if m.execs)))
+"""
+
+FOUND = """
+import json, sys
+sys.path.insert(0, "tests")
+import cuda_build
+found = cuda_build.scene_modules([cuda_build.Path(sys.argv[1])], variants=False)
+print(json.dumps(sorted(c.module.name for c in found)))
+"""
+
+
+@pytest.mark.parametrize("scene", ["sod.yaml", "sod_best.yaml"])
+def test_the_check_covers_every_module_a_run_of_the_scene_loads(scene):
+    """A short run on the CPU (set-up, steps, outputs, the L1 errors) loads no module that the
+    check's set-up of the scene (as shipped, no variants) did not find."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    path = str(ROOT / "scenes" / scene)
+    lists = []
+    for code in (RUN_AND_LIST, FOUND):
+        args = [sys.executable, "-c", code, path]
+        out = subprocess.run(args, check=True, capture_output=True, text=True, env=env, cwd=ROOT)
+        lists.append(set(json.loads(out.stdout.splitlines()[-1])))
+    loaded, found = lists
+    assert loaded and loaded <= found, sorted(loaded - found)
+    assert any(name.startswith("forces_kernel_") for name in loaded)
