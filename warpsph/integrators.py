@@ -306,7 +306,7 @@ INTEGRATORS = {"leapfrog": Leapfrog, "rk4": RK4, "rk45": RK45}
 
 
 def make_integrator(model, scene) -> Integrator:
-    if scene["integrator"]["timesteps"] == "individual":
+    if model.scheme.individual:  # integrator.timesteps: individual (scheme.TimeSteps)
         from .timesteps import IndividualLeapfrog
 
         return IndividualLeapfrog(model, scene)

@@ -33,7 +33,7 @@ from .kernels import reduce as reduce_kernels
 from .neighbours import NeighbourGrid
 from .parallel import Launcher, pair_candidates
 from .reduction import Reducer
-from .scheme import HydroScheme
+from .scheme import HydroScheme, ViscositySwitchKind
 from .terms import PeriodicBox, ViscositySwitch
 from .state import ParticleState
 
@@ -91,7 +91,7 @@ class ForceModel:
         # The report's sound speed sqrt((gamma-1)e) is the adiabatic one divided by sqrt(gamma).
         self.visc_c_factor = s(1.0 / math.sqrt(gas["gamma"]) if visc["sound_speed"] == "report" else 1.0)
         self.support = scheme.support  # support radius / h
-        self.switch = scheme.switch
+        self.switch = scheme.switch is not ViscositySwitchKind.NONE  # per-particle alpha_i (terms.ViscositySwitch)
         self.balsara = scheme.balsara
         cond = hydro_cfg["conductivity"]
         self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])

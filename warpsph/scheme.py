@@ -15,12 +15,81 @@ support its radius in units of h.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
+
+class NamedOption(IntEnum):
+    """An option code of a scene key: its members are the key's choices, upper-cased, so that
+    code compares ``switch is ViscositySwitchKind.CULLEN_DEHNEN`` instead of ``switch == 2`` or
+    a string. The codes are what the kernels are generated for (``wp.static``)."""
+
+    @classmethod
+    def named(cls, name: str) -> "NamedOption":
+        """The member for a scene key's choice (``"cullen_dehnen"`` -> CULLEN_DEHNEN)."""
+        return cls[name.upper()]
+
+    @classmethod
+    def choices(cls) -> dict:
+        """choice name -> member (the scene key's allowed values)."""
+        return {m.name.lower(): m for m in cls}
+
+
+class ViscosityForm(NamedOption):
+    """``hydro.viscosity.form``: Monaghan's Pi_ij (eqs. 10-12) or the signal-velocity form."""
+
+    MONAGHAN = 0
+    SIGNAL_VELOCITY = 1
+
+
+class ViscositySwitchKind(NamedOption):
+    """``hydro.viscosity.switch``: constant alpha, Morris & Monaghan (1997), Cullen & Dehnen (2010)."""
+
+    NONE = 0
+    MORRIS_MONAGHAN = 1
+    CULLEN_DEHNEN = 2
+
+
+class ConductivitySignal(NamedOption):
+    """``hydro.conductivity.signal``: the conductivity's signal speed from the pressure or the velocity."""
+
+    PRESSURE = 0
+    VELOCITY = 1
+
+
+class SmoothingMode(NamedOption):
+    """``hydro.smoothing.mode``: constant h, or adaptive h = eta (m/rho)^(1/d) with grad-h terms."""
+
+    CONSTANT = 0
+    ADAPTIVE = 1
+
+
+class TimeSteps(NamedOption):
+    """``integrator.timesteps``: one dt for all, or individual power-of-two time bins (timesteps.py)."""
+
+    GLOBAL = 0
+    INDIVIDUAL = 1
+
+
+class GravitySteps(NamedOption):
+    """``integrator.gravity_steps`` of individual time steps (timesteps.py, "Gravity")."""
+
+    BLOCK = 0
+    SPLIT = 1
+    PARTICLE = 2
+
+
+class HydroKicks(NamedOption):
+    """``integrator.hydro_kicks`` of individual time steps: each particle's own, or pairwise."""
+
+    PARTICLE = 0
+    PAIRWISE = 1
+
 
 #: name -> (kernel id in kernels/smoothing.py, support radius / h)
 SMOOTHING_KERNELS = {"cubic_spline": (0, 2.0), "quintic_spline": (1, 3.0), "wendland_c2": (2, 2.0), "wendland_c4": (3, 2.0)}
-VISCOSITY_FORMS = {"monaghan": 0, "signal_velocity": 1}
-VISCOSITY_SWITCHES = {"none": 0, "morris_monaghan": 1, "cullen_dehnen": 2}
-CONDUCTIVITY_SIGNALS = {"pressure": 0, "velocity": 1}
+VISCOSITY_FORMS = ViscosityForm.choices()
+VISCOSITY_SWITCHES = ViscositySwitchKind.choices()
+CONDUCTIVITY_SIGNALS = ConductivitySignal.choices()
+
 
 def support_radius_factor(kernel_name: str) -> float:
     """Support radius of a smoothing kernel in units of h (3 for the quintic spline, else 2)."""
@@ -50,11 +119,11 @@ class HydroScheme:
     support: float  # support radius / h
     adaptive_h: bool  # h = eta (m/rho)^(1/d) with grad-h terms; else constant h
     fast_h: bool  # adaptive h: a converged h keeps the rho, Omega of its own pass
-    viscosity_form: int  # VISCOSITY_FORMS
-    switch: int  # VISCOSITY_SWITCHES (0: constant alpha)
+    viscosity_form: ViscosityForm
+    switch: ViscositySwitchKind  # NONE: constant alpha
     balsara: bool
     conductivity: bool  # artificial conductivity (Price 2008)
-    conductivity_signal: int  # CONDUCTIVITY_SIGNALS
+    conductivity_signal: ConductivitySignal
     period: tuple  # the periodic box's length along x, y, z (0: that axis is open)
     box_lo: tuple  # the box's lower corner (x, y, z)
     velocity_gradients: bool  # a gradient pass before the forces (Balsara, Cullen & Dehnen; 2-D/3-D)
@@ -81,13 +150,14 @@ class HydroScheme:
         never the pairs summed."""
         hydro, visc = scene["hydro"], scene["hydro"]["viscosity"]
         kernel, support = SMOOTHING_KERNELS[hydro["kernel"]]
-        switch = VISCOSITY_SWITCHES[visc["switch"]]
+        switch = ViscositySwitchKind.named(visc["switch"])
         cond = hydro["conductivity"]
         smoothing = hydro["smoothing"]
-        adaptive = smoothing["mode"] == "adaptive"
+        adaptive = SmoothingMode.named(smoothing["mode"]) is SmoothingMode.ADAPTIVE
         init = scene["initial"]
         box_lo, period = periodic_box(init) if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1])))
-        individual = scene["integrator"]["timesteps"] == "individual"
+        integ = scene["integrator"]
+        individual = TimeSteps.named(integ["timesteps"]) is TimeSteps.INDIVIDUAL
         reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
         return cls(
             dimension=dimension,
@@ -95,17 +165,17 @@ class HydroScheme:
             support=support,
             adaptive_h=adaptive,
             fast_h=adaptive and bool(smoothing["fast"]),
-            viscosity_form=VISCOSITY_FORMS[visc["form"]],
+            viscosity_form=ViscosityForm.named(visc["form"]),
             switch=switch,
             balsara=bool(visc["balsara"]),
             conductivity=cond is not None,
-            conductivity_signal=0 if cond is None else CONDUCTIVITY_SIGNALS[cond["signal"]],
+            conductivity_signal=ConductivitySignal.PRESSURE if cond is None else ConductivitySignal.named(cond["signal"]),
             period=period,
             box_lo=box_lo,
             # div v and v_signal come from the force loop; the Balsara factor and the Cullen &
             # Dehnen limiter need a velocity-gradient pass before it, in 2-D and 3-D only (both
             # are identically 1 in 1-D)
-            velocity_gradients=(bool(visc["balsara"]) or switch == 2) and dimension > 1,
+            velocity_gradients=(bool(visc["balsara"]) or switch is ViscositySwitchKind.CULLEN_DEHNEN) and dimension > 1,
             reach=reach,
             levels=levels if reach and dimension > 1 else 0,
             # the reach marks come from every particle's density pass; with individual time steps
@@ -114,5 +184,5 @@ class HydroScheme:
             marks=reach and dimension > 1 and not individual,
             zeta=scene["gravity"] is not None and adaptive,
             individual=individual,
-            pair_kicks=individual and scene["integrator"]["hydro_kicks"] == "pairwise",
+            pair_kicks=individual and HydroKicks.named(integ["hydro_kicks"]) is HydroKicks.PAIRWISE,
         )

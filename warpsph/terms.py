@@ -25,6 +25,7 @@ from __future__ import annotations
 import warp as wp
 
 from .kernels import hydro
+from .scheme import ViscositySwitchKind
 
 
 class Term:
@@ -45,7 +46,7 @@ class Term:
 
 class ViscositySwitch(Term):
     """Per-particle viscosity coefficients alpha_i advanced once per step (Morris & Monaghan
-    1997 or Cullen & Dehnen 2010; kernels/hydro.viscosity_switch_update). The force loop reads
+    1997 or Cullen & Dehnen 2010; kernels/hydro.morris_monaghan_update, cullen_dehnen_update). The force loop reads
     alpha_i and writes div v_i and v_signal_i into this term's arrays."""
 
     def __init__(self, scheme, state, viscosity: dict, div_v_old: wp.array, limiter: wp.array, launcher):
@@ -53,7 +54,7 @@ class ViscositySwitch(Term):
         s, n = state.scalar, state.count
         self.state = state
         self.launcher = launcher
-        self.mode = scheme.switch
+        self.kind = scheme.switch
         self.support = s(scheme.support)
         self.alpha_max = s(viscosity["alpha"])
         self.alpha_min = s(viscosity["alpha_min"])
@@ -72,15 +73,15 @@ class ViscositySwitch(Term):
 
     def end_of_step(self, Y, dt):
         st = self.state
-        per_particle = self.particle_steps is not None
-        self.launcher.row_launch(
-            hydro.viscosity_switch_update,
-            inputs=[
-                self.mode, int(per_particle), self.particle_steps if per_particle else dt, self.div_v, self.limiter, self.v_signal, st.sound_speed,
-                st.smoothing_length, self.alpha_min, self.alpha_max, self.decay, self.support,
-            ],
-            outputs=[self.alpha, self.div_v_old],
-        )
+        # the step each particle advances over: dt[0] for all (stride 0), or its own (stride 1)
+        steps, stride = (dt, 0) if self.particle_steps is None else (self.particle_steps, 1)
+        if self.kind is ViscositySwitchKind.MORRIS_MONAGHAN:
+            kernel = hydro.morris_monaghan_update
+            inputs = [steps, stride, self.div_v, st.sound_speed, st.smoothing_length, self.alpha_min, self.alpha_max, self.decay]
+        else:
+            kernel = hydro.cullen_dehnen_update
+            inputs = [steps, stride, self.div_v, self.limiter, self.v_signal, st.smoothing_length, self.alpha_min, self.alpha_max, self.decay, self.support]
+        self.launcher.row_launch(kernel, inputs=inputs, outputs=[self.alpha, self.div_v_old])
 
     def checkpoint_state(self):
         return {"ViscosityAlpha": self.alpha, "VelocityDivergence": self.div_v_old}

@@ -1,6 +1,7 @@
 """Gas-dynamics kernels besides the pair loops (those are generated per scheme, kernels/pairs):
 the equation of state, the cell-order copies, the neighbour reach and h levels, the viscosity
-switch's once-per-step update and the periodic wrap.
+switches' once-per-step updates (one kernel per switch, terms.ViscositySwitch picks it by its
+scheme.ViscositySwitchKind) and the periodic wrap.
 
 The state of particle i is the row Y[i] = (x, y, z, vx, vy, vz, e); its time derivative is the
 row F[i] = (vx, vy, vz, ax, ay, az, de/dt). Generic over float32/float64 (see smoothing.py).
@@ -58,14 +59,51 @@ def ideal_gas_eos(
 
 
 @wp.kernel
-def viscosity_switch_update(
-    mode: int,
-    per_particle: int,
+def morris_monaghan_update(
     dt: wp.array(dtype=Any),
+    dt_stride: int,
+    div_v: wp.array(dtype=Any),
+    sound_speed: wp.array(dtype=Any),
+    h: wp.array(dtype=Any),
+    alpha_min: Any,
+    alpha_max: Any,
+    decay: Any,
+    alpha: wp.array(dtype=Any),
+    div_old: wp.array(dtype=Any),
+):
+    """Advance particle i's viscosity coefficient over its step dt[i * dt_stride]: the step dt[0]
+    just taken (stride 0, once per step), or with individual time steps (stride 1) the step dt[i]
+    that ended at this substep (0 for a particle whose step goes on, whose alpha then stays).
+
+    Morris & Monaghan (1997) with the bounded source of Rosswog et al. (2000):
+        d alpha/dt = -(alpha - alpha_min)/tau + S (alpha_max - alpha),  S = max(-div v, 0),
+        tau = h / (decay c); integrated exactly over dt with S and tau frozen (stays inside
+        [alpha_min, alpha_max] for any dt).
+    div_old takes the current div v (kept for the checkpoint, as with Cullen & Dehnen's)."""
+    i = wp.tid()
+    step = dt[i * dt_stride]
+    a = alpha[i]
+    zero = type(a)(0.0)
+    div = div_v[i]
+    hi = h[i]
+    if step > zero:
+        inv_tau = decay * sound_speed[i] / hi
+        S = wp.max(-div, zero)
+        b = inv_tau + S
+        if b > zero:
+            a_eq = (alpha_min * inv_tau + S * alpha_max) / b
+            a = a_eq + (a - a_eq) * wp.exp(-b * step)
+    alpha[i] = a
+    div_old[i] = div
+
+
+@wp.kernel
+def cullen_dehnen_update(
+    dt: wp.array(dtype=Any),
+    dt_stride: int,
     div_v: wp.array(dtype=Any),
     limiter: wp.array(dtype=Any),
     v_signal: wp.array(dtype=Any),
-    sound_speed: wp.array(dtype=Any),
     h: wp.array(dtype=Any),
     alpha_min: Any,
     alpha_max: Any,
@@ -74,51 +112,34 @@ def viscosity_switch_update(
     alpha: wp.array(dtype=Any),
     div_old: wp.array(dtype=Any),
 ):
-    """Advance particle i's viscosity coefficient over the step dt[0] just taken (once per step),
-    or with ``per_particle`` over its own step dt[i] (individual time steps: dt[i] is the step that
-    ended at this substep, 0 for a particle whose step goes on, whose alpha then stays).
-
-    mode 1, Morris & Monaghan (1997) with the bounded source of Rosswog et al. (2000):
-        d alpha/dt = -(alpha - alpha_min)/tau + S (alpha_max - alpha),  S = max(-div v, 0),
-        tau = h / (decay c); integrated exactly over dt with S and tau frozen (stays inside
-        [alpha_min, alpha_max] for any dt).
-    mode 2, Cullen & Dehnen (2010, eqs. 13-16): A = limiter max(-d(div v)/dt, 0) with d(div v)/dt
-        the change of div v over the step, alpha_loc = alpha_max H^2 A / (v_sig^2 + H^2 A) (at
-        least alpha_min) with H = support h, CD10's smoothing length (the support radius);
-        alpha = alpha_loc if alpha < alpha_loc, else it decays towards alpha_loc as exp(-dt/tau),
-        tau = H / (decay v_sig) (CD10: H / (2 l v_sig), l = 0.05, so decay = 0.1).
+    """Advance particle i's viscosity coefficient over its step dt[i * dt_stride] (as
+    morris_monaghan_update) with Cullen & Dehnen (2010, eqs. 13-16): A = limiter
+    max(-d(div v)/dt, 0) with d(div v)/dt the change of div v over the step,
+    alpha_loc = alpha_max H^2 A / (v_sig^2 + H^2 A) (at least alpha_min) with H = support h,
+    CD10's smoothing length (the support radius); alpha = alpha_loc if alpha < alpha_loc, else it
+    decays towards alpha_loc as exp(-dt/tau), tau = H / (decay v_sig) (CD10: H / (2 l v_sig),
+    l = 0.05, so decay = 0.1).
     div_old takes the current div v for the next step (with individual steps, div v of i's last
-    evaluation: unchanged while i is inactive).
-    """
+    evaluation: unchanged while i is inactive)."""
     i = wp.tid()
-    step = dt[0]
-    if per_particle != 0:
-        step = dt[i]
+    step = dt[i * dt_stride]
     a = alpha[i]
     zero = type(a)(0.0)
     div = div_v[i]
     hi = h[i]
     if step > zero:
-        if mode == 1:
-            inv_tau = decay * sound_speed[i] / hi
-            S = wp.max(-div, zero)
-            b = inv_tau + S
-            if b > zero:
-                a_eq = (alpha_min * inv_tau + S * alpha_max) / b
-                a = a_eq + (a - a_eq) * wp.exp(-b * step)
+        A = limiter[i] * wp.max(-(div - div_old[i]) / step, zero)
+        vs = v_signal[i]
+        H = support * hi  # CD10's h is the kernel's support radius
+        hA = H * H * A
+        a_loc = zero
+        if vs * vs + hA > zero:
+            a_loc = alpha_max * hA / (vs * vs + hA)
+        a_loc = wp.max(a_loc, alpha_min)
+        if a < a_loc:
+            a = a_loc
         else:
-            A = limiter[i] * wp.max(-(div - div_old[i]) / step, zero)
-            vs = v_signal[i]
-            H = support * hi  # CD10's h is the kernel's support radius
-            hA = H * H * A
-            a_loc = zero
-            if vs * vs + hA > zero:
-                a_loc = alpha_max * hA / (vs * vs + hA)
-            a_loc = wp.max(a_loc, alpha_min)
-            if a < a_loc:
-                a = a_loc
-            else:
-                a = a_loc + (a - a_loc) * wp.exp(-step * decay * vs / H)
+            a = a_loc + (a - a_loc) * wp.exp(-step * decay * vs / H)
     alpha[i] = a
     div_old[i] = div
 
