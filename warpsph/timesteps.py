@@ -70,9 +70,10 @@ import warp as wp
 from .errors import NumericalError
 from .integrators import Integrator
 from .kernels import hydro
-from .kernels import timebins as tb
+from .kernels.timebins import BinOptions, block_fields, timebin_kernels
 from .kernels.pairs.limiter import limiter_context, limiter_kernel
 from .kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
+from .scheme import GravitySteps
 
 
 class IndividualLeapfrog(Integrator):
@@ -108,9 +109,10 @@ class IndividualLeapfrog(Integrator):
             model.viscosity_switch.use_particle_steps(self.step_done)
         # self-gravity once per block (module docstring, "Gravity"): g of the block's start, held
         # through the block (F = hydro + G), and g of its end (columns 3-5)
-        self.block_gravity = model.gravity is not None and scene["integrator"]["gravity_steps"] in ("block", "split")
+        gravity_steps = GravitySteps.named(scene["integrator"]["gravity_steps"])
+        self.block_gravity = model.gravity is not None and gravity_steps in (GravitySteps.BLOCK, GravitySteps.SPLIT)
         # split: the block's gravity as two half kicks at its ends (module docstring)
-        self.split_gravity = int(self.block_gravity and scene["integrator"]["gravity_steps"] == "split")
+        self.split_gravity = self.block_gravity and gravity_steps is GravitySteps.SPLIT
         self.G = self._zeros() if self.block_gravity else st.F  # g of the block's start; never read without block gravity
         self.G_new = self._zeros() if self.block_gravity else st.F  # g of the block's end
         self.dt_gravity = st.zeros() if self.block_gravity else None
@@ -119,12 +121,33 @@ class IndividualLeapfrog(Integrator):
         # at the current tick, and what the pairs owe it at its next closing kick
         self.pair_kicks = pair_kicks_kernel(model.scheme, self.scalar) if model.scheme.pair_kicks else None
         self.kick_close, self.kick_open, self.pending = st.zeros(), st.zeros(), self._zeros()
+        options = BinOptions(
+            block_gravity=self.block_gravity,
+            split_gravity=self.split_gravity,
+            pair_kicks=self.pair_kicks is not None,
+            predict_h=model.adaptive_h,
+            dimension=st.dimension,
+        )
+        self.kernels = timebin_kernels(options, self.scalar)
+        self.fields = self._block_fields()
         self._kick_ctx = None
         self.substeps = 0
         #: single-particle force evaluations (sum of the active counts; N per global step)
         self.particle_evaluations = 0.0
         #: single-particle gravity evaluations (N per block with block gravity)
         self.gravity_evaluations = 0.0
+
+    def _block_fields(self):
+        """The time-bin kernels' struct (kernels/timebins.block_fields); its arrays keep their
+        addresses for the life of the integrator, so one struct serves every launch and graph."""
+        st, model = self.state, self.model
+        f = block_fields(self.scalar)()
+        f.Y, f.F, f.Y_pred, f.dt_limit, f.dt, f.bins = st.Y, st.F, self.Y_pred, st.dt_limit, self.dt_device, self.bins
+        f.ticks, f.tick_dt, f.tick_begin, f.tick_end, f.tick_end_value = self.ticks, self.tick_dt, self.tick_begin, self.tick_end, self.tick_end_value
+        f.time_bin, f.unfit, f.active, f.bin_floor, f.wake, f.halo = self.time_bin, self.unfit, st.active, self.bin_floor, self.wake, model.halo
+        f.h, f.density, f.h_eval, f.density_eval, f.div_v = st.smoothing_length, st.density, self.h_eval, self.density_eval, self.div_v
+        f.step_done, f.kick_close, f.kick_open, f.pending, f.G, f.G_new = self.step_done, self.kick_close, self.kick_open, self.pending, self.G, self.G_new
+        return f
 
     # ------------------------------------------------------------------ block length
 
@@ -149,11 +172,11 @@ class IndividualLeapfrog(Integrator):
     def _gravity_launches(self, G) -> None:
         """g_i of every particle (all active, just evaluated) into G, F += G, and the gravity
         limit of the next block into the reducer's dt_gravity slot."""
-        st, dev = self.state, self.device
-        wp.launch(tb.clear_gravity, dim=st.count, inputs=[G], device=dev)
+        st, dev, k = self.state, self.device, self.kernels
+        wp.launch(k.clear_gravity, dim=st.count, inputs=[G], device=dev)
         self.model.add_gravity(G)
-        wp.launch(tb.add_gravity, dim=st.count, inputs=[st.F, G, st.active], device=dev)
-        wp.launch(tb.gravity_time_step, dim=st.count, inputs=[st.smoothing_length, G, self.c_gravity], outputs=[self.dt_gravity], device=dev)
+        wp.launch(k.add_gravity, dim=st.count, inputs=[st.F, G, st.active], device=dev)
+        wp.launch(k.gravity_time_step, dim=st.count, inputs=[st.smoothing_length, G, self.c_gravity], outputs=[self.dt_gravity], device=dev)
         self.model.reducer.min(self.dt_gravity, "dt_gravity")
 
     def _finish_launches(self):
@@ -186,14 +209,7 @@ class IndividualLeapfrog(Integrator):
         st, dev, r = self.state, self.device, self.model.reducer
         if self.pair_kicks is not None:  # the synchronised state, before any opening kick
             self._copy(st.Y, self.Y_pred)
-        wp.launch(
-            tb.open_block,
-            dim=st.count,
-            inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.bins],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval,
-                     self.kick_close, self.kick_open, self.pending, self.split_gravity, self.G],
-            device=dev,
-        )
+        wp.launch(self.kernels.open_block, dim=st.count, inputs=[self.fields], device=dev)
         r.min(self.tick_end_value, "next_tick")
         r.sum(self.unfit, "unfit")
         if self.pair_kicks is not None:
@@ -208,41 +224,23 @@ class IndividualLeapfrog(Integrator):
         """One substep (module docstring); ``last``: it ends the block (every particle active),
         where block gravity is evaluated for all."""
         st, dev, model, r = self.state, self.device, self.model, self.model.reducer
-        wp.launch(tb.drift_all, dim=st.count, inputs=[st.Y, self.ticks, self.tick_dt], device=dev)
-        wp.launch(
-            tb.predict,
-            dim=st.count,
-            inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.tick_begin, self.tick_end, int(model.adaptive_h), st.dimension, self.div_v],
-            outputs=[self.h_eval, self.density_eval, st.smoothing_length, st.density, self.Y_pred, st.active, self.wake, model.halo, self.split_gravity, self.G, 1 << self.bins],
-            device=dev,
-        )
+        k, fields = self.kernels, self.fields
+        wp.launch(k.drift_all, dim=st.count, inputs=[fields], device=dev)
+        wp.launch(k.predict, dim=st.count, inputs=[fields], device=dev)
         model.rhs(self.Y_pred, st.F, gravity=not self.block_gravity)
         if self.block_gravity:
             if last:  # every particle active: the block's end gravity, F = hydro + g_new
                 self._gravity_launches(self.G_new)
             else:  # the active particles' new hydrodynamic derivative + the block's gravity
-                wp.launch(tb.add_gravity, dim=st.count, inputs=[st.F, self.G, st.active], device=dev)
+                wp.launch(k.add_gravity, dim=st.count, inputs=[st.F, self.G, st.active], device=dev)
         model.stable_time_step(st.F)
-        wp.launch(
-            tb.close,
-            dim=st.count,
-            inputs=[st.Y, st.F, st.dt_limit, self.dt_device, self.ticks, self.tick_dt, self.bins, st.active],
-            outputs=[self.tick_begin, self.tick_end, self.time_bin, self.unfit, st.smoothing_length, st.density, self.h_eval, self.density_eval, self.step_done, int(self.block_gravity and last), self.G, self.G_new,
-                     self.kick_close, self.kick_open, self.split_gravity],
-            device=dev,
-        )
+        wp.launch(k.close, dim=st.count, inputs=[fields], device=dev)
         if self.block_gravity and last:
-            wp.launch(tb.copy_gravity, dim=st.count, inputs=[self.G_new, self.G], device=dev)
+            wp.launch(k.copy_gravity, dim=st.count, inputs=[self.G_new, self.G], device=dev)
         if self.limiter is not None:  # without it bin_floor stays 0 and no particle is woken
             nb, ctx, n = model.neighbour_struct(), self._limiter_context(), st.count
             model.launcher.split("time_step_limiter", lambda part, parts, dim: wp.launch(self.limiter, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
-        wp.launch(
-            tb.reopen,
-            dim=st.count,
-            inputs=[st.Y, st.F, self.ticks, self.tick_dt, self.bins, st.active, self.bin_floor, self.wake],
-            outputs=[self.tick_begin, self.tick_end, self.tick_end_value, self.time_bin, self.kick_open, int(self.pair_kicks is not None), int(self.block_gravity), self.G, self.split_gravity],
-            device=dev,
-        )
+        wp.launch(k.reopen, dim=st.count, inputs=[fields], device=dev)
         if self.pair_kicks is not None:  # the bins are final: each pair's share beyond its members' own kicks
             self._pair_kick_launches()
         model.end_of_step(st.Y, self.dt_device)
