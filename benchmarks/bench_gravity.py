@@ -200,7 +200,7 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
             err = np.linalg.norm(a - a_ref, axis=1) / np.linalg.norm(a_ref, axis=1)
             r = 2 if n > 20000 else repeat
             t_build = _seconds(lambda: tree.build(state.points, state.mass, state.smoothing_length), device, r)
-            t_walk = _seconds(lambda: tree.gravity(grav.G, True, state.active, F, grav.potential), device, r)
+            t_walk = _seconds(lambda: tree.gravity(grav.G, state.active, F, grav.potential), device, r)
             total = t_build + t_walk
             print(
                 f"| {n} | tree | {theta:g} | {np.median(err):.2e} | {np.percentile(err, 99):.2e} | {total:.3g} | "

@@ -44,11 +44,13 @@ _CHUNK = 1024
 class GravityTree:
     """Device buffers and launches of the tree build (allocated once for N particles)."""
 
-    def __init__(self, state, opening_angle: float, leaf_size: int, group_size: int, launcher):
-        from .kernels import tree as tk
+    def __init__(self, state, opening_angle: float, leaf_size: int, group_size: int, launcher, correction: bool):
+        """``correction``: the walk adds the adaptive-softening correction (kernels/tree.py's
+        kernels are generated with or without it)."""
+        from .kernels import tree
 
         self.launcher = launcher
-        self.tk = tk
+        self.tk = tree.tree_kernels(correction, state.scalar)
         self.state = state
         self.device = state.device
         n = self.n = state.count
@@ -74,7 +76,7 @@ class GravityTree:
         self.left = wp.zeros(m, dtype=wp.int32, device=dev)
         self.right = wp.zeros(m, dtype=wp.int32, device=dev)
         self.right_of_split = wp.zeros(m, dtype=wp.int32, device=dev)
-        self.node = wp.zeros((m, tk.NODE_COLUMNS), dtype=s, device=dev)
+        self.node = wp.zeros((m, tree.NODE_COLUMNS), dtype=s, device=dev)
         self.group_node = wp.zeros(n, dtype=wp.int32, device=dev)
         self.acc = wp.zeros(n, dtype=state.vector, device=dev)  # walk scratch (sorted order)
         self.pot = state.zeros()
@@ -112,12 +114,13 @@ class GravityTree:
         """zeta/Omega in the tree's (sorted) order, for the correction terms of the walk."""
         wp.launch(self.tk.sorted_zeta_over_omega, dim=self.n, inputs=[self.order, zeta, omega], outputs=[self.zeta_over_omega], device=self.device)
 
-    def gravity(self, G, correction: bool, active, F, potential) -> None:
+    def gravity(self, G, active, F, potential) -> None:
         """Walk the groups with an active member (state.active) and add their members' gravity to F."""
         tk, n = self.tk, self.n
         self.launcher.split("tree_gravity", lambda part, parts, dim: wp.launch(
             tk.tree_gravity, dim=dim,
-            inputs=[part, parts, n, self.points, self.mass, self.h, self.zeta_over_omega, self.order, self.group_node, *self._tree_args(), G, int(correction), active],
+            inputs=[part, parts, n, self.points, self.mass, self.h, self.zeta_over_omega, self.order, self.group_node,
+                    *self._tree_args(), G, active],
             outputs=[self.acc, self.pot, F, potential], device=self.device,
         ))
 
@@ -152,7 +155,9 @@ class SelfGravity:
         self.opening_angle = float(config["opening_angle"])
         self.leaf_size = int(config["leaf_size"])
         self.group_size = int(config["group_size"])
-        self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size, self.launcher) if self.method == "tree" else None
+        self.tree = None
+        if self.method == "tree":
+            self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size, self.launcher, self.correction)
 
     def accumulate(self, F: wp.array) -> None:
         st = self.state
@@ -169,7 +174,7 @@ class SelfGravity:
             self.tree.build(st.points, st.mass, st.smoothing_length)
             if self.correction:
                 self.tree.sort_zeta(self.zeta, st.omega)
-            self.tree.gravity(self.G, self.correction, st.active, F, self.potential)
+            self.tree.gravity(self.G, st.active, F, self.potential)
             return
         self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
             gk.gravity_direct,

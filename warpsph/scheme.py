@@ -17,13 +17,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+
 class NamedOption(IntEnum):
     """An option code of a scene key: its members are the key's choices, upper-cased, so that
     code compares ``switch is ViscositySwitchKind.CULLEN_DEHNEN`` instead of ``switch == 2`` or
     a string. The codes are what the kernels are generated for (``wp.static``)."""
 
     @classmethod
-    def named(cls, name: str) -> "NamedOption":
+    def named(cls, name: str) -> NamedOption:
         """The member for a scene key's choice (``"cullen_dehnen"`` -> CULLEN_DEHNEN)."""
         return cls[name.upper()]
 
@@ -140,7 +141,7 @@ class HydroScheme:
         return any(p > 0.0 for p in self.period)
 
     @classmethod
-    def from_scene(cls, scene, particle_count: int, dimension: int, reach: bool = True, levels: int = 5, levels_above: int = 500, box=None) -> "HydroScheme":
+    def from_scene(cls, scene, particle_count: int, dimension: int, reach: bool = True, levels: int = 5, levels_above: int = 500, box=None) -> HydroScheme:
         """The scheme of ``scene`` for ``particle_count`` particles in ``dimension`` dimensions
         (the particles', which tests may choose apart from the scene's). ``box`` = (box_lo,
         period), two 3-tuples, replaces the scene's periodic box (``periodic_box``). ``reach``, ``levels`` and
@@ -169,7 +170,9 @@ class HydroScheme:
             switch=switch,
             balsara=bool(visc["balsara"]),
             conductivity=cond is not None,
-            conductivity_signal=ConductivitySignal.PRESSURE if cond is None else ConductivitySignal.named(cond["signal"]),
+            conductivity_signal=(
+                ConductivitySignal.PRESSURE if cond is None else ConductivitySignal.named(cond["signal"])
+            ),
             period=period,
             box_lo=box_lo,
             # div v and v_signal come from the force loop; the Balsara factor and the Cullen &

@@ -77,10 +77,12 @@ class ViscositySwitch(Term):
         steps, stride = (dt, 0) if self.particle_steps is None else (self.particle_steps, 1)
         if self.kind is ViscositySwitchKind.MORRIS_MONAGHAN:
             kernel = hydro.morris_monaghan_update
-            inputs = [steps, stride, self.div_v, st.sound_speed, st.smoothing_length, self.alpha_min, self.alpha_max, self.decay]
+            inputs = [steps, stride, self.div_v, st.sound_speed, st.smoothing_length,
+                      self.alpha_min, self.alpha_max, self.decay]
         else:
             kernel = hydro.cullen_dehnen_update
-            inputs = [steps, stride, self.div_v, self.limiter, self.v_signal, st.smoothing_length, self.alpha_min, self.alpha_max, self.decay, self.support]
+            inputs = [steps, stride, self.div_v, self.limiter, self.v_signal, st.smoothing_length,
+                      self.alpha_min, self.alpha_max, self.decay, self.support]
         self.launcher.row_launch(kernel, inputs=inputs, outputs=[self.alpha, self.div_v_old])
 
     def checkpoint_state(self):

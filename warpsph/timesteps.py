@@ -70,9 +70,9 @@ import warp as wp
 from .errors import NumericalError
 from .integrators import Integrator
 from .kernels import hydro
-from .kernels.timebins import BinOptions, block_fields, timebin_kernels
 from .kernels.pairs.limiter import limiter_context, limiter_kernel
 from .kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
+from .kernels.timebins import BinOptions, block_fields, timebin_kernels
 from .scheme import GravitySteps
 
 
@@ -143,10 +143,12 @@ class IndividualLeapfrog(Integrator):
         st, model = self.state, self.model
         f = block_fields(self.scalar)()
         f.Y, f.F, f.Y_pred, f.dt_limit, f.dt, f.bins = st.Y, st.F, self.Y_pred, st.dt_limit, self.dt_device, self.bins
-        f.ticks, f.tick_dt, f.tick_begin, f.tick_end, f.tick_end_value = self.ticks, self.tick_dt, self.tick_begin, self.tick_end, self.tick_end_value
-        f.time_bin, f.unfit, f.active, f.bin_floor, f.wake, f.halo = self.time_bin, self.unfit, st.active, self.bin_floor, self.wake, model.halo
-        f.h, f.density, f.h_eval, f.density_eval, f.div_v = st.smoothing_length, st.density, self.h_eval, self.density_eval, self.div_v
-        f.step_done, f.kick_close, f.kick_open, f.pending, f.G, f.G_new = self.step_done, self.kick_close, self.kick_open, self.pending, self.G, self.G_new
+        f.ticks, f.tick_dt, f.tick_begin, f.tick_end = self.ticks, self.tick_dt, self.tick_begin, self.tick_end
+        f.tick_end_value, f.time_bin, f.unfit, f.active = self.tick_end_value, self.time_bin, self.unfit, st.active
+        f.bin_floor, f.wake, f.halo = self.bin_floor, self.wake, model.halo
+        f.h, f.density, f.h_eval, f.density_eval = st.smoothing_length, st.density, self.h_eval, self.density_eval
+        f.div_v, f.step_done, f.kick_close, f.kick_open = self.div_v, self.step_done, self.kick_close, self.kick_open
+        f.pending, f.G, f.G_new = self.pending, self.G, self.G_new
         return f
 
     # ------------------------------------------------------------------ block length
@@ -176,7 +178,8 @@ class IndividualLeapfrog(Integrator):
         wp.launch(k.clear_gravity, dim=st.count, inputs=[G], device=dev)
         self.model.add_gravity(G)
         wp.launch(k.add_gravity, dim=st.count, inputs=[st.F, G, st.active], device=dev)
-        wp.launch(k.gravity_time_step, dim=st.count, inputs=[st.smoothing_length, G, self.c_gravity], outputs=[self.dt_gravity], device=dev)
+        wp.launch(k.gravity_time_step, dim=st.count, inputs=[st.smoothing_length, G, self.c_gravity],
+                  outputs=[self.dt_gravity], device=dev)
         self.model.reducer.min(self.dt_gravity, "dt_gravity")
 
     def _finish_launches(self):

@@ -14,7 +14,8 @@ VECTOR_VALUES = ("period", "box_lo")  # generic (non-array) arguments that are 3
 PRECISIONS = ((wp.float32, wp.vec3f), (wp.float64, wp.vec3d))
 
 
-def _concrete(arg, scalar, vector, vectors=VECTOR_ARGUMENTS):
+def concrete_type(arg, scalar, vector, vectors=VECTOR_ARGUMENTS):
+    """The concrete type of a generic kernel argument in precision (``scalar``, ``vector``)."""
     t = arg.type
     if t is Any:
         return vector if arg.label in VECTOR_VALUES else scalar
@@ -30,4 +31,4 @@ def instantiate(namespace: dict, vectors: tuple = VECTOR_ARGUMENTS) -> None:
     for value in list(namespace.values()):
         if isinstance(value, wp.Kernel) and value.is_generic:
             for scalar, vector in PRECISIONS:
-                wp.overload(value, [_concrete(a, scalar, vector, vectors) for a in value.adj.args])
+                wp.overload(value, [concrete_type(a, scalar, vector, vectors) for a in value.adj.args])

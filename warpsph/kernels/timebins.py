@@ -58,7 +58,8 @@ class BinOptions:
     @property
     def tag(self) -> str:
         """A short name of the option set, part of the generated module's name."""
-        flags = "".join("1" if f else "0" for f in (self.block_gravity, self.split_gravity, self.pair_kicks, self.predict_h))
+        flags = (self.block_gravity, self.split_gravity, self.pair_kicks, self.predict_h)
+        flags = "".join("1" if f else "0" for f in flags)
         return f"{flags}_{self.dimension}d"
 
 
@@ -355,7 +356,9 @@ def timebin_kernels(options: BinOptions, scalar):
             dst[i, c] = src[i, c]
 
     @wp.kernel(module=module)
-    def gravity_time_step(h: wp.array(dtype=scalar), G: wp.array2d(dtype=scalar), c_gravity: scalar, dt_out: wp.array(dtype=scalar)):
+    def gravity_time_step(
+        h: wp.array(dtype=scalar), G: wp.array2d(dtype=scalar), c_gravity: scalar, dt_out: wp.array(dtype=scalar)
+    ):
         """The longest block over which particle i's gravity may stay frozen: C_grav sqrt(h_i / |g_i|)
         (``c_gravity`` = integrator.gravity_factor; the form of the force limit of
         reduce.courant_time_step with the gravitational acceleration alone, GADGET-2's criterion
@@ -368,7 +371,9 @@ def timebin_kernels(options: BinOptions, scalar):
             dt = c_gravity * wp.sqrt(hi / wp.sqrt(g2))
         dt_out[i] = dt
 
-    return TimeBinKernels(open_block, drift_all, predict, close, reopen, clear_gravity, add_gravity, copy_gravity, gravity_time_step)
+    return TimeBinKernels(
+        open_block, drift_all, predict, close, reopen, clear_gravity, add_gravity, copy_gravity, gravity_time_step
+    )
 
 
 @dataclass(frozen=True)

@@ -54,17 +54,16 @@ Node rows (``node``, one per internal node): NODE_COM (3), NODE_MASS, NODE_LO (3
 NODE_HMAX, NODE_OPEN2 ((b_max/theta)^2), NODE_Q (6: xx, xy, xz, yy, yz, zz).
 """
 
+import functools
+from dataclasses import dataclass
 from typing import Any
 
 import warp as wp
 
-from . import instantiate
-from .split import split_index
+from . import concrete_type
 from .gravity import pair_is_near, pair_near, pair_newton
-
-# Forward only: nothing differentiates through the tree, and the adjoint code would double the
-# module's compile time (15 s -> 8 s on one CPU core).
-wp.set_module_options({"enable_backward": False})
+from .pairs.structs import vector_type
+from .split import split_index
 
 NODE_COM = wp.constant(0)
 NODE_MASS = wp.constant(3)
@@ -75,40 +74,10 @@ NODE_OPEN2 = wp.constant(11)
 NODE_Q = wp.constant(12)
 NODE_COLUMNS = 18
 MORTON_BITS = 21  # per axis; 63-bit keys (non-negative int64)
+VECTORS = ("points", "sorted_points", "acc")  # the generic arrays of 3-vectors
 
 
 # --------------------------------------------------------------------------- bounding box
-
-
-@wp.kernel
-def bbox_chunks(points: wp.array(dtype=Any), n: int, chunk: int, partial: wp.array2d(dtype=Any)):
-    """Chunk c: componentwise min (columns 0-2) and max (3-5) of points[c*chunk : (c+1)*chunk]."""
-    c = wp.tid()
-    start = c * chunk
-    end = wp.min(start + chunk, n)
-    lo = points[start]
-    hi = points[start]
-    for k in range(start + 1, end):
-        p = points[k]
-        lo = wp.min(lo, p)
-        hi = wp.max(hi, p)
-    for a in range(3):
-        partial[c, a] = lo[a]
-        partial[c, 3 + a] = hi[a]
-
-
-@wp.kernel
-def bbox_final(partial: wp.array2d(dtype=Any), n_chunks: int, box: wp.array(dtype=Any)):
-    """box = (lo x, y, z, hi x, y, z) over the chunks (one thread; min/max are exact, so the
-    result does not depend on the chunking)."""
-    for a in range(3):
-        lo = partial[0, a]
-        hi = partial[0, 3 + a]
-        for c in range(1, n_chunks):
-            lo = wp.min(lo, partial[c, a])
-            hi = wp.max(hi, partial[c, 3 + a])
-        box[a] = lo
-        box[3 + a] = hi
 
 
 # --------------------------------------------------------------------------- Morton keys
@@ -134,39 +103,6 @@ def cell_coordinate(x: Any, lo: Any, scale: Any):
         return wp.int64(0)
     q = wp.clamp(q, type(x)(0.0), type(x)(2097151.0))
     return wp.int64(int(q))
-
-
-@wp.kernel
-def morton_codes(points: wp.array(dtype=Any), box: wp.array(dtype=Any), keys: wp.array(dtype=wp.int64), values: wp.array(dtype=wp.int32)):
-    """keys[i] = Morton key of particle i in the cube of side max(box extent) at box lo; values[i] = i."""
-    i = wp.tid()
-    p = points[i]
-    side = wp.max(box[3] - box[0], wp.max(box[4] - box[1], box[5] - box[2]))
-    scale = type(side)(0.0)
-    if side > type(side)(0.0):
-        scale = type(side)(2097151.0) / side
-    kx = spread_bits(cell_coordinate(p[0], box[0], scale))
-    ky = spread_bits(cell_coordinate(p[1], box[1], scale))
-    kz = spread_bits(cell_coordinate(p[2], box[2], scale))
-    keys[i] = (kx << wp.int64(2)) | (ky << wp.int64(1)) | kz
-    values[i] = wp.int32(i)
-
-
-@wp.kernel
-def gather_sorted(
-    order: wp.array(dtype=wp.int32),
-    points: wp.array(dtype=Any),
-    mass: wp.array(dtype=Any),
-    h: wp.array(dtype=Any),
-    sorted_points: wp.array(dtype=Any),
-    sorted_mass: wp.array(dtype=Any),
-    sorted_h: wp.array(dtype=Any),
-):
-    k = wp.tid()
-    p = order[k]
-    sorted_points[k] = points[p]
-    sorted_mass[k] = mass[p]
-    sorted_h[k] = h[p]
 
 
 # --------------------------------------------------------------------------- radix tree
@@ -198,62 +134,6 @@ def common_prefix(keys: wp.array(dtype=wp.int64), n: int, i: int, j: int):
     return 64 - bit_length(a ^ b)
 
 
-@wp.kernel
-def radix_tree(
-    keys: wp.array(dtype=wp.int64),
-    n: int,
-    first: wp.array(dtype=wp.int32),
-    last: wp.array(dtype=wp.int32),
-    left: wp.array(dtype=wp.int32),
-    right: wp.array(dtype=wp.int32),
-    right_of_split: wp.array(dtype=wp.int32),
-):
-    """Internal node i of the Karras (2012, Fig. 4) tree over the n sorted keys.
-
-    Nodes 0 .. n-2 are internal (0 is the root), n-1+j is leaf j (sorted particle j). Writes the
-    node's range, its children, and the right child also into right_of_split[split] (each split
-    position belongs to exactly one internal node, so no two threads write the same slot)."""
-    i = wp.tid()
-    d = int(1)
-    if common_prefix(keys, n, i, i + 1) < common_prefix(keys, n, i, i - 1):
-        d = -1
-    delta_min = common_prefix(keys, n, i, i - d)
-    l_max = int(2)
-    while common_prefix(keys, n, i, i + l_max * d) > delta_min:
-        l_max *= 2
-    length = int(0)
-    t = l_max // 2
-    while t >= 1:
-        if common_prefix(keys, n, i, i + (length + t) * d) > delta_min:
-            length += t
-        t = t // 2
-    j = i + length * d
-    delta_node = common_prefix(keys, n, i, j)
-    s = int(0)
-    div = int(2)
-    while True:
-        t = (length + div - 1) // div
-        if common_prefix(keys, n, i, i + (s + t) * d) > delta_node:
-            s += t
-        if t <= 1:
-            break
-        div *= 2
-    split = i + s * d + wp.min(d, 0)
-    lo = wp.min(i, j)
-    hi = wp.max(i, j)
-    left_child = split
-    if lo == split:
-        left_child = n - 1 + split
-    right_child = split + 1
-    if hi == split + 1:
-        right_child = n - 1 + split + 1
-    first[i] = wp.int32(lo)
-    last[i] = wp.int32(hi)
-    left[i] = wp.int32(left_child)
-    right[i] = wp.int32(right_child)
-    right_of_split[split] = wp.int32(right_child)
-
-
 @wp.func
 def next_node(right_of_split: wp.array(dtype=wp.int32), n: int, last_index: int):
     """The node after one whose range ends at last_index, in depth-first order (-1: done)."""
@@ -265,138 +145,12 @@ def next_node(right_of_split: wp.array(dtype=wp.int32), n: int, last_index: int)
 # --------------------------------------------------------------------------- node moments
 
 
-@wp.kernel
-def node_moments(
-    part: int,
-    parts: int,
-    count: int,
-    points: wp.array(dtype=Any),
-    mass: wp.array(dtype=Any),
-    h: wp.array(dtype=Any),
-    first: wp.array(dtype=wp.int32),
-    last: wp.array(dtype=wp.int32),
-    inv_theta2: Any,
-    node: wp.array2d(dtype=Any),
-):
-    """Row i of ``node`` from the sorted particles first[i] .. last[i] (module docstring).
-
-    Second moments are summed about the range's first particle (a member, so no cancellation
-    beyond the node's own size) and shifted to the centre of mass. A massless node takes its box
-    centre as centre (its field is zero)."""
-    i = split_index(wp.tid(), part, parts)
-    if i >= count:
-        return
-    f = int(first[i])
-    l = int(last[i])
-    x0 = points[f]
-    zero = type(inv_theta2)(0.0)
-    M = zero
-    s1 = type(x0)(zero, zero, zero)
-    sxx = zero
-    sxy = zero
-    sxz = zero
-    syy = zero
-    syz = zero
-    szz = zero
-    lo = x0
-    hi = x0
-    hmax = zero
-    for k in range(f, l + 1):
-        p = points[k]
-        m = mass[k]
-        d = p - x0
-        M += m
-        s1 += m * d
-        sxx += m * d[0] * d[0]
-        sxy += m * d[0] * d[1]
-        sxz += m * d[0] * d[2]
-        syy += m * d[1] * d[1]
-        syz += m * d[1] * d[2]
-        szz += m * d[2] * d[2]
-        lo = wp.min(lo, p)
-        hi = wp.max(hi, p)
-        hmax = wp.max(hmax, h[k])
-    c = type(inv_theta2)(0.5) * (lo + hi) - x0
-    if M > zero:
-        c = s1 / M
-        sxx -= M * c[0] * c[0]
-        sxy -= M * c[0] * c[1]
-        sxz -= M * c[0] * c[2]
-        syy -= M * c[1] * c[1]
-        syz -= M * c[1] * c[2]
-        szz -= M * c[2] * c[2]
-    else:
-        sxx = zero
-        sxy = zero
-        sxz = zero
-        syy = zero
-        syz = zero
-        szz = zero
-    com = x0 + c
-    b2 = zero
-    for a in range(3):
-        e = wp.max(com[a] - lo[a], hi[a] - com[a])
-        b2 += e * e
-        node[i, NODE_COM + a] = com[a]
-        node[i, NODE_LO + a] = lo[a]
-        node[i, NODE_HI + a] = hi[a]
-    trace = sxx + syy + szz
-    three = type(inv_theta2)(3.0)
-    node[i, NODE_MASS] = M
-    node[i, NODE_HMAX] = hmax
-    node[i, NODE_OPEN2] = b2 * inv_theta2
-    node[i, NODE_Q + 0] = three * sxx - trace
-    node[i, NODE_Q + 1] = three * sxy
-    node[i, NODE_Q + 2] = three * sxz
-    node[i, NODE_Q + 3] = three * syy - trace
-    node[i, NODE_Q + 4] = three * syz
-    node[i, NODE_Q + 5] = three * szz - trace
-
-
 @wp.func
 def node_range(first: wp.array(dtype=wp.int32), last: wp.array(dtype=wp.int32), n: int, c: int):
     """(first, last) sorted index of node c (internal or leaf)."""
     if c < n - 1:
         return int(first[c]), int(last[c])
     return c - (n - 1), c - (n - 1)
-
-
-@wp.kernel
-def clear_groups(n: int, group_node: wp.array(dtype=wp.int32)):
-    """group_node[k] = -1 (no group starts at sorted index k); for n = 1 the one leaf is the group."""
-    k = wp.tid()
-    group_node[k] = wp.int32(-1)
-    if n == 1:
-        group_node[k] = wp.int32(0)
-
-
-@wp.kernel
-def mark_groups(
-    first: wp.array(dtype=wp.int32),
-    last: wp.array(dtype=wp.int32),
-    left: wp.array(dtype=wp.int32),
-    right: wp.array(dtype=wp.int32),
-    n: int,
-    group_size: int,
-    group_node: wp.array(dtype=wp.int32),
-):
-    """Walk groups: the largest nodes holding at most ``group_size`` particles. A child with at
-    most group_size particles of a node with more is one (the root, if it is small enough);
-    group_node[first of the group] = the group's node. Each node has one parent, so every slot
-    is written by at most one thread."""
-    i = wp.tid()
-    count = int(last[i]) - int(first[i]) + 1
-    if count <= group_size:
-        if i == 0:
-            group_node[0] = wp.int32(0)
-        return
-    for side in range(2):
-        c = int(left[i])
-        if side == 1:
-            c = int(right[i])
-        f, l = node_range(first, last, n, c)
-        if l - f + 1 <= group_size:
-            group_node[f] = wp.int32(c)
 
 
 @wp.func
@@ -441,14 +195,6 @@ def node_box_distance2(node: wp.array2d(dtype=Any), c: int, lo: Any, hi: Any):
 # order) that no other thread touches, then to F / potential at the members' indices.
 
 
-@wp.kernel
-def sorted_zeta_over_omega(order: wp.array(dtype=wp.int32), zeta: wp.array(dtype=Any), omega: wp.array(dtype=Any), zeta_over_omega: wp.array(dtype=Any)):
-    """zeta/Omega of the particle at sorted position k (zeta from the density pass)."""
-    k = wp.tid()
-    q = order[k]
-    zeta_over_omega[k] = zeta[q] / omega[q]
-
-
 @wp.func
 def quadrupole_field(dx: Any, M: Any, qxx: Any, qxy: Any, qxz: Any, qyy: Any, qyz: Any, qzz: Any):
     """Acceleration and potential (per unit G) at dx = x - com of a node of mass M and traceless
@@ -467,175 +213,462 @@ def quadrupole_field(dx: Any, M: Any, qxx: Any, qxy: Any, qxz: Any, qyy: Any, qy
     return a, -(M * inv_r + type(M)(0.5) * rqr * inv_r5)
 
 
-@wp.kernel
-def tree_gravity(
-    part: int,
-    parts: int,
-    count: int,
-    points: wp.array(dtype=Any),
-    mass: wp.array(dtype=Any),
-    h: wp.array(dtype=Any),
-    zeta_over_omega: wp.array(dtype=Any),
-    order: wp.array(dtype=wp.int32),
-    group_node: wp.array(dtype=wp.int32),
-    first: wp.array(dtype=wp.int32),
-    last: wp.array(dtype=wp.int32),
-    left: wp.array(dtype=wp.int32),
-    right_of_split: wp.array(dtype=wp.int32),
-    node: wp.array2d(dtype=Any),
-    n: int,
-    leaf_size: int,
-    G: Any,
-    correction: int,
-    active: wp.array(dtype=Any),
-    acc: wp.array(dtype=Any),
-    pot: wp.array(dtype=Any),
-    F: wp.array2d(dtype=Any),
-    potential: wp.array(dtype=Any),
-):
-    """Add the gravitational acceleration of each member i of group k to F[i, 3:6] and write
-    its potential (same definitions as gravity_direct). A node is accepted for the whole group
-    (its quadrupole field applied to every member) when
+@dataclass(frozen=True)
+class TreeKernels:
+    """The kernels of one :func:`tree_kernels` set (the build, in its steps' order, and the walk)."""
 
-        dist(com, group box)^2 > (b_max/theta)^2  and  dist(group box, node box) >= 2 max(h_max group, h_max node),
+    bbox_chunks: wp.Kernel
+    bbox_final: wp.Kernel
+    morton_codes: wp.Kernel
+    gather_sorted: wp.Kernel
+    radix_tree: wp.Kernel
+    node_moments: wp.Kernel
+    clear_groups: wp.Kernel
+    mark_groups: wp.Kernel
+    sorted_zeta_over_omega: wp.Kernel
+    tree_gravity: wp.Kernel
 
-    i.e. when every member passes the per-particle test
 
-        |x_i - com|^2 > (b_max/theta)^2  and  dist(x_i, node box) >= 2 max(h_i, h_max node).   (*)
+@functools.cache
+def tree_kernels(correction: bool, scalar):
+    """The tree's kernels in precision ``scalar``, the walk with the Price & Monaghan (2007)
+    adaptive-softening correction (``correction``: adaptive h) or without it, a constant of the
+    generated code (``wp.static``). One Warp module per (correction, precision): the build
+    kernels do not depend on the option, but a module's compilation has a fixed cost of seconds
+    on a CPU, so the set is one. Forward only: nothing differentiates through the tree, and the
+    adjoint code would double the module's compile time (15 s -> 8 s on one CPU core)."""
+    CORRECTION = bool(correction)
+    CORRECTION_CODE = 1 if CORRECTION else 0  # pair_near's argument
+    vector = vector_type(scalar)
+    module = f"warpsph.kernels.tree.{scalar.__name__}_{'corrected' if CORRECTION else 'plain'}"
+    wp.set_module_options({"enable_backward": False}, module=module)
 
-    A node failing the group test is opened; one of at most ``leaf_size`` particles is instead
-    decided member by member: its quadrupole where (*) holds, else its particles one by one
-    (Newtonian when x_i is beyond 2 max(h_i, h_max node) of its box, else the direct sum's exact
-    pair functions, softening and correction included). So every member sees what a walk of its
-    own with the test (*) would give, apart from the nodes its group opened for its neighbours,
-    which it sees at finer resolution. ``acc``/``pot`` are the scratch sums (sorted order).
-    Only members with active[i] = 1 are written (all of them, except with individual time
-    steps), and a group without an active member is not walked."""
-    k = split_index(wp.tid(), part, parts)
-    if k >= count:
-        return
-    g = int(group_node[k])
-    if g < 0:
-        return
-    gf, gl = node_range(first, last, n, g)
-    awake = int(0)
-    for p in range(gf, gl + 1):
-        if active[order[p]] != type(G)(0.0):
-            awake = 1
-    if awake == 0:
-        return
-    glo, ghi, ghmax = group_box(node, points, h, n, g)
-    zero = type(G)(0.0)
-    two = type(G)(2.0)
-    for p in range(gf, gl + 1):
-        acc[p] = type(glo)(zero, zero, zero)
-        pot[p] = zero
-    current = int(0)
-    while current >= 0:
-        f, l = node_range(first, last, n, current)
-        if current < n - 1:
-            c = type(glo)(node[current, NODE_COM], node[current, NODE_COM + 1], node[current, NODE_COM + 2])
-            node_hmax = node[current, NODE_HMAX]
-            open2 = node[current, NODE_OPEN2]
-            soft = two * wp.max(ghmax, node_hmax)
-            group_accepts = False
-            if point_box_distance2(c, glo, ghi) > open2:
-                group_accepts = node_box_distance2(node, current, glo, ghi) >= soft * soft
-            if group_accepts or l - f + 1 <= leaf_size:
-                M = node[current, NODE_MASS]
-                qxx = node[current, NODE_Q + 0]
-                qxy = node[current, NODE_Q + 1]
-                qxz = node[current, NODE_Q + 2]
-                qyy = node[current, NODE_Q + 3]
-                qyz = node[current, NODE_Q + 4]
-                qzz = node[current, NODE_Q + 5]
-                clo = type(glo)(node[current, NODE_LO], node[current, NODE_LO + 1], node[current, NODE_LO + 2])
-                chi = type(glo)(node[current, NODE_HI], node[current, NODE_HI + 1], node[current, NODE_HI + 2])
-                for p in range(gf, gl + 1):
-                    xp = points[p]
-                    hp = h[p]
-                    dx = xp - c
-                    soft_p = two * wp.max(hp, node_hmax)
-                    beyond = group_accepts
-                    if not beyond:
-                        beyond = point_box_distance2(xp, clo, chi) >= soft_p * soft_p
-                    if beyond and (group_accepts or wp.dot(dx, dx) > open2):
-                        a, q = quadrupole_field(dx, M, qxx, qxy, qxz, qyy, qyz, qzz)
-                        acc[p] = acc[p] + a
-                        pot[p] = pot[p] + q
-                    elif beyond:
-                        # x_p is beyond every member's softening: Newtonian pairs (p is not a member)
-                        ap = acc[p]
-                        up = pot[p]
-                        for j in range(f, l + 1):
-                            dxj = xp - points[j]
-                            a, q = pair_newton(dxj, wp.dot(dxj, dxj), mass[j])
-                            ap += a
-                            up += q
-                        acc[p] = ap
-                        pot[p] = up
-                    else:
-                        ap = acc[p]
-                        up = pot[p]
-                        zp = zero
-                        if correction != 0:
-                            zp = zeta_over_omega[p]
-                        for j in range(f, l + 1):
-                            if j != p:
-                                dxj = xp - points[j]
-                                r2 = wp.dot(dxj, dxj)
-                                hj = h[j]
-                                if pair_is_near(r2, hp, hj):
-                                    zj = zero
-                                    if correction != 0:
-                                        zj = zeta_over_omega[j]
-                                    a, q = pair_near(dxj, r2, hp, hj, mass[j], zp, zj, correction)
-                                    ap += a
-                                    up += q
-                                else:
-                                    a, q = pair_newton(dxj, r2, mass[j])
-                                    ap += a
-                                    up += q
-                        acc[p] = ap
-                        pot[p] = up
-                current = next_node(right_of_split, n, l)
-            else:
-                current = int(left[current])
+    @wp.kernel(module=module)
+    def bbox_chunks(points: wp.array(dtype=Any), n: int, chunk: int, partial: wp.array2d(dtype=Any)):
+        """Chunk c: componentwise min (columns 0-2) and max (3-5) of points[c*chunk : (c+1)*chunk]."""
+        c = wp.tid()
+        start = c * chunk
+        end = wp.min(start + chunk, n)
+        lo = points[start]
+        hi = points[start]
+        for k in range(start + 1, end):
+            p = points[k]
+            lo = wp.min(lo, p)
+            hi = wp.max(hi, p)
+        for a in range(3):
+            partial[c, a] = lo[a]
+            partial[c, 3 + a] = hi[a]
+
+    @wp.kernel(module=module)
+    def bbox_final(partial: wp.array2d(dtype=Any), n_chunks: int, box: wp.array(dtype=Any)):
+        """box = (lo x, y, z, hi x, y, z) over the chunks (one thread; min/max are exact, so the
+        result does not depend on the chunking)."""
+        for a in range(3):
+            lo = partial[0, a]
+            hi = partial[0, 3 + a]
+            for c in range(1, n_chunks):
+                lo = wp.min(lo, partial[c, a])
+                hi = wp.max(hi, partial[c, 3 + a])
+            box[a] = lo
+            box[3 + a] = hi
+
+    @wp.kernel(module=module)
+    def morton_codes(
+        points: wp.array(dtype=Any), box: wp.array(dtype=Any), keys: wp.array(dtype=wp.int64), values: wp.array(dtype=wp.int32)
+    ):
+        """keys[i] = Morton key of particle i in the cube of side max(box extent) at box lo; values[i] = i."""
+        i = wp.tid()
+        p = points[i]
+        side = wp.max(box[3] - box[0], wp.max(box[4] - box[1], box[5] - box[2]))
+        scale = type(side)(0.0)
+        if side > type(side)(0.0):
+            scale = type(side)(2097151.0) / side
+        kx = spread_bits(cell_coordinate(p[0], box[0], scale))
+        ky = spread_bits(cell_coordinate(p[1], box[1], scale))
+        kz = spread_bits(cell_coordinate(p[2], box[2], scale))
+        keys[i] = (kx << wp.int64(2)) | (ky << wp.int64(1)) | kz
+        values[i] = wp.int32(i)
+
+    @wp.kernel(module=module)
+    def gather_sorted(
+        order: wp.array(dtype=wp.int32),
+        points: wp.array(dtype=Any),
+        mass: wp.array(dtype=Any),
+        h: wp.array(dtype=Any),
+        sorted_points: wp.array(dtype=Any),
+        sorted_mass: wp.array(dtype=Any),
+        sorted_h: wp.array(dtype=Any),
+    ):
+        k = wp.tid()
+        p = order[k]
+        sorted_points[k] = points[p]
+        sorted_mass[k] = mass[p]
+        sorted_h[k] = h[p]
+
+    @wp.kernel(module=module)
+    def radix_tree(
+        keys: wp.array(dtype=wp.int64),
+        n: int,
+        first: wp.array(dtype=wp.int32),
+        last: wp.array(dtype=wp.int32),
+        left: wp.array(dtype=wp.int32),
+        right: wp.array(dtype=wp.int32),
+        right_of_split: wp.array(dtype=wp.int32),
+    ):
+        """Internal node i of the Karras (2012, Fig. 4) tree over the n sorted keys.
+
+        Nodes 0 .. n-2 are internal (0 is the root), n-1+j is leaf j (sorted particle j). Writes the
+        node's range, its children, and the right child also into right_of_split[split] (each split
+        position belongs to exactly one internal node, so no two threads write the same slot)."""
+        i = wp.tid()
+        d = int(1)
+        if common_prefix(keys, n, i, i + 1) < common_prefix(keys, n, i, i - 1):
+            d = -1
+        delta_min = common_prefix(keys, n, i, i - d)
+        l_max = int(2)
+        while common_prefix(keys, n, i, i + l_max * d) > delta_min:
+            l_max *= 2
+        length = int(0)
+        t = l_max // 2
+        while t >= 1:
+            if common_prefix(keys, n, i, i + (length + t) * d) > delta_min:
+                length += t
+            t = t // 2
+        j = i + length * d
+        delta_node = common_prefix(keys, n, i, j)
+        s = int(0)
+        div = int(2)
+        while True:
+            t = (length + div - 1) // div
+            if common_prefix(keys, n, i, i + (s + t) * d) > delta_node:
+                s += t
+            if t <= 1:
+                break
+            div *= 2
+        split = i + s * d + wp.min(d, 0)
+        lo = wp.min(i, j)
+        hi = wp.max(i, j)
+        left_child = split
+        if lo == split:
+            left_child = n - 1 + split
+        right_child = split + 1
+        if hi == split + 1:
+            right_child = n - 1 + split + 1
+        first[i] = wp.int32(lo)
+        last[i] = wp.int32(hi)
+        left[i] = wp.int32(left_child)
+        right[i] = wp.int32(right_child)
+        right_of_split[split] = wp.int32(right_child)
+
+    @wp.kernel(module=module)
+    def node_moments(
+        part: int,
+        parts: int,
+        count: int,
+        points: wp.array(dtype=Any),
+        mass: wp.array(dtype=Any),
+        h: wp.array(dtype=Any),
+        first: wp.array(dtype=wp.int32),
+        last: wp.array(dtype=wp.int32),
+        inv_theta2: Any,
+        node: wp.array2d(dtype=Any),
+    ):
+        """Row i of ``node`` from the sorted particles first[i] .. last[i] (module docstring).
+
+        Second moments are summed about the range's first particle (a member, so no cancellation
+        beyond the node's own size) and shifted to the centre of mass. A massless node takes its box
+        centre as centre (its field is zero)."""
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        f = int(first[i])
+        l = int(last[i])
+        x0 = points[f]
+        zero = type(inv_theta2)(0.0)
+        M = zero
+        s1 = type(x0)(zero, zero, zero)
+        sxx = zero
+        sxy = zero
+        sxz = zero
+        syy = zero
+        syz = zero
+        szz = zero
+        lo = x0
+        hi = x0
+        hmax = zero
+        for k in range(f, l + 1):
+            p = points[k]
+            m = mass[k]
+            d = p - x0
+            M += m
+            s1 += m * d
+            sxx += m * d[0] * d[0]
+            sxy += m * d[0] * d[1]
+            sxz += m * d[0] * d[2]
+            syy += m * d[1] * d[1]
+            syz += m * d[1] * d[2]
+            szz += m * d[2] * d[2]
+            lo = wp.min(lo, p)
+            hi = wp.max(hi, p)
+            hmax = wp.max(hmax, h[k])
+        c = type(inv_theta2)(0.5) * (lo + hi) - x0
+        if M > zero:
+            c = s1 / M
+            sxx -= M * c[0] * c[0]
+            sxy -= M * c[0] * c[1]
+            sxz -= M * c[0] * c[2]
+            syy -= M * c[1] * c[1]
+            syz -= M * c[1] * c[2]
+            szz -= M * c[2] * c[2]
         else:
-            # a single particle (a leaf child of a node with more than leaf_size)
-            j = f
-            xj = points[j]
-            hj = h[j]
-            mj = mass[j]
-            zj = zero
-            if correction != 0:
-                zj = zeta_over_omega[j]
-            for p in range(gf, gl + 1):
-                if p != j:
-                    dxj = points[p] - xj
-                    r2 = wp.dot(dxj, dxj)
-                    hp = h[p]
-                    if pair_is_near(r2, hp, hj):
-                        zp = zero
-                        if correction != 0:
-                            zp = zeta_over_omega[p]
-                        a, q = pair_near(dxj, r2, hp, hj, mj, zp, zj, correction)
-                        acc[p] = acc[p] + a
-                        pot[p] = pot[p] + q
-                    else:
-                        a, q = pair_newton(dxj, r2, mj)
-                        acc[p] = acc[p] + a
-                        pot[p] = pot[p] + q
-            current = next_node(right_of_split, n, l)
-    for p in range(gf, gl + 1):
-        i = order[p]
-        if active[i] == type(G)(0.0):
-            continue
-        a = acc[p]
-        F[i, 3] = F[i, 3] + G * a[0]
-        F[i, 4] = F[i, 4] + G * a[1]
-        F[i, 5] = F[i, 5] + G * a[2]
-        potential[i] = G * pot[p]
+            sxx = zero
+            sxy = zero
+            sxz = zero
+            syy = zero
+            syz = zero
+            szz = zero
+        com = x0 + c
+        b2 = zero
+        for a in range(3):
+            e = wp.max(com[a] - lo[a], hi[a] - com[a])
+            b2 += e * e
+            node[i, NODE_COM + a] = com[a]
+            node[i, NODE_LO + a] = lo[a]
+            node[i, NODE_HI + a] = hi[a]
+        trace = sxx + syy + szz
+        three = type(inv_theta2)(3.0)
+        node[i, NODE_MASS] = M
+        node[i, NODE_HMAX] = hmax
+        node[i, NODE_OPEN2] = b2 * inv_theta2
+        node[i, NODE_Q + 0] = three * sxx - trace
+        node[i, NODE_Q + 1] = three * sxy
+        node[i, NODE_Q + 2] = three * sxz
+        node[i, NODE_Q + 3] = three * syy - trace
+        node[i, NODE_Q + 4] = three * syz
+        node[i, NODE_Q + 5] = three * szz - trace
 
+    @wp.kernel(module=module)
+    def clear_groups(n: int, group_node: wp.array(dtype=wp.int32)):
+        """group_node[k] = -1 (no group starts at sorted index k); for n = 1 the one leaf is the group."""
+        k = wp.tid()
+        group_node[k] = wp.int32(-1)
+        if n == 1:
+            group_node[k] = wp.int32(0)
 
-instantiate(globals(), vectors=("points", "sorted_points", "acc"))
+    @wp.kernel(module=module)
+    def mark_groups(
+        first: wp.array(dtype=wp.int32),
+        last: wp.array(dtype=wp.int32),
+        left: wp.array(dtype=wp.int32),
+        right: wp.array(dtype=wp.int32),
+        n: int,
+        group_size: int,
+        group_node: wp.array(dtype=wp.int32),
+    ):
+        """Walk groups: the largest nodes holding at most ``group_size`` particles. A child with at
+        most group_size particles of a node with more is one (the root, if it is small enough);
+        group_node[first of the group] = the group's node. Each node has one parent, so every slot
+        is written by at most one thread."""
+        i = wp.tid()
+        count = int(last[i]) - int(first[i]) + 1
+        if count <= group_size:
+            if i == 0:
+                group_node[0] = wp.int32(0)
+            return
+        for side in range(2):
+            c = int(left[i])
+            if side == 1:
+                c = int(right[i])
+            f, l = node_range(first, last, n, c)
+            if l - f + 1 <= group_size:
+                group_node[f] = wp.int32(c)
+
+    @wp.kernel(module=module)
+    def sorted_zeta_over_omega(
+        order: wp.array(dtype=wp.int32),
+        zeta: wp.array(dtype=Any),
+        omega: wp.array(dtype=Any),
+        zeta_over_omega: wp.array(dtype=Any),
+    ):
+        """zeta/Omega of the particle at sorted position k (zeta from the density pass)."""
+        k = wp.tid()
+        q = order[k]
+        zeta_over_omega[k] = zeta[q] / omega[q]
+
+    @wp.kernel(module=module)
+    def tree_gravity(
+        part: int,
+        parts: int,
+        count: int,
+        points: wp.array(dtype=Any),
+        mass: wp.array(dtype=Any),
+        h: wp.array(dtype=Any),
+        zeta_over_omega: wp.array(dtype=Any),
+        order: wp.array(dtype=wp.int32),
+        group_node: wp.array(dtype=wp.int32),
+        first: wp.array(dtype=wp.int32),
+        last: wp.array(dtype=wp.int32),
+        left: wp.array(dtype=wp.int32),
+        right_of_split: wp.array(dtype=wp.int32),
+        node: wp.array2d(dtype=Any),
+        n: int,
+        leaf_size: int,
+        G: Any,
+        active: wp.array(dtype=Any),
+        acc: wp.array(dtype=Any),
+        pot: wp.array(dtype=Any),
+        F: wp.array2d(dtype=Any),
+        potential: wp.array(dtype=Any),
+    ):
+        """Add the gravitational acceleration of each member i of group k to F[i, 3:6] and write
+        its potential (same definitions as gravity_direct). A node is accepted for the whole group
+        (its quadrupole field applied to every member) when
+
+            dist(com, group box)^2 > (b_max/theta)^2  and  dist(group box, node box) >= 2 max(h_max group, h_max node),
+
+        i.e. when every member passes the per-particle test
+
+            |x_i - com|^2 > (b_max/theta)^2  and  dist(x_i, node box) >= 2 max(h_i, h_max node).   (*)
+
+        A node failing the group test is opened; one of at most ``leaf_size`` particles is instead
+        decided member by member: its quadrupole where (*) holds, else its particles one by one
+        (Newtonian when x_i is beyond 2 max(h_i, h_max node) of its box, else the direct sum's exact
+        pair functions, softening and correction included). So every member sees what a walk of its
+        own with the test (*) would give, apart from the nodes its group opened for its neighbours,
+        which it sees at finer resolution. ``acc``/``pot`` are the scratch sums (sorted order).
+        Only members with active[i] = 1 are written (all of them, except with individual time
+        steps), and a group without an active member is not walked."""
+        k = split_index(wp.tid(), part, parts)
+        if k >= count:
+            return
+        g = int(group_node[k])
+        if g < 0:
+            return
+        gf, gl = node_range(first, last, n, g)
+        awake = int(0)
+        for p in range(gf, gl + 1):
+            if active[order[p]] != type(G)(0.0):
+                awake = 1
+        if awake == 0:
+            return
+        glo, ghi, ghmax = group_box(node, points, h, n, g)
+        zero = type(G)(0.0)
+        two = type(G)(2.0)
+        for p in range(gf, gl + 1):
+            acc[p] = type(glo)(zero, zero, zero)
+            pot[p] = zero
+        current = int(0)
+        while current >= 0:
+            f, l = node_range(first, last, n, current)
+            if current < n - 1:
+                c = type(glo)(node[current, NODE_COM], node[current, NODE_COM + 1], node[current, NODE_COM + 2])
+                node_hmax = node[current, NODE_HMAX]
+                open2 = node[current, NODE_OPEN2]
+                soft = two * wp.max(ghmax, node_hmax)
+                group_accepts = False
+                if point_box_distance2(c, glo, ghi) > open2:
+                    group_accepts = node_box_distance2(node, current, glo, ghi) >= soft * soft
+                if group_accepts or l - f + 1 <= leaf_size:
+                    M = node[current, NODE_MASS]
+                    qxx = node[current, NODE_Q + 0]
+                    qxy = node[current, NODE_Q + 1]
+                    qxz = node[current, NODE_Q + 2]
+                    qyy = node[current, NODE_Q + 3]
+                    qyz = node[current, NODE_Q + 4]
+                    qzz = node[current, NODE_Q + 5]
+                    clo = type(glo)(node[current, NODE_LO], node[current, NODE_LO + 1], node[current, NODE_LO + 2])
+                    chi = type(glo)(node[current, NODE_HI], node[current, NODE_HI + 1], node[current, NODE_HI + 2])
+                    for p in range(gf, gl + 1):
+                        xp = points[p]
+                        hp = h[p]
+                        dx = xp - c
+                        soft_p = two * wp.max(hp, node_hmax)
+                        beyond = group_accepts
+                        if not beyond:
+                            beyond = point_box_distance2(xp, clo, chi) >= soft_p * soft_p
+                        if beyond and (group_accepts or wp.dot(dx, dx) > open2):
+                            a, q = quadrupole_field(dx, M, qxx, qxy, qxz, qyy, qyz, qzz)
+                            acc[p] = acc[p] + a
+                            pot[p] = pot[p] + q
+                        elif beyond:
+                            # x_p is beyond every member's softening: Newtonian pairs (p is not a member)
+                            ap = acc[p]
+                            up = pot[p]
+                            for j in range(f, l + 1):
+                                dxj = xp - points[j]
+                                a, q = pair_newton(dxj, wp.dot(dxj, dxj), mass[j])
+                                ap += a
+                                up += q
+                            acc[p] = ap
+                            pot[p] = up
+                        else:
+                            ap = acc[p]
+                            up = pot[p]
+                            zp = zero
+                            if wp.static(CORRECTION):
+                                zp = zeta_over_omega[p]
+                            for j in range(f, l + 1):
+                                if j != p:
+                                    dxj = xp - points[j]
+                                    r2 = wp.dot(dxj, dxj)
+                                    hj = h[j]
+                                    if pair_is_near(r2, hp, hj):
+                                        zj = zero
+                                        if wp.static(CORRECTION):
+                                            zj = zeta_over_omega[j]
+                                        a, q = pair_near(dxj, r2, hp, hj, mass[j], zp, zj, CORRECTION_CODE)
+                                        ap += a
+                                        up += q
+                                    else:
+                                        a, q = pair_newton(dxj, r2, mass[j])
+                                        ap += a
+                                        up += q
+                            acc[p] = ap
+                            pot[p] = up
+                    current = next_node(right_of_split, n, l)
+                else:
+                    current = int(left[current])
+            else:
+                # a single particle (a leaf child of a node with more than leaf_size)
+                j = f
+                xj = points[j]
+                hj = h[j]
+                mj = mass[j]
+                zj = zero
+                if wp.static(CORRECTION):
+                    zj = zeta_over_omega[j]
+                for p in range(gf, gl + 1):
+                    if p != j:
+                        dxj = points[p] - xj
+                        r2 = wp.dot(dxj, dxj)
+                        hp = h[p]
+                        if pair_is_near(r2, hp, hj):
+                            zp = zero
+                            if wp.static(CORRECTION):
+                                zp = zeta_over_omega[p]
+                            a, q = pair_near(dxj, r2, hp, hj, mj, zp, zj, CORRECTION_CODE)
+                            acc[p] = acc[p] + a
+                            pot[p] = pot[p] + q
+                        else:
+                            a, q = pair_newton(dxj, r2, mj)
+                            acc[p] = acc[p] + a
+                            pot[p] = pot[p] + q
+                current = next_node(right_of_split, n, l)
+        for p in range(gf, gl + 1):
+            i = order[p]
+            if active[i] == type(G)(0.0):
+                continue
+            a = acc[p]
+            F[i, 3] = F[i, 3] + G * a[0]
+            F[i, 4] = F[i, 4] + G * a[1]
+            F[i, 5] = F[i, 5] + G * a[2]
+            potential[i] = G * pot[p]
+
+    kernels = TreeKernels(
+        bbox_chunks, bbox_final, morton_codes, gather_sorted, radix_tree, node_moments, clear_groups, mark_groups,
+        sorted_zeta_over_omega, tree_gravity,
+    )
+    for kernel in vars(kernels).values():
+        if kernel.is_generic:
+            wp.overload(kernel, [concrete_type(a, scalar, vector, VECTORS) for a in kernel.adj.args])
+    return kernels
