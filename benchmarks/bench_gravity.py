@@ -180,8 +180,8 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         def reference():
             F.zero_()
             wp.launch(
-                gk.gravity_direct, dim=k,
-                inputs=[0, 1, k, state.points, state.mass, state.smoothing_length, state.omega, direct.zeta, direct.G, n, 1, state.active],
+                gk.direct_gravity_kernel(True, state.scalar), dim=k,
+                inputs=[0, 1, k, state.points, state.mass, state.smoothing_length, state.omega, direct.zeta, direct.G, n, state.active],
                 outputs=[F, direct.potential], device=device,
             )
 

@@ -107,11 +107,12 @@ def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     ones = wp.array(np.ones(n), dtype=wp.float64)
     F = wp.zeros((n, 7), dtype=wp.float64)
     pot = wp.zeros(n, dtype=wp.float64)
-    args = [x, m, h, ones, ones, wp.float64(1.0), n, 0, ones]
+    args = [x, m, h, ones, ones, wp.float64(1.0), n, ones]
+    kernel = gk.direct_gravity_kernel(False, wp.float64)
     launcher = Launcher("cpu", n, threads=available_threads())
 
     def launch():
-        launcher.split("gravity", lambda part, parts, dim: wp.launch(gk.gravity_direct, dim=dim, inputs=[part, parts, n, *args], outputs=[F, pot]))
+        launcher.split("gravity", lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, *args], outputs=[F, pot]))
 
     launch()
     wp.synchronize()

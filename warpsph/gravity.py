@@ -107,6 +107,12 @@ class GravityTree:
                 outputs=[self.group_node], device=dev,
             )
 
+    def use_correction(self, on: bool) -> None:
+        """Walk with (or without) the adaptive-softening correction from now on."""
+        from .kernels import tree
+
+        self.tk = tree.tree_kernels(on, self.state.scalar)
+
     def _tree_args(self):
         return [self.first, self.last, self.left, self.right_of_split, self.node, self.n, self.leaf_size]
 
@@ -147,7 +153,7 @@ class SelfGravity:
         self.state = state
         self.grid = grid
         self.G = state.scalar(G)
-        self.correction = bool(adaptive_h)
+        self._correction = bool(adaptive_h)
         self.zeta = state.zeros()
         self.zeta_from_density = bool(zeta_from_density)
         self.potential = state.zeros()
@@ -155,9 +161,26 @@ class SelfGravity:
         self.opening_angle = float(config["opening_angle"])
         self.leaf_size = int(config["leaf_size"])
         self.group_size = int(config["group_size"])
+        self.direct = None  # the direct-sum kernel, with or without the correction
+        if self.method == "direct":
+            self.direct = gk.direct_gravity_kernel(self._correction, state.scalar)
         self.tree = None
         if self.method == "tree":
-            self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size, self.launcher, self.correction)
+            self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size, self.launcher, self._correction)
+
+    @property
+    def correction(self) -> bool:
+        """Whether the Price & Monaghan (2007) adaptive-softening correction is added (adaptive h)."""
+        return self._correction
+
+    @correction.setter
+    def correction(self, on: bool) -> None:
+        """Switching it selects the kernels generated for the new value (a test compares both)."""
+        self._correction = bool(on)
+        if self.direct is not None:
+            self.direct = gk.direct_gravity_kernel(self._correction, self.state.scalar)
+        if self.tree is not None:
+            self.tree.use_correction(self._correction)
 
     def accumulate(self, F: wp.array) -> None:
         st = self.state
@@ -177,9 +200,9 @@ class SelfGravity:
             self.tree.gravity(self.G, st.active, F, self.potential)
             return
         self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
-            gk.gravity_direct,
+            self.direct,
             dim=dim,
-            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, st.count, int(self.correction), st.active],
+            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, st.count, st.active],
             outputs=[F, self.potential],
             device=st.device,
         ))

@@ -13,14 +13,15 @@ node is never approximated while the particle is within 2 max(h) of its bounding
 methods apply the correction to exactly the same pairs, with no extra neighbour pass.
 """
 
+import functools
 from typing import Any
 
 import warp as wp
 
-from . import instantiate
-from .split import split_index
-
+from . import concrete_type, instantiate
+from .pairs.structs import NO_ADJOINT, vector_type
 from .smoothing import kernel_grad_w, softened_force, softened_potential, softened_potential_dh
+from .split import split_index
 
 
 @wp.func
@@ -49,6 +50,8 @@ def pair_near(dx: Any, r2: Any, hi: Any, hj: Any, mj: Any, zi: Any, zj: Any, cor
     dx = x_i - x_j, zi = zeta_i/Omega_i, zj = zeta_j/Omega_j. x_ij / r_ij is taken as 0 at r = 0.
     The direct sum and the tree walk both call this (and :func:`pair_newton` for the far pairs),
     so a pair evaluated exactly by the tree is the direct sum's term (same expressions).
+    ``correction`` is a constant at every call (the callers' generated option, 0 or 1), so the
+    compiler folds its branch away.
     """
     zero = type(hi)(0.0)
     half = type(hi)(0.5)
@@ -101,67 +104,79 @@ def gravity_zeta(
     zeta[i] = -hi / (type(hi)(3.0) * density[i]) * s
 
 
-@wp.kernel
-def gravity_direct(
-    part: int,
-    parts: int,
-    count: int,
-    points: wp.array(dtype=Any),
-    mass: wp.array(dtype=Any),
-    h: wp.array(dtype=Any),
-    omega: wp.array(dtype=Any),
-    zeta: wp.array(dtype=Any),
-    G: Any,
-    n: int,
-    correction: int,
-    active: wp.array(dtype=Any),
-    F: wp.array2d(dtype=Any),
-    potential: wp.array(dtype=Any),
-):
-    """Add the softened gravitational acceleration of particle i to F[i, 3:6]:
+@functools.cache
+def direct_gravity_kernel(correction: bool, scalar):
+    """The direct-sum kernel ``gravity_direct`` in precision ``scalar``, with the Price & Monaghan
+    (2007) adaptive-softening correction (``correction``: adaptive h) or without it, a constant of
+    the generated code (``wp.static``); its own Warp module, named by both, forward only."""
+    CORRECTION = bool(correction)
+    CORRECTION_CODE = 1 if CORRECTION else 0  # pair_near's argument
+    module = f"warpsph.kernels.gravity.direct_{scalar.__name__}_{'corrected' if CORRECTION else 'plain'}"
+    wp.set_module_options(NO_ADJOINT, module=module)
 
-        a_i = -(G/2) sum_j m_j [phi'(r, h_i) + phi'(r, h_j)] x_ij / r_ij                    (15)
-            - (G/2) sum_j m_j [zeta_i/Omega_i grad W(h_i) + zeta_j/Omega_j grad W(h_j)]     (if correction)
+    @wp.kernel(module=module)
+    def gravity_direct(
+        part: int,
+        parts: int,
+        count: int,
+        points: wp.array(dtype=Any),
+        mass: wp.array(dtype=Any),
+        h: wp.array(dtype=Any),
+        omega: wp.array(dtype=Any),
+        zeta: wp.array(dtype=Any),
+        G: Any,
+        n: int,
+        active: wp.array(dtype=Any),
+        F: wp.array2d(dtype=Any),
+        potential: wp.array(dtype=Any),
+    ):
+        """Add the softened gravitational acceleration of particle i to F[i, 3:6]:
 
-    and write the potential per unit mass, potential_i = (G/2) sum_j m_j [phi(r,h_i) + phi(r,h_j)],
-    so that E_grav = 1/2 sum_i m_i potential_i (pair by pair: :func:`pair_near`, :func:`pair_newton`).
-    """
-    i = split_index(wp.tid(), part, parts)
-    if i >= count:
-        return
-    if active[i] == type(G)(0.0):
-        return  # individual time steps: only the active particles are targets
-    xi = points[i]
-    hi = h[i]
-    zero = type(G)(0.0)
-    acc = type(xi)(zero, zero, zero)
-    pot = zero
-    zi = zero
-    if correction != 0:
-        zi = zeta[i] / omega[i]
-    one = type(G)(1.0)
-    for j in range(n):
-        if j != i:
-            dx = xi - points[j]
-            r2 = wp.dot(dx, dx)
-            hj = h[j]
-            mj = mass[j]
-            if pair_is_near(r2, hi, hj):
-                zj = zero
-                if correction != 0:
-                    zj = zeta[j] / omega[j]
-                a, p = pair_near(dx, r2, hi, hj, mj, zi, zj, correction)
-                acc += a
-                pot += p
-            else:
-                # pair_newton, written out: most pairs take this branch
-                inv_r = one / wp.sqrt(r2)
-                pot -= mj * inv_r
-                acc -= (mj * inv_r * inv_r * inv_r) * dx
-    F[i, 3] = F[i, 3] + G * acc[0]
-    F[i, 4] = F[i, 4] + G * acc[1]
-    F[i, 5] = F[i, 5] + G * acc[2]
-    potential[i] = G * pot
+            a_i = -(G/2) sum_j m_j [phi'(r, h_i) + phi'(r, h_j)] x_ij / r_ij                    (15)
+                - (G/2) sum_j m_j [zeta_i/Omega_i grad W(h_i) + zeta_j/Omega_j grad W(h_j)]     (with the correction)
+
+        and write the potential per unit mass, potential_i = (G/2) sum_j m_j [phi(r,h_i) + phi(r,h_j)],
+        so that E_grav = 1/2 sum_i m_i potential_i (pair by pair: :func:`pair_near`, :func:`pair_newton`).
+        """
+        i = split_index(wp.tid(), part, parts)
+        if i >= count:
+            return
+        if active[i] == type(G)(0.0):
+            return  # individual time steps: only the active particles are targets
+        xi = points[i]
+        hi = h[i]
+        zero = type(G)(0.0)
+        acc = type(xi)(zero, zero, zero)
+        pot = zero
+        zi = zero
+        if wp.static(CORRECTION):
+            zi = zeta[i] / omega[i]
+        one = type(G)(1.0)
+        for j in range(n):
+            if j != i:
+                dx = xi - points[j]
+                r2 = wp.dot(dx, dx)
+                hj = h[j]
+                mj = mass[j]
+                if pair_is_near(r2, hi, hj):
+                    zj = zero
+                    if wp.static(CORRECTION):
+                        zj = zeta[j] / omega[j]
+                    a, p = pair_near(dx, r2, hi, hj, mj, zi, zj, CORRECTION_CODE)
+                    acc += a
+                    pot += p
+                else:
+                    # pair_newton, written out: most pairs take this branch
+                    inv_r = one / wp.sqrt(r2)
+                    pot -= mj * inv_r
+                    acc -= (mj * inv_r * inv_r * inv_r) * dx
+        F[i, 3] = F[i, 3] + G * acc[0]
+        F[i, 4] = F[i, 4] + G * acc[1]
+        F[i, 5] = F[i, 5] + G * acc[2]
+        potential[i] = G * pot
+
+    wp.overload(gravity_direct, [concrete_type(a, scalar, vector_type(scalar)) for a in gravity_direct.adj.args])
+    return gravity_direct
 
 
 instantiate(globals())
