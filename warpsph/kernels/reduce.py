@@ -11,16 +11,19 @@ import warp as wp
 
 from . import instantiate
 
-OP_MIN = 0
-OP_MAX = 1
-OP_SUM = 2
+# the fold of a reduction (reduction.Reducer.min / max / sum); one kernel serves all three, so
+# the reducer's launches of a step share one module
+OP_MIN = wp.constant(0)
+OP_MAX = wp.constant(1)
+OP_SUM = wp.constant(2)
 
 
 @wp.func
 def fold(op: int, a: Any, b: Any):
-    if op == 0:
+    """a and b folded by ``op`` (OP_MIN, OP_MAX, OP_SUM)."""
+    if op == OP_MIN:
         return wp.min(a, b)
-    if op == 1:
+    if op == OP_MAX:
         return wp.max(a, b)
     return a + b
 
