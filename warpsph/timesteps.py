@@ -228,7 +228,7 @@ class IndividualLeapfrog(Integrator):
         where block gravity is evaluated for all."""
         st, dev, model, r = self.state, self.device, self.model, self.model.reducer
         k, fields = self.kernels, self.fields
-        wp.launch(k.drift_all, dim=st.count, inputs=[fields], device=dev)
+        wp.launch(k.drift_all, dim=st.count, inputs=[st.Y, self.ticks, self.tick_dt], device=dev)
         wp.launch(k.predict, dim=st.count, inputs=[fields], device=dev)
         model.rhs(self.Y_pred, st.F, gravity=not self.block_gravity)
         if self.block_gravity:

@@ -106,9 +106,9 @@ def block_fields(scalar):
 @functools.cache
 def timebin_kernels(options: BinOptions, scalar):
     """The row kernels of individual time steps for ``options`` in precision ``scalar``, as a
-    namespace with open_block, drift_all, predict, close, reopen (each taking one
-    :func:`block_fields` struct) and the block-gravity helpers clear_gravity, add_gravity,
-    copy_gravity, gravity_time_step."""
+    namespace with open_block, predict, close, reopen (each taking one :func:`block_fields`
+    struct), drift_all and the block-gravity helpers clear_gravity, add_gravity, copy_gravity,
+    gravity_time_step (a few arrays each)."""
     BLOCK_GRAVITY, SPLIT, PAIR_KICKS = options.block_gravity, options.split_gravity, options.pair_kicks
     PREDICT_H, DIM = options.predict_h, options.dimension
     Fields = block_fields(scalar)
@@ -163,12 +163,12 @@ def timebin_kernels(options: BinOptions, scalar):
                 s.Y[i, c] = s.Y[i, c] + rest * s.G[i, c]
 
     @wp.kernel(module=module)
-    def drift_all(s: Fields):
+    def drift_all(Y: wp.array2d(dtype=scalar), ticks: wp.array(dtype=wp.int32), tick_dt: wp.array(dtype=scalar)):
         """x_i += (t_next - t_now) v_i for every particle (ticks = [t_now, t_next])."""
         i = wp.tid()
-        span = scalar(float(s.ticks[1] - s.ticks[0])) * s.tick_dt[0]
+        span = scalar(float(ticks[1] - ticks[0])) * tick_dt[0]
         for c in range(3):
-            s.Y[i, c] = s.Y[i, c] + span * s.Y[i, c + 3]
+            Y[i, c] = Y[i, c] + span * Y[i, c + 3]
 
     @wp.kernel(module=module)
     def predict(s: Fields):
