@@ -9,8 +9,6 @@ os.environ.setdefault("WARP_CACHE_PATH", str(ROOT / ".warp_cache"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 # relaxed planets are cached; keep the test suite's out of the user's home folder
 os.environ.setdefault("WARPSPH_CACHE_DIR", str(ROOT / ".warp_cache" / "relaxed"))
-# ... and so are snapshot templates (warpsph/io/template.py)
-os.environ.setdefault("WARPSPH_TEMPLATE_DIR", str(ROOT / ".warp_cache" / "snapshot-templates"))
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))  # benchmarks/ (brute-force references) import from the root
 

@@ -184,4 +184,4 @@ def test_the_check_covers_every_module_a_run_of_the_scene_loads(scene):
         lists.append(set(json.loads(out.stdout.splitlines()[-1])))
     loaded, found = lists
     assert loaded and loaded <= found, sorted(loaded - found)
-    assert any(name.startswith("forces_kernel_") for name in loaded)
+    assert any(name.startswith("pair_pass__hydro_forces") for name in loaded)  # the generated force kernel

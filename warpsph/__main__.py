@@ -1,5 +1,4 @@
 import gc
-import os
 import sys
 
 from .console import guard_standard_streams
@@ -18,10 +17,8 @@ from .cli import main
 gc.freeze()
 code = main()
 kernel_cache.cleanup()
-# Every file of the run is written, closed and synced by now: leave without the interpreter's
-# teardown, which frees Warp's modules and kernels object by object (0.2-0.5 s on this machine,
-# a quarter of a 400-particle tube's whole process). The console streams drop what they cannot
-# write (warpsph/console.py), so these flushes cannot fail.
-sys.stdout.flush()
-sys.stderr.flush()
-os._exit(code)
+# A normal exit: exit handlers (Dask's clean-up, temporary folders) run and the streams are
+# flushed. Leaving with os._exit to skip the interpreter's teardown saved nothing measurable
+# (whole-process wall time of the lab tube, 10 alternating runs: 0.99x); the console streams drop
+# what they cannot write (warpsph/console.py), so the final flush cannot fail.
+sys.exit(code)

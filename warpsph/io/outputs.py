@@ -158,12 +158,10 @@ class OutputWriter:
 
     def sync(self) -> None:
         """Bring the index files up to date and make every output written so far durable
-        (see the module docstring); store the snapshots' template where it grew
-        (io/template.py)."""
+        (see the module docstring)."""
         if self.index_stale:
             self._write_index()
         self.deferred.sync()
-        self.snapshots.store_template()
 
     def write_checkpoint(self, ckpt, keep: int):
         """Sync the outputs, then write checkpoint ``ckpt`` (io/checkpoint.py); returns its path."""

@@ -257,19 +257,12 @@ class SnapshotWriter:
     the scene's parameters and units, the same in every snapshot). A dataset's values are
     copied straight into the bytes at its data's offset in the file (contiguous, as h5py
     stores them); the changed attributes go through HDF5. An overwritten file holds the same
-    bytes as one built afresh (tests/test_snapshot_writer.py). The first snapshot is made from
-    a stored template where one fits (io/template.py): then a steady run does not import h5py."""
+    bytes as one built afresh (tests/test_snapshot_writer.py)."""
 
-    def __init__(self, defer: DeferredSync | None = None, templates: Path | str | None = "default"):
-        """``templates``: the folder of snapshot templates (io/template.py), None for none;
-        by default template.template_dir()."""
-        from .template import template_dir
-
+    def __init__(self, defer: DeferredSync | None = None):
         self.defer = defer
-        self.templates = template_dir() if templates == "default" else (None if templates is None else Path(templates))
         self._last: tuple[Layout, bytes, dict] | None = None
         self._cache: dict = {}  # snapshot_layout's unchanging parts
-        self._stored: tuple | None = None  # (offsets, their count) of the template stored or used
 
     def write(self, path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
         layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics, self._cache)
@@ -277,39 +270,11 @@ class SnapshotWriter:
         if self._last is not None:
             before, before_image, offsets = self._last
             image = layout.refill(before, before_image, offsets)
-        elif self.templates is not None:  # the first snapshot: from its template, if one fits
-            from . import template
-
-            try:
-                made = template.first_image(self.templates, layout)
-            except Exception:  # a template is a cache: one that cannot be read is not used
-                made = None
-            if made is not None:
-                image, offsets = made
-                self._stored = (offsets, len(offsets))
         if image is None:
             image = layout.image()
             offsets = data_offsets(image, layout)
         atomic_write_bytes(path, image, self.defer)
         self._last = (layout, image, offsets)
-
-    def store_template(self) -> None:
-        """Store the last snapshot as the template of its structure (io/template.py) unless it
-        is the template stored or used before, with no offsets found since (OutputWriter.sync
-        calls this: before every checkpoint and the summary; a run that finds its template
-        stores nothing)."""
-        if self.templates is None or self._last is None:
-            return
-        layout, image, offsets = self._last
-        if self._stored is not None and self._stored[0] is offsets and self._stored[1] == len(offsets):
-            return
-        from . import template
-
-        try:
-            template.store(self.templates, layout, image, offsets)
-        except Exception:  # a template is a cache: one that cannot be stored never fails the run
-            pass
-        self._stored = (offsets, len(offsets))  # also where nothing could be stored: not tried again
 
 
 def data_offsets(image: bytes, layout: "Layout") -> dict:
