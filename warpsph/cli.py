@@ -139,9 +139,6 @@ def main(argv=None) -> int:
     except Interrupted as exc:
         print(f"warpsph: {exc}", file=sys.stderr)
         return exc.exit_code
-    except StopNow as exc:
-        print(f"warpsph: interrupted by a second {exc.name}: stopped at once, without a checkpoint", file=sys.stderr)
-        return exc.exit_code
     except KeyboardInterrupt:  # SIGINT before the handler is in place
         print("warpsph: interrupted", file=sys.stderr)
         return 130
@@ -161,17 +158,6 @@ def _scene_of(out_dir):
     return Scene(resolve(load_file(Path(out_dir) / "scene.yaml", "resolved scene")))
 
 
-class StopNow(KeyboardInterrupt):
-    """A second stop signal: the run ends at once, without a checkpoint, with exit 128 + signum."""
-
-    def __init__(self, signum: int):
-        import signal
-
-        super().__init__(signum)
-        self.name = signal.Signals(signum).name
-        self.exit_code = 128 + signum
-
-
 class _SignalStop:
     """SIGINT/SIGTERM/SIGHUP (a closed terminal or ssh session): the first asks the run to stop
     after the current step (it writes a checkpoint); a second one stops at once."""
@@ -184,10 +170,18 @@ class _SignalStop:
         return self.received
 
     def _handle(self, signum, frame):
+        import os
         import signal
 
         if self.received is not None:
-            raise StopNow(signum)
+            # Stop here, in the handler: an exception raised from a handler surfaces wherever the
+            # main thread is, and inside a callback Python prints and ignores it ("Exception
+            # ignored in ...") and the run goes on. Every file is written atomically, so none is
+            # left half-written under its name; the folder's lock goes with the process.
+            name = signal.Signals(signum).name
+            print(f"\nwarpsph: interrupted by a second {name}: stopped at once, without a checkpoint", file=sys.stderr)
+            sys.stderr.flush()
+            os._exit(128 + signum)
         self.received = signal.Signals(signum).name
         print(f"\nwarpsph: {self.received} received: finishing the step and writing a checkpoint (again to stop at once)", file=sys.stderr)
 
