@@ -392,6 +392,19 @@ def test_resume_removes_only_its_own_later_outputs(interrupted):
         assert not (interrupted / rel).exists(), rel
 
 
+def test_resume_removes_the_render_outputs_of_the_run_before_it(interrupted):
+    """The movie, stills, maps and figure of a run show it before its checkpoint: a resume removes
+    them (the run's render step draws them again from every frame, and would otherwise refuse to
+    replace them); a user's files beside them stay."""
+    planted = plant(interrupted, ["stills/mine.png", "maps/notes.txt", "movie.mp4.bak", "my_movie.mp4"])
+    stale = plant(interrupted, ["movie.mp4", "profiles.png", "stills/still_00003_end.png", "maps/map_00001.hdf5",
+                                ".movie.partial.mp4"])
+    assert warpsph.resume(interrupted).summary["status"] == "completed"
+    assert_kept(interrupted, planted)
+    for rel in stale:
+        assert not (interrupted / rel).exists(), rel
+
+
 @pytest.mark.parametrize("sub", ["snapshots", "frames", "checkpoints"])
 def test_resume_refuses_a_linked_subfolder(interrupted, capsys, other_run, sub):
     import shutil

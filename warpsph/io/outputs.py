@@ -28,7 +28,9 @@ import numpy as np
 from ..errors import OutputError
 from .atomic import DeferredSync, atomic_write_text, remove_stale_temporaries
 from .lock import FolderLock
-from .run_folder import RUN_LAYOUT, numbered_files, read_marker, remove_file, remove_outputs, write_marker
+from .run_folder import (
+    RENDER_OUTPUTS, RUN_LAYOUT, numbered_files, read_marker, remove_file, remove_outputs, write_marker,
+)
 from .snapshot import SnapshotWriter
 
 
@@ -89,6 +91,7 @@ class OutputWriter:
         if read_marker(self.out_dir) is None:  # a run folder from before the marker
             write_marker(self.out_dir, "run")
         remove_stale_temporaries(self.out_dir)
+        remove_outputs(self.out_dir, RENDER_OUTPUTS)  # they show the run before the checkpoint
         if (self.out_dir / "scene.yaml").read_text() != self.scene.to_yaml():  # resumed with --set
             atomic_write_text(self.out_dir / "scene.yaml", self.scene.to_yaml())
         self.index = ckpt.output_index

@@ -91,6 +91,14 @@ RUN_LAYOUT = Layout(
     },
     temporaries=(r"\.movie\.partial\.(?:mp4|gif)",),  # render/movie.py MovieWriter
 )
+#: render's outputs in a run folder: what a resumed run removes, since they show the run before
+#: it (the run's render step, scene section ``render``, draws them again from all the frames)
+RENDER_OUTPUTS = Layout(
+    "run",
+    files=(r"movie\.(?:mp4|gif)", r"profiles\.png"),
+    folders={"stills": RUN_LAYOUT.folders["stills"], "maps": RUN_LAYOUT.folders["maps"]},
+    temporaries=RUN_LAYOUT.temporaries,
+)
 STUDY_LAYOUT = Layout("study", files=(r"points\.csv", r"table\.md", r"pareto\.png", r"study\.yaml"))
 #: a study's point folders, points/NNN: run folders, with the study's own two files added
 POINTS = "points"
