@@ -47,7 +47,8 @@ def _format_summary(summary: dict, out_dir) -> str:
     rate_text = f"{rate:.3g} particle updates/s" if rate is not None else "particle updates/s not measured (no step after the first)"
     lines = [
         f"{summary['scene']}: {summary['particles']} particles, {summary['steps']} steps ({summary['integrator']}, {summary['precision']}, {summary['device']}) to t = {summary['t_end']:.6g}",
-        f"  wall time {wall['total']:.2f} s (start-up {wall['startup']:.2f} s, stepping {wall['stepping']:.2f} s, "
+        f"  wall time {wall['total']:.2f} s (start-up {wall['startup']:.2f} s, stepping {wall['stepping']:.2f} s"
+        f"{' since t = 0, the runs before the resume included' if summary.get('resumed_from') else ''}, "
         f"output {wall['output']:.2f} s); {rate_text}",
     ]
     if "l1_errors" in summary:
