@@ -52,6 +52,7 @@ def pair_rate(n: int, precision: str, device: str, repeat: int) -> tuple[float, 
     import warp as wp
 
     from warpsph.initial.polytrope import build_polytrope, place_particles
+    from warpsph.params import Params
     from warpsph.physics import ForceModel
     from warpsph.scene import Scene, resolve
     from warpsph.state import InitialParticles, ParticleState
@@ -71,7 +72,7 @@ def pair_rate(n: int, precision: str, device: str, repeat: int) -> tuple[float, 
     scene = Scene(resolve(raw))
     init = InitialParticles(x, np.zeros_like(x), m, np.ones(n), h, np.arange(n))
     state = ParticleState(init, 3, precision, device)
-    model = ForceModel(scene, state, internal={"G": 1.0})
+    model = ForceModel(Params.from_scene(scene), state, internal={"G": 1.0})
     model.rhs(state.Y, state.F)  # density, h, Omega; compiles everything
     grav = model.gravity
     grav.accumulate(state.F)
@@ -119,6 +120,7 @@ def _planet_clump(n: int, seed: int = 0):
 
 
 def _gravity_model(x, m, h, device: str, precision: str = "float64", **gravity):
+    from warpsph.params import Params
     from warpsph.physics import ForceModel
     from warpsph.scene import Scene, resolve
     from warpsph.state import InitialParticles, ParticleState
@@ -135,7 +137,7 @@ def _gravity_model(x, m, h, device: str, precision: str = "float64", **gravity):
     init = InitialParticles(x, np.zeros_like(x), m, np.ones(n), h, np.arange(n))
     state = ParticleState(init, 3, precision, device)
     scene = Scene(resolve(raw))
-    model = ForceModel(scene, state, internal={"G": 1.0})
+    model = ForceModel(Params.from_scene(scene), state, internal={"G": 1.0})
     return model, state, scene["gravity"]
 
 

@@ -36,6 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 import warpsph  # noqa: E402
 from warpsph.integrators import Leapfrog  # noqa: E402
+from warpsph.params import Params  # noqa: E402
 from warpsph.physics import ForceModel  # noqa: E402
 from warpsph.state import InitialParticles, ParticleState  # noqa: E402
 
@@ -91,7 +92,7 @@ def hydro3d_rate(n: int, steps: int, neighbours: float = 50.0, threads: int | No
     )
     scene = warpsph.load_scene(SOD, {"integrator.method": "leapfrog", "hydro.viscosity.sound_speed": "adiabatic"})
     state = ParticleState(init, 3, "float64", "cpu")
-    integ = Leapfrog(ForceModel(scene, state), scene)
+    integ = Leapfrog(ForceModel(Params.from_scene(scene), state), Params.from_scene(scene).integrator)
     return n * steps / _time_steps(integ, steps)
 
 

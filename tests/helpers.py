@@ -3,6 +3,7 @@
 import numpy as np
 import warp as wp
 
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.scene import load_scene
 from warpsph.state import InitialParticles, ParticleState
@@ -23,7 +24,7 @@ def force_model(positions, velocities, masses, energy, h, dimension, overrides=N
         particle_id=np.arange(n),
     )
     state = ParticleState(init, dimension, "float64", "cpu")
-    return ForceModel(scene, state), state
+    return ForceModel(Params.from_scene(scene), state), state
 
 
 def evaluate(model, state):

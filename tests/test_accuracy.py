@@ -23,6 +23,7 @@ import warp as wp
 
 import warpsph
 from warpsph.errors import Interrupted, SceneError
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.run import Simulation
 from warpsph.scene import load_scene
@@ -133,7 +134,7 @@ def periodic_model(n=160, seed=3, **overrides):
     m = rng.uniform(0.5, 1.5, n) * period / n
     init = InitialParticles(pos, vel, m, e, np.full(n, 1.5 * period / n), np.arange(n))
     state = ParticleState(init, 1, "float64", "cpu")
-    model = ForceModel(scene, state)
+    model = ForceModel(Params.from_scene(scene), state)
     if model.switch:
         model.alpha_particle.assign(rng.uniform(0.1, 1.0, n))
     return model, state
@@ -310,7 +311,7 @@ def lattice_3d(velocity, n=8, h=1.3):
     init = InitialParticles(pos, vel, np.ones(count), np.full(count, 1.0), np.full(count, h), np.arange(count))
     scene = load_scene(SCENES / "sod.yaml", {"hydro.viscosity.balsara": True, "hydro.viscosity.switch": "cullen_dehnen", "hydro.viscosity.sound_speed": "adiabatic"})
     state = ParticleState(init, 3, "float64", "cpu")
-    model = ForceModel(scene, state)
+    model = ForceModel(Params.from_scene(scene), state)
     model.div_v_old.fill_(-1.0)  # R_i = -1 (converging neighbours): the limiter's 2(1-R)^4 = 32
     model.rhs(state.Y, state.F)
     wp.synchronize()
@@ -351,7 +352,7 @@ def test_viscosity_pair_term_equals_its_formula(form):
         init = InitialParticles(pos, vel, m, e, np.full(2, h), np.arange(2))
         scene = load_scene(SCENES / "sod.yaml", {"hydro.viscosity.form": form, "hydro.viscosity.alpha": a, "hydro.viscosity.beta": b, "hydro.viscosity.sound_speed": "adiabatic"})
         state = ParticleState(init, 1, "float64", "cpu")
-        model = ForceModel(scene, state)
+        model = ForceModel(Params.from_scene(scene), state)
         model.rhs(state.Y, state.F)
         wp.synchronize()
         acc[a] = state.F.numpy()[0, 3]
@@ -403,7 +404,7 @@ def lattice_density_error(kernel, eta=1.2, n=200):
     init = InitialParticles(np.c_[np.arange(n) + 0.5, np.zeros(n), np.zeros(n)], np.zeros((n, 3)), np.ones(n), np.ones(n), np.full(n, eta), np.arange(n))
     scene = load_scene(SCENES / "sod_best.yaml", {"hydro.kernel": kernel, "hydro.smoothing.eta": eta, "initial.x_range": [0.0, n / 2], "initial.interface": 50.0})
     state = ParticleState(init, 1, "float64", "cpu")
-    model = ForceModel(scene, state)
+    model = ForceModel(Params.from_scene(scene), state)
     model.rhs(state.Y, state.F)
     wp.synchronize()
     return float(np.max(np.abs(state.density.numpy() - 1.0)))

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import warp as wp
 
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.scene import Scene, resolve
 from warpsph.state import InitialParticles, ParticleState
@@ -92,7 +93,7 @@ def gravity_model(x, m, h, mode="constant", precision="float64", energy=None, to
         particle_id=np.arange(n),
     )
     state = ParticleState(init, 3, precision, "cpu")
-    return ForceModel(scene, state, internal={"G": 1.0}), state
+    return ForceModel(Params.from_scene(scene), state, internal={"G": 1.0}), state
 
 
 def evaluate(model, state, positions=None):

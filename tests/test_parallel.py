@@ -11,6 +11,7 @@ import warp as wp
 
 import warpsph
 from warpsph import parallel
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 
 from conftest import SCENES
@@ -190,10 +191,10 @@ def test_thread_count_from_the_environment(monkeypatch):
     assert parallel.Launcher("cpu", 100, candidates=380).parts == 1
     assert parallel.Launcher("cpu", 300, candidates=380).parts == 2
     collision = warpsph.load_scene(SCENES / "collision.yaml")
-    assert parallel.pair_candidates(collision, 600, 3) == 599
+    assert parallel.pair_candidates(Params.from_scene(collision), 600, 3) == 599
     tree = warpsph.load_scene(SCENES / "collision.yaml", {"gravity.method": "tree"})
-    assert parallel.pair_candidates(tree, 600, 3) == parallel.CANDIDATES[3]
-    assert parallel.pair_candidates(warpsph.load_scene(SCENES / "sod.yaml"), 400, 1) == parallel.TUBE_CANDIDATES
+    assert parallel.pair_candidates(Params.from_scene(tree), 600, 3) == parallel.CANDIDATES[3]
+    assert parallel.pair_candidates(Params.from_scene(warpsph.load_scene(SCENES / "sod.yaml")), 400, 1) == parallel.TUBE_CANDIDATES
 
 
 @pytest.mark.parametrize("fast", [False, True])

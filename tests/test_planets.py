@@ -20,6 +20,7 @@ from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import cache_dir, planets_setup
 from warpsph.initial.polytrope import build_polytrope, place_particles
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.run import run
 from warpsph.scene import load_scene, resolve
@@ -55,7 +56,7 @@ def planet_scene(tmp_path, bodies=None, relax_times=0.0, t_end=None, **initial):
 
 def sph_density(scene, particles, device="cpu"):
     state = ParticleState(particles, 3, scene["scene"]["precision"], device)
-    model = ForceModel(scene, state, internal={"G": 1.0})
+    model = ForceModel(Params.from_scene(scene), state, internal={"G": 1.0})
     model.rhs(state.Y, state.F)
     wp.synchronize()
     return state.density.numpy().copy(), state, model

@@ -24,6 +24,7 @@ import warp as wp
 import warpsph
 from warpsph.errors import NumericalError, SceneError
 from warpsph.exact.riemann import l1_errors
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.run import UnstableTimeStepWarning
 from warpsph.scene import load_scene
@@ -315,7 +316,7 @@ def _model(scene, x, v, m, e, h, dim):
     n = len(m)
     init = InitialParticles(positions=x, velocities=v, masses=m, internal_energy=e, smoothing_length=np.full(n, h), particle_id=np.arange(n))
     state = ParticleState(init, dim, "float64", "cpu")
-    model = ForceModel(scene, state, internal={"G": 1.0})
+    model = ForceModel(Params.from_scene(scene), state, internal={"G": 1.0})
     model.rhs(state.Y, state.F)
     wp.synchronize()
     grav = model.gravity.potential.numpy().copy() if model.gravity is not None else None

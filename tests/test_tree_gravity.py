@@ -23,6 +23,7 @@ import warp as wp
 from warpsph.errors import SceneError
 from warpsph.gravity import TREE_ABOVE, resolve_method
 from warpsph.integrators import Leapfrog
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.run import run
 from warpsph.scene import Scene, resolve
@@ -63,7 +64,7 @@ def model_for(x, m, h, mode="constant", precision="float64", energy=None, **grav
         particle_id=np.arange(n),
     )
     state = ParticleState(init, 3, precision, "cpu")
-    return ForceModel(scene_for(mode, precision, **gravity), state, internal={"G": 1.0}), state
+    return ForceModel(Params.from_scene(scene_for(mode, precision, **gravity)), state, internal={"G": 1.0}), state
 
 
 def relative_errors(a, ref):
@@ -224,7 +225,7 @@ def test_captured_step_replays_the_tree_build():
         Y = state.Y.numpy()
         Y[:, 3:6] = velocities
         state.Y.assign(Y)
-        integ = Leapfrog(model, scene_for("adaptive", method="tree"))
+        integ = Leapfrog(model, Params.from_scene(scene_for("adaptive", method="tree")).integrator)
         integ.graphs.enabled = graphs
         integ.start()
         orders = []
@@ -289,7 +290,7 @@ def test_tree_on_cuda_within_the_cpu_bounds_and_captured():
         n = len(m)
         init = InitialParticles(x, np.zeros((n, 3)), m, np.zeros(n), h, np.arange(n))
         state = ParticleState(init, 3, "float64", "cuda:0")
-        model = ForceModel(scene_for(mode, method="tree", group_size=group), state, internal={"G": 1.0})
+        model = ForceModel(Params.from_scene(scene_for(mode, method="tree", group_size=group)), state, internal={"G": 1.0})
         model.rhs(state.Y, state.F)
         wp.synchronize()
         err = relative_errors(state.F.numpy()[:, 3:6], a_ref)
@@ -299,7 +300,7 @@ def test_tree_on_cuda_within_the_cpu_bounds_and_captured():
     finals = []
     for graphs in (False, True):
         state.Y.assign(Y0)
-        integ = Leapfrog(model, scene_for(mode, method="tree"))
+        integ = Leapfrog(model, Params.from_scene(scene_for(mode, method="tree")).integrator)
         integ.graphs.enabled = graphs
         integ.start()
         for _ in range(3):

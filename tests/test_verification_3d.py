@@ -15,6 +15,7 @@ from warpsph.errors import SceneError
 from warpsph.initial.sod_box import sod_box_layout
 from warpsph.kernels import hydro
 from warpsph.neighbours import NeighbourGrid
+from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.scene import load_scene
 from warpsph.scheme import HydroScheme
@@ -49,7 +50,7 @@ def periodic_box_model(n=2400, seed=1):
     m = np.where(x[:, 0] < 0.0, 1.0, 0.125) * period.prod() / n
     init = InitialParticles(x, rng.normal(0.0, 0.3, (n, 3)), m, rng.uniform(1.0, 3.0, n), np.full(n, 0.05), np.arange(n))
     state = ParticleState(init, 3, "float64", "cpu")
-    model = ForceModel(load_scene(SCENES / "sod_3d.yaml", QUIET), state, internal={"periodic_box": (tuple(lo), tuple(period))})
+    model = ForceModel(Params.from_scene(load_scene(SCENES / "sod_3d.yaml", QUIET)), state, internal={"periodic_box": (tuple(lo), tuple(period))})
     return model, state, period
 
 
@@ -122,7 +123,7 @@ def test_scheme_box_of_a_sod_box_scene_is_the_initial_conditions_box():
     box the particles were placed in (initial/sod_box.py), periodic along x, y and z."""
     scene = load_scene(SCENES / "sod_3d.yaml", QUIET)
     layout = sod_box_layout(scene["initial"])
-    scheme = HydroScheme.from_scene(scene, scene["initial"]["particles"], 3)
+    scheme = HydroScheme.from_params(Params.from_scene(scene), scene["initial"]["particles"], 3)
     assert scheme.periodic and scheme.period == layout["period"] and scheme.box_lo == layout["box_lo"]
 
 

@@ -27,15 +27,8 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from .gravity_method import TREE_ABOVE, resolve_method  # noqa: F401 (TREE_ABOVE: re-exported)
 from .kernels import gravity as gk
-
-#: ``method: auto`` uses the tree from this many particles on. Measured on this project's 2-core
-#: CPU (one core, float64, planet-like clumps, adaptive softening, theta 0.5, leaf 8, group 16;
-#: ``python benchmarks/bench_gravity.py --break-even``): the two cost the same at about 600
-#: particles (9 ms per evaluation), the tree is 1.3x faster at 1000, 2x at 2000, 4x at 5000.
-#: The switch sits at 1000, where the tree's gain starts to matter: below it the exact sum costs
-#: at most 20 ms per evaluation (and the shipped 300-particle scenes stay on it).
-TREE_ABOVE = 1000
 
 #: Chunk length of the bounding-box reduction (as in reduction.py).
 _CHUNK = 1024
@@ -131,19 +124,12 @@ class GravityTree:
         ))
 
 
-def resolve_method(method: str, count: int) -> str:
-    """``auto`` -> ``tree`` from TREE_ABOVE particles on, else ``direct``."""
-    if method == "auto":
-        return "tree" if count >= TREE_ABOVE else "direct"
-    return method
-
-
 class SelfGravity:
     """Adds (15)-(16) to F; with adaptive h also the Price & Monaghan (2007) correction."""
 
     def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict, launcher=None, zeta_from_density: bool = False):
-        """G in internal units (1 for planet scenes, see units.py); ``config`` is the scene's
-        gravity section as resolved by the schema (method, opening_angle, leaf_size, group_size);
+        """G in internal units (1 for planet scenes, see units.py); ``config`` is the run's
+        gravity parameters (params.GravityParams: method, opening_angle, leaf_size, group_size);
         ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).
         ``zeta_from_density``: the density pass fills ``self.zeta`` (physics.ForceModel does, from
         the same pairs); otherwise accumulate() computes it with a pass over the hash grid."""
@@ -157,10 +143,10 @@ class SelfGravity:
         self.zeta = state.zeros()
         self.zeta_from_density = bool(zeta_from_density)
         self.potential = state.zeros()
-        self.method = resolve_method(config["method"], state.count)
-        self.opening_angle = float(config["opening_angle"])
-        self.leaf_size = int(config["leaf_size"])
-        self.group_size = int(config["group_size"])
+        self.method = resolve_method(config.method, state.count)
+        self.opening_angle = float(config.opening_angle)
+        self.leaf_size = int(config.leaf_size)
+        self.group_size = int(config.group_size)
         self.direct = None  # the direct-sum kernel, with or without the correction
         if self.method == "direct":
             self.direct = gk.direct_gravity_kernel(self._correction, state.scalar)

@@ -29,7 +29,8 @@ class Integrator:
     #: leapfrog survives 3.5x and fails at 3.9x; RK4 survives 8.7x.
     stability_multiple = 3.5
 
-    def __init__(self, model, scene):
+    def __init__(self, model, integrator):
+        """``integrator``: the run's params.IntegratorParams (``params.integrator``)."""
         self.model = model
         self.state = model.state
         self.device = model.device
@@ -136,8 +137,8 @@ class Leapfrog(Integrator):
 
     name = "leapfrog"
 
-    def __init__(self, model, scene):
-        super().__init__(model, scene)
+    def __init__(self, model, integrator):
+        super().__init__(model, integrator)
         self.Y_pred = self._zeros()
 
     def _step_launches(self):
@@ -159,8 +160,8 @@ class RK4(Integrator):
     evaluations_per_step = 4
     stability_multiple = 8.0
 
-    def __init__(self, model, scene):
-        super().__init__(model, scene)
+    def __init__(self, model, integrator):
+        super().__init__(model, integrator)
         self.Y_stage, self.k2, self.k3, self.k4 = self._zeros(), self._zeros(), self._zeros(), self._zeros()
 
     def _step_launches(self):
@@ -204,10 +205,9 @@ class RK45(Integrator):
     evaluations_per_step = 6
     SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 
-    def __init__(self, model, scene):
-        super().__init__(model, scene)
-        integ = scene["integrator"]
-        self.rtol, self.atol = integ["rtol"], integ["atol"]
+    def __init__(self, model, integrator):
+        super().__init__(model, integrator)
+        self.rtol, self.atol = integrator.rtol, integrator.atol
         self.K = [self.state.F] + [self._zeros() for _ in range(6)]
         self.Y_stage, self.Y_new, self.E, self.zero = self._zeros(), self._zeros(), self._zeros(), self._zeros()
         self.one = wp.ones(1, dtype=self.scalar, device=self.device)
@@ -303,11 +303,3 @@ class RK45(Integrator):
 
 
 INTEGRATORS = {"leapfrog": Leapfrog, "rk4": RK4, "rk45": RK45}
-
-
-def make_integrator(model, scene) -> Integrator:
-    if model.scheme.individual:  # integrator.timesteps: individual (scheme.TimeSteps)
-        from .timesteps import IndividualLeapfrog
-
-        return IndividualLeapfrog(model, scene)
-    return INTEGRATORS[scene["integrator"]["method"]](model, scene)

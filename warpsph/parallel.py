@@ -33,6 +33,7 @@ from typing import NamedTuple
 import warp as wp
 
 from . import reduction
+from .gravity_method import resolve_method
 from .kernels.split import SPLIT_BLOCK
 
 #: Split pair loops from this many particles on, for a 1-D tube's ~21 pair candidates per
@@ -52,16 +53,13 @@ TUBE_CANDIDATES = 21
 CANDIDATES = {1: TUBE_CANDIDATES, 2: 90, 3: 380}
 
 
-def pair_candidates(scene, count: int, dimension: int) -> int:
-    """Pair candidates per particle of a scene's heaviest pair loop: the hydro passes', or the
-    direct gravity sum's N - 1 (what decides whether splitting pays, see SPLIT_ABOVE)."""
+def pair_candidates(params, count: int, dimension: int) -> int:
+    """Pair candidates per particle of a run's heaviest pair loop (``params``: params.Params):
+    the hydro passes', or the direct gravity sum's N - 1 (what decides whether splitting pays,
+    see SPLIT_ABOVE)."""
     candidates = CANDIDATES[dimension]
-    gravity = scene["gravity"]
-    if gravity is not None:
-        from .gravity import resolve_method
-
-        if resolve_method(gravity.get("method", "direct"), count) == "direct":
-            candidates = max(candidates, count - 1)
+    if params.gravity is not None and resolve_method(params.gravity.method, count) == "direct":
+        candidates = max(candidates, count - 1)
     return candidates
 
 

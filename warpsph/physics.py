@@ -33,6 +33,7 @@ from .kernels import reduce as reduce_kernels
 from .neighbours import NeighbourGrid
 from .parallel import Launcher, pair_candidates
 from .reduction import Reducer
+from .params import Params
 from .scheme import HydroScheme, ViscositySwitchKind
 from .terms import PeriodicBox, ViscositySwitch
 from .state import ParticleState
@@ -74,27 +75,29 @@ class ForceModel:
     #: 1000), and the force loop queries out to 2 h_max
     LEVELS_ABOVE = 500
 
-    def __init__(self, scene, state: ParticleState, internal: dict | None = None):
+    def __init__(self, params: Params, state: ParticleState, internal: dict | None = None):
+        """``params``: the run's typed parameters (params.Params); ``internal``: what the initial
+        conditions set in internal units (``G``, ``periodic_box``), overriding the scene's."""
         self.state = state
         self.device = state.device
         self.dim = state.dimension
         s = state.scalar
         n = state.count
         box = (internal or {}).get("periodic_box")  # (box_lo, period) of the initial conditions, if they set one
-        scheme = self.scheme = HydroScheme.from_scene(scene, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE, box=box)
-        gas, hydro_cfg = scene["gas"], scene["hydro"]
-        visc = hydro_cfg["viscosity"]
-        self.gamma = s(gas["gamma"])
-        self.alpha = s(visc["alpha"])
-        self.beta = s(visc["beta"])
-        self.visc_eps = s(visc["epsilon"])
+        scheme = self.scheme = HydroScheme.from_params(params, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE, box=box)
+        gas, hydro_cfg = params.gas, params.hydro
+        visc = hydro_cfg.viscosity
+        self.gamma = s(gas.gamma)
+        self.alpha = s(visc.alpha)
+        self.beta = s(visc.beta)
+        self.visc_eps = s(visc.epsilon)
         # The report's sound speed sqrt((gamma-1)e) is the adiabatic one divided by sqrt(gamma).
-        self.visc_c_factor = s(1.0 / math.sqrt(gas["gamma"]) if visc["sound_speed"] == "report" else 1.0)
+        self.visc_c_factor = s(1.0 / math.sqrt(gas.gamma) if visc.sound_speed == "report" else 1.0)
         self.support = scheme.support  # support radius / h
         self.switch = scheme.switch is not ViscositySwitchKind.NONE  # per-particle alpha_i (terms.ViscositySwitch)
         self.balsara = scheme.balsara
-        cond = hydro_cfg["conductivity"]
-        self.alpha_u = s(0.0 if cond is None else cond["alpha_u"])
+        cond = hydro_cfg.conductivity
+        self.alpha_u = s(0.0 if cond is None else cond.alpha_u)
         self.periodic = scheme.periodic
         self.gradients = scheme.velocity_gradients
         # velocity-gradient quantities where the scheme has them (None otherwise: no kernel of
@@ -107,7 +110,7 @@ class ForceModel:
         # individual time steps with pairwise kicks: the force pass marks the inactive neighbours
         # of active particles (kernels/pairs/pair_kicks.py)
         self.halo = state.zeros() if scheme.individual else None
-        self.launcher = Launcher(self.device, state.count, candidates=pair_candidates(scene, state.count, state.dimension))
+        self.launcher = Launcher(self.device, state.count, candidates=pair_candidates(params, state.count, state.dimension))
         # the terms beyond the hydro pair loops, in the order of their end-of-step updates
         self.terms = []
         self.viscosity_switch = None
@@ -125,19 +128,19 @@ class ForceModel:
             self.div_v = state.zeros()
         if self.periodic:
             self.terms.append(PeriodicBox(state, scheme.box_lo, scheme.period, self.launcher))
-        smoothing = hydro_cfg["smoothing"]
+        smoothing = hydro_cfg.smoothing
         self.adaptive_h = scheme.adaptive_h
         self.use_reach = scheme.reach
         self.reach = state.zeros() if self.use_reach else None
         self.bin_h, self.bin_count, self.bin_cell, self._bins_version = None, 1, 1.0, None
         if self.adaptive_h:
-            self.eta = s(smoothing["eta"])
-            self.h_tolerance = s(smoothing["tolerance"])
-            self.h_iterations = int(smoothing["max_iterations"])
+            self.eta = s(smoothing.eta)
+            self.h_tolerance = s(smoothing.tolerance)
+            self.h_iterations = int(smoothing.max_iterations)
             self.iterations = wp.zeros(state.count, dtype=int, device=self.device)
-        integ = scene["integrator"]
-        self.c_courant = s(integ["courant"])
-        self.c_force = s(integ["force_factor"])
+        integ = params.integrator
+        self.c_courant = s(integ.courant)
+        self.c_force = s(integ.force_factor)
         # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
         self.marks = scheme.marks
         self.reach_parts = wp.zeros((self.launcher.parts, n), dtype=s, device=self.device) if self.marks else None
@@ -152,12 +155,12 @@ class ForceModel:
         self.kernels = SchemeKernels(scheme, s)
         self._nb, self._nb_version, self._context_cache = None, None, {}
         self.gravity = None
-        if scene["gravity"] is not None:
+        if params.gravity is not None:
             from .gravity import SelfGravity  # imported (and compiled) only for scenes with gravity
 
-            G = (internal or {}).get("G", scene["gravity"]["G"])
+            G = (internal or {}).get("G", params.gravity.G)
             self.gravity = SelfGravity(
-                G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h
+                G, state, self.grid, adaptive_h=self.adaptive_h, config=params.gravity, launcher=self.launcher, zeta_from_density=self.adaptive_h
             )
             self.terms.append(self.gravity)
         # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)

@@ -33,6 +33,7 @@ import warp as wp
 
 from .integrators import Leapfrog
 from .kernels import instantiate
+from .params import Params
 from .physics import ForceModel
 from .preflight import check_steps
 from .state import InitialParticles, ParticleState
@@ -94,14 +95,17 @@ def relax_body(
 ) -> tuple[InitialParticles, RelaxReport]:
     """Relax one body (internal units, G = 1) and return it at rest with a consistent energy.
 
+    ``scene``: the run's params.Params (or a resolved scene, whose Params are built here).
+
     ``entropy`` holds A_i (internal units), ``gamma_poly`` the exponent Gamma of p = A rho^Gamma,
     ``t_dyn`` the body's dynamical time (internal units); ``damping_time`` is in t_dyn.
     ``criterion``: a SettleCriterion; then ``dynamical_times`` is ignored and the relaxation runs
     until its verdict stops it (the verdict is in the report).
     """
-    gamma = scene["gas"]["gamma"]
-    state = ParticleState(particles, 3, scene["scene"]["precision"], device)
-    model = ForceModel(scene, state, internal={"G": 1.0})
+    params = scene if isinstance(scene, Params) else Params.from_scene(scene)
+    gamma = params.gas.gamma
+    state = ParticleState(particles, 3, params.scene.precision, device)
+    model = ForceModel(params, state, internal={"G": 1.0})
     s = state.scalar
     A = state.array(entropy)
     args_const = (s(gamma_poly - 1.0), s(1.0 / (gamma - 1.0)))
@@ -112,11 +116,11 @@ def relax_body(
     # density of the initial positions (e does not enter it), then the energy of the adiabat
     model.rhs(state.Y, state.F)
     set_adiabat(1.0)
-    integ = Leapfrog(model, scene)
+    integ = Leapfrog(model, params.integrator)
     integ.start()
     t_end = (criterion.max_dynamical_times if criterion is not None else dynamical_times) * t_dyn
     t_damp = damping_time * t_dyn
-    max_steps = scene["integrator"]["max_steps"]
+    max_steps = params.integrator.max_steps
     check_steps("relaxation (initial.relax.dynamical_times)", t_end, integ.dt_next, max_steps)
     # with a stop rule, the loop lands on every whole t_dyn and asks the rule there
     if criterion is not None:

@@ -21,7 +21,8 @@ from . import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
 from .io.checkpoint import check_next_output, latest_valid, make_checkpoint, restore_checkpoint
 from .initial import build_initial
-from .integrators import make_integrator
+from .integrator_choice import make_integrator
+from .params import Params
 from .physics import ForceModel
 from .scene import Scene
 from .state import ParticleState
@@ -62,8 +63,9 @@ class Simulation:
         self.units = self.setup.units
         self.dimension = scene.dimension
         self.state = ParticleState(self.setup.particles, self.dimension, scene["scene"]["precision"], self.device)
-        self.model = ForceModel(scene, self.state, internal=self.setup.internal)
-        self.integrator = make_integrator(self.model, scene)
+        self.params = Params.from_scene(scene)
+        self.model = ForceModel(self.params, self.state, internal=self.setup.internal)
+        self.integrator = make_integrator(self.model, self.params)
         self.integrator.t_scale = self.t_end = scene["time"]["t_end"] / self.units.time
 
     # ------------------------------------------------------------------ host views

@@ -1,8 +1,8 @@
 """The hydrodynamics scheme of a scene: every discrete choice of the force evaluation, frozen.
 
-:class:`HydroScheme` is built once from a validated scene (``HydroScheme.from_scene``) and is what
-the force model (physics.py) reads its options from; values come from the resolved scene, whose
-defaults the schema (scene.py) fills, so no default is repeated here. Continuous parameters
+:class:`HydroScheme` is built once from a run's typed parameters (``HydroScheme.from_params``)
+and is what the force model (physics.py) reads its options from; values come from the resolved
+scene, whose defaults the schema (scene.py) fills, so no default is repeated here. Continuous parameters
 (gamma, alpha, beta, eta, ...) are not part of the scheme: they are launch arguments. The box
 (period and box_lo, one value per axis; period 0 = open axis) is recorded here too; the kernels
 generated for a scheme depend only on whether the box is periodic, so boxes of every size and
@@ -97,17 +97,17 @@ def support_radius_factor(kernel_name: str) -> float:
     return SMOOTHING_KERNELS[kernel_name][1]
 
 
-def periodic_box(init: dict) -> tuple[tuple, tuple]:
-    """(box_lo, period) of a scene's initial conditions, per axis (period 0 = open): the periodic
-    tube with its mirror image along x; the 3-D Sod box, that along x and the cross section L in
-    y and z (initial/sod_box.py); every other kind is open."""
+def periodic_box(initial) -> tuple[tuple, tuple]:
+    """(box_lo, period) of a run's initial conditions (``params.initial``), per axis (period 0 =
+    open): the periodic tube with its mirror image along x; the 3-D Sod box, that along x and the
+    cross section L in y and z (initial/sod_box.py); every other kind is open."""
     open_box = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    if init["kind"] not in ("riemann_tube", "sod_box"):
+    if initial.kind not in ("riemann_tube", "sod_box"):
         return open_box
-    if init["kind"] == "riemann_tube" and init["boundary"] != "periodic":
+    if initial.kind == "riemann_tube" and initial.boundary != "periodic":
         return open_box
-    lo, hi = init["x_range"]
-    across = float(init["cross_section"]) if init["kind"] == "sod_box" else 0.0
+    lo, hi = initial.x_range
+    across = float(initial.cross_section) if initial.kind == "sod_box" else 0.0
     return (float(lo), 0.0, 0.0), (2.0 * (hi - lo), across, across)
 
 
@@ -141,51 +141,51 @@ class HydroScheme:
         return any(p > 0.0 for p in self.period)
 
     @classmethod
-    def from_scene(cls, scene, particle_count: int, dimension: int, reach: bool = True, levels: int = 5, levels_above: int = 500, box=None) -> HydroScheme:
-        """The scheme of ``scene`` for ``particle_count`` particles in ``dimension`` dimensions
-        (the particles', which tests may choose apart from the scene's). ``box`` = (box_lo,
-        period), two 3-tuples, replaces the scene's periodic box (``periodic_box``). ``reach``, ``levels`` and
-        ``levels_above`` are the force model's neighbour-search policy (physics.ForceModel):
-        with adaptive h the per-particle reach is used if ``reach`` (2-D/3-D: from
-        ``levels_above`` particles on, with ``levels`` h-level grids); they change the cost,
-        never the pairs summed."""
-        hydro, visc = scene["hydro"], scene["hydro"]["viscosity"]
-        kernel, support = SMOOTHING_KERNELS[hydro["kernel"]]
-        switch = ViscositySwitchKind.named(visc["switch"])
-        cond = hydro["conductivity"]
-        smoothing = hydro["smoothing"]
-        adaptive = SmoothingMode.named(smoothing["mode"]) is SmoothingMode.ADAPTIVE
-        init = scene["initial"]
-        box_lo, period = periodic_box(init) if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1])))
-        integ = scene["integrator"]
-        individual = TimeSteps.named(integ["timesteps"]) is TimeSteps.INDIVIDUAL
+    def from_params(cls, params, particle_count: int, dimension: int, reach: bool = True, levels: int = 5,
+                    levels_above: int = 500, box=None) -> HydroScheme:
+        """The scheme of a run (``params``: params.Params) for ``particle_count`` particles in
+        ``dimension`` dimensions (the particles', which tests may choose apart from the scene's).
+        ``box`` = (box_lo, period), two 3-tuples, replaces the initial conditions' periodic box
+        (``periodic_box``). ``reach``, ``levels`` and ``levels_above`` are the force model's
+        neighbour-search policy (physics.ForceModel): with adaptive h the per-particle reach is
+        used if ``reach`` (2-D/3-D: from ``levels_above`` particles on, with ``levels`` h-level
+        grids); they change the cost, never the pairs summed."""
+        hydro, visc = params.hydro, params.hydro.viscosity
+        kernel, support = SMOOTHING_KERNELS[hydro.kernel]
+        switch = ViscositySwitchKind.named(visc.switch)
+        cond = hydro.conductivity
+        smoothing = hydro.smoothing
+        adaptive = SmoothingMode.named(smoothing.mode) is SmoothingMode.ADAPTIVE
+        box_lo, period = periodic_box(params.initial) if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1])))
+        integ = params.integrator
+        individual = TimeSteps.named(integ.timesteps) is TimeSteps.INDIVIDUAL
         reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
         return cls(
             dimension=dimension,
             kernel=kernel,
             support=support,
             adaptive_h=adaptive,
-            fast_h=adaptive and bool(smoothing["fast"]),
-            viscosity_form=ViscosityForm.named(visc["form"]),
+            fast_h=adaptive and bool(smoothing.fast),
+            viscosity_form=ViscosityForm.named(visc.form),
             switch=switch,
-            balsara=bool(visc["balsara"]),
+            balsara=bool(visc.balsara),
             conductivity=cond is not None,
             conductivity_signal=(
-                ConductivitySignal.PRESSURE if cond is None else ConductivitySignal.named(cond["signal"])
+                ConductivitySignal.PRESSURE if cond is None else ConductivitySignal.named(cond.signal)
             ),
             period=period,
             box_lo=box_lo,
             # div v and v_signal come from the force loop; the Balsara factor and the Cullen &
             # Dehnen limiter need a velocity-gradient pass before it, in 2-D and 3-D only (both
             # are identically 1 in 1-D)
-            velocity_gradients=(bool(visc["balsara"]) or switch is ViscositySwitchKind.CULLEN_DEHNEN) and dimension > 1,
+            velocity_gradients=(bool(visc.balsara) or switch is ViscositySwitchKind.CULLEN_DEHNEN) and dimension > 1,
             reach=reach,
             levels=levels if reach and dimension > 1 else 0,
             # the reach marks come from every particle's density pass; with individual time steps
             # only the active particles run it, and the reach is h_max (the h levels still keep
             # the queries of small-h particles small)
             marks=reach and dimension > 1 and not individual,
-            zeta=scene["gravity"] is not None and adaptive,
+            zeta=params.gravity is not None and adaptive,
             individual=individual,
-            pair_kicks=individual and HydroKicks.named(integ["hydro_kicks"]) is HydroKicks.PAIRWISE,
+            pair_kicks=individual and HydroKicks.named(integ.hydro_kicks) is HydroKicks.PAIRWISE,
         )

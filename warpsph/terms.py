@@ -49,16 +49,17 @@ class ViscositySwitch(Term):
     1997 or Cullen & Dehnen 2010; kernels/hydro.morris_monaghan_update, cullen_dehnen_update). The force loop reads
     alpha_i and writes div v_i and v_signal_i into this term's arrays."""
 
-    def __init__(self, scheme, state, viscosity: dict, div_v_old: wp.array, limiter: wp.array, launcher):
-        """``launcher``: the model's parallel.Launcher (the update is a row-local launch)."""
+    def __init__(self, scheme, state, viscosity, div_v_old: wp.array, limiter: wp.array, launcher):
+        """``viscosity``: params.ViscosityParams; ``launcher``: the model's parallel.Launcher (the
+        update is a row-local launch)."""
         s, n = state.scalar, state.count
         self.state = state
         self.launcher = launcher
         self.kind = scheme.switch
         self.support = s(scheme.support)
-        self.alpha_max = s(viscosity["alpha"])
-        self.alpha_min = s(viscosity["alpha_min"])
-        self.decay = s(viscosity["decay"])
+        self.alpha_max = s(viscosity.alpha)
+        self.alpha_min = s(viscosity.alpha_min)
+        self.decay = s(viscosity.decay)
         self.alpha = wp.full(n, self.alpha_max, dtype=s, device=state.device)
         self.div_v = state.zeros()
         self.v_signal = state.zeros()

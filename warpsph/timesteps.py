@@ -85,9 +85,9 @@ class IndividualLeapfrog(Integrator):
     #: left for particles whose limit falls within the block (a shock arriving)
     SPARE_BINS = 2
 
-    def __init__(self, model, scene):
-        super().__init__(model, scene)
-        self.bins = int(scene["integrator"]["time_bins"])
+    def __init__(self, model, integrator):
+        super().__init__(model, integrator)
+        self.bins = int(integrator.time_bins)
         st, dev, n = self.state, self.device, self.state.count
         self.Y_pred = self._zeros()
         self.tick_begin = wp.zeros(n, dtype=wp.int32, device=dev)
@@ -99,7 +99,7 @@ class IndividualLeapfrog(Integrator):
         self.tick_dt = wp.zeros(1, dtype=self.scalar, device=dev)
         self.bin_floor = wp.zeros(n, dtype=wp.int32, device=dev)  # limiter: the finest bin of i's neighbours - 2
         self.wake = wp.full(n, -1, dtype=wp.int32, device=dev)  # limiter: the bin an inactive particle is woken into
-        self.limiter = limiter_kernel(model.scheme, self.scalar) if scene["integrator"]["limiter"] else None
+        self.limiter = limiter_kernel(model.scheme, self.scalar) if integrator.limiter else None
         # adaptive h: h and density of each particle's last evaluation, and its div v
         self.h_eval, self.density_eval, self.div_v = st.zeros(), st.zeros(), model.div_v
         self._limiter_ctx = None
@@ -110,14 +110,14 @@ class IndividualLeapfrog(Integrator):
             model.viscosity_switch.use_particle_steps(self.step_done)
         # self-gravity once per block (module docstring, "Gravity"): g of the block's start, held
         # through the block (F = hydro + G), and g of its end (columns 3-5)
-        gravity_steps = GravitySteps.named(scene["integrator"]["gravity_steps"])
+        gravity_steps = GravitySteps.named(integrator.gravity_steps)
         self.block_gravity = model.gravity is not None and gravity_steps in (GravitySteps.BLOCK, GravitySteps.SPLIT)
         # split: the block's gravity as two half kicks at its ends (module docstring)
         self.split_gravity = self.block_gravity and gravity_steps is GravitySteps.SPLIT
         self.G = self._zeros() if self.block_gravity else st.F  # g of the block's start; never read without block gravity
         self.G_new = self._zeros() if self.block_gravity else st.F  # g of the block's end
         self.dt_gravity = st.zeros() if self.block_gravity else None
-        self.c_gravity = self.scalar(scene["integrator"]["gravity_factor"])
+        self.c_gravity = self.scalar(integrator.gravity_factor)
         # pairwise hydrodynamic kicks (kernels/pairs/pair_kicks.py): each particle's kick weights
         # at the current tick, and what the pairs owe it at its next closing kick
         self.pair_kicks = pair_kicks_kernel(model.scheme, self.scalar) if model.scheme.pair_kicks else None
