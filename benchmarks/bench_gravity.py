@@ -41,6 +41,7 @@ import os
 import platform
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -137,8 +138,9 @@ def _gravity_model(x, m, h, device: str, precision: str = "float64", **gravity):
     init = InitialParticles(x, np.zeros_like(x), m, np.ones(n), h, np.arange(n))
     state = ParticleState(init, 3, precision, device)
     scene = Scene(resolve(raw))
-    model = ForceModel(Params.from_scene(scene), state, internal={"G": 1.0})
-    return model, state, scene["gravity"]
+    params = Params.from_scene(scene)
+    model = ForceModel(params, state, internal={"G": 1.0})
+    return model, state, params.gravity
 
 
 def _seconds(fn, device: str, repeat: int) -> float:
@@ -170,9 +172,9 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         x, m, h = _planet_clump(n)
         model, state, gravity_config = _gravity_model(x, m, h, device, method="direct")
         direct = model.gravity
-        model.terms.remove(direct)
+        model.use_terms([t for t in model.terms if t is not direct])
         model.rhs(state.Y, state.F)  # density, h, Omega of the clump (hydro alone)
-        model.terms.append(direct)
+        model.use_terms([*model.terms, direct])
         k = min(n, sample)
         F = wp.zeros_like(state.F)
 
@@ -193,7 +195,7 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         note = "" if k == n else f" (est. from {k})"
         print(f"| {n} | direct | – | 0 | 0 | {t_direct:.3g}{note} | | |", flush=True)
         for theta in thetas:
-            grav = SelfGravity(1.0, state, model.grid, True, {**gravity_config, "method": "tree", "opening_angle": theta})
+            grav = SelfGravity(1.0, state, model.grid, True, replace(gravity_config, method="tree", opening_angle=theta))
             tree = grav.tree
             F.zero_()
             grav.accumulate(F)
@@ -223,7 +225,7 @@ def break_even(sizes, device: str, repeat: int) -> None:
         model.rhs(state.Y, state.F)
         t = {}
         for method in ("direct", "tree"):
-            grav = SelfGravity(1.0, state, model.grid, True, {**gravity_config, "method": method})
+            grav = SelfGravity(1.0, state, model.grid, True, replace(gravity_config, method=method))
             t[method] = _seconds(lambda: grav.accumulate(state.F), device, repeat)
         print(f"| {n} | {t['direct']:.3g} | {t['tree']:.3g} | {t['direct'] / t['tree']:.2f} |", flush=True)
 
@@ -272,7 +274,7 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
             integ.step(integ.dt_next)
         wp.synchronize_device(device)
         per_step = (time.perf_counter() - t0) / steps
-        iterations = float(np.mean(model.iterations.numpy())) if model.adaptive_h else 0.0
+        iterations = float(np.mean(model.fields.iterations.numpy())) if model.scheme.adaptive_h else 0.0
         t_rhs = _seconds(lambda: model.rhs(st.Y, st.F), device, 1)
         t_grav = _seconds(lambda: grav.accumulate(st.F), device, 1)
         first = first or per_step

@@ -135,8 +135,8 @@ def periodic_model(n=160, seed=3, **overrides):
     init = InitialParticles(pos, vel, m, e, np.full(n, 1.5 * period / n), np.arange(n))
     state = ParticleState(init, 1, "float64", "cpu")
     model = ForceModel(Params.from_scene(scene), state)
-    if model.switch:
-        model.alpha_particle.assign(rng.uniform(0.1, 1.0, n))
+    if model.scheme.switch:
+        model.fields.alpha.assign(rng.uniform(0.1, 1.0, n))
     return model, state
 
 
@@ -260,7 +260,7 @@ def test_switch_lowers_alpha_away_from_the_shock(switch):
     scene = warpsph.load_scene(SCENES / "sod_best.yaml", {**QUIET, "hydro.viscosity.switch": switch})
     sim = evolve(scene)
     x = sim.state.Y.numpy()[:, 0]
-    alpha = sim.model.alpha_particle.numpy()
+    alpha = sim.model.fields.alpha.numpy()
     h = sim.state.smoothing_length.numpy()
     c = sim.state.sound_speed.numpy()
     assert np.all(alpha >= 0.1 - 1e-12) and np.all(alpha <= 1.0 + 1e-12)
@@ -325,11 +325,11 @@ def test_balsara_factor_in_shear_and_compression():
     The Cullen & Dehnen limiter xi is likewise < 1e-3 in the shear and 1 in the compression. In
     1-D the factor is 1 (no curl)."""
     model, inner = lattice_3d(lambda p: np.stack([0.1 * p[:, 1], 0 * p[:, 0], 0 * p[:, 0]], axis=1))
-    assert np.all(model.balsara_factor.numpy()[inner] < 1e-3)
-    assert np.all(model.limiter.numpy()[inner] < 1e-3)
+    assert np.all(model.fields.balsara.numpy()[inner] < 1e-3)
+    assert np.all(model.fields.gradient_limiter.numpy()[inner] < 1e-3)
     model, inner = lattice_3d(lambda p: -0.1 * p)
-    assert np.all(model.balsara_factor.numpy()[inner] > 0.99)
-    assert np.allclose(model.limiter.numpy()[inner], 1.0)
+    assert np.all(model.fields.balsara.numpy()[inner] > 0.99)
+    assert np.allclose(model.fields.gradient_limiter.numpy()[inner], 1.0)
     tube = Simulation(load_scene(SCENES / "sod_best.yaml", {"hydro.viscosity.balsara": True})).model
     assert not tube.gradients and np.all(tube.balsara_factor.numpy() == 1.0)
 

@@ -56,7 +56,7 @@ def test_reach_is_an_upper_bound_on_every_reaching_h():
     x, v, m, e = halo_cloud()
     model, state, _ = adaptive_model(x, v, m, e)
     h = state.smoothing_length.numpy()
-    reach = model.reach.numpy()
+    reach = model.fields.reach.numpy()
     r = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
     reaching = np.where(r < 2.0 * h[None, :], h[None, :], 0.0).max(axis=1)
     exact = np.maximum(h, reaching)
@@ -73,7 +73,7 @@ def test_level_grids_find_the_pairs_of_the_full_query():
     model, state, (F, rho, _) = adaptive_model(x, v, m, e)
     h = state.smoothing_length.numpy()
     caps = model.grid.levels.caps.numpy()
-    assert model.levels == 5 and h.max() > caps[3], (h.max(), caps)
+    assert model.scheme.levels == 5 and h.max() > caps[3], (h.max(), caps)
     groups = model.grid.levels.groups.numpy()
     assert set(np.unique(groups)) == {0, 1, 2, 3, 4}
     _, _, (F_full, rho_full, _) = adaptive_model(x, v, m, e, reach=False)

@@ -96,7 +96,7 @@ def test_grad_h_pressure_force_is_minus_gradient_of_thermal_energy(tmp_path):
     h = 1.2 * (m / np.maximum(poly.density(np.linalg.norm(x, axis=1)), 0.01)) ** (1 / 3)
     init = InitialParticles(x, np.zeros_like(x), m, np.zeros(n), h, np.arange(n))
     rho, state, model = sph_density(scene, init)
-    model.terms.remove(model.gravity)  # hydro alone
+    model.use_terms([t for t in model.terms if t is not model.gravity])  # hydro alone
     A, gamma = 0.7, 1.4
     Y = state.Y.numpy().copy()
     Y[:, 6] = A * rho ** (gamma - 1) / (gamma - 1)

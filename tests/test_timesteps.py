@@ -330,7 +330,7 @@ def test_limiter_wakes_the_cold_neighbours_of_a_blast():
     Y[hot, 6] *= 30.0
     st.Y.assign(Y)
     integ.start()
-    support = sim.model.support
+    support = sim.model.scheme.support
     seen = {"substeps": 0, "woken": 0}
     replay = integ.graphs.run
 

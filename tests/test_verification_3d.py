@@ -61,7 +61,7 @@ def test_triply_periodic_sums_equal_brute_force_minimum_image():
     momentum and energy rates vanish to 1e-13 of the sums of magnitudes (a pair found from one
     side only would break both)."""
     model, state, period = periodic_box_model()
-    assert model.levels > 0 and model.grid.cell_ordered
+    assert model.scheme.levels > 0 and model.grid.cell_ordered
     for axis in range(3):
         assert model.grid.dims[axis] * model.grid.cell_size == pytest.approx(period[axis], rel=1e-12)
         for dims, cell in zip(model.grid.levels.shapes, model.grid.levels.cells):

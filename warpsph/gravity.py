@@ -27,8 +27,10 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from .fields import Field
 from .gravity_method import TREE_ABOVE, resolve_method  # noqa: F401 (TREE_ABOVE: re-exported)
 from .kernels import gravity as gk
+from .terms.base import Term
 
 #: Chunk length of the bounding-box reduction (as in reduction.py).
 _CHUNK = 1024
@@ -124,15 +126,40 @@ class GravityTree:
         ))
 
 
-class SelfGravity:
-    """Adds (15)-(16) to F; with adaptive h also the Price & Monaghan (2007) correction."""
+class SelfGravity(Term):
+    """Adds (15)-(16) to F; with adaptive h also the Price & Monaghan (2007) correction.
 
-    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict, launcher=None, zeta_from_density: bool = False):
+    A term of the force model (terms/base.py), registered lazily (terms/registry.py): wanted
+    where the scene has a ``gravity`` section; it owns ``zeta`` where the softening is adaptive."""
+
+    name = "gravity"
+    long_range = True  # individual time steps may evaluate it once per block
+
+    @classmethod
+    def wanted(cls, params, scheme) -> bool:
+        return params.gravity is not None
+
+    @classmethod
+    def fields(cls, params, scheme) -> list:
+        """Adaptive softening: zeta_i, summed by the density pass (its pairs are the density's)."""
+        return [Field("zeta", checkpoint="Zeta" if scheme.individual else None)] if scheme.zeta else []
+
+    @classmethod
+    def build(cls, setup) -> SelfGravity:
+        """The run's self-gravity: G of the initial conditions' units (``internal``) or the scene's."""
+        G = setup.internal.get("G", setup.params.gravity.G)
+        adaptive = setup.scheme.adaptive_h
+        return cls(G, setup.state, setup.grid, adaptive_h=adaptive, config=setup.params.gravity, launcher=setup.launcher,
+                   zeta_from_density=adaptive, zeta=setup.fields.get("zeta"))
+
+    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict, launcher=None, zeta_from_density: bool = False,
+                 zeta=None):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the run's
         gravity parameters (params.GravityParams: method, opening_angle, leaf_size, group_size);
         ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).
         ``zeta_from_density``: the density pass fills ``self.zeta`` (physics.ForceModel does, from
-        the same pairs); otherwise accumulate() computes it with a pass over the hash grid."""
+        the same pairs); otherwise accumulate() computes it with a pass over the hash grid. ``zeta``:
+        the array it goes into (the run's field; default: one of its own)."""
         from .parallel import Launcher
 
         self.launcher = launcher if launcher is not None else Launcher(state.device, state.count)
@@ -140,7 +167,7 @@ class SelfGravity:
         self.grid = grid
         self.G = state.scalar(G)
         self._correction = bool(adaptive_h)
-        self.zeta = state.zeros()
+        self.zeta = state.zeros() if zeta is None else zeta
         self.zeta_from_density = bool(zeta_from_density)
         self.potential = state.zeros()
         self.method = resolve_method(config.method, state.count)
@@ -192,12 +219,6 @@ class SelfGravity:
             outputs=[F, self.potential],
             device=st.device,
         ))
-
-    def end_of_step(self, Y, dt) -> None:
-        """Nothing once per step (a term of physics.ForceModel, see terms.py)."""
-
-    def checkpoint_state(self) -> dict:
-        return {}
 
     def energy(self) -> float:
         """E_grav = 1/2 sum_i m_i potential_i of the last evaluated state (host copy)."""

@@ -41,10 +41,6 @@ class Integrator:
         self.dt_device = wp.zeros(1, dtype=self.scalar, device=self.device)
         self.graphs = StepGraphs(model.launcher, lambda: self.model.grid.version)
 
-    def checkpoint_state(self) -> dict:
-        """Per-particle arrays of the integrator itself that a resumed run needs (none here)."""
-        return {}
-
     def _zeros(self):
         return wp.zeros(self.shape, dtype=self.scalar, device=self.device)
 

@@ -28,14 +28,15 @@ import math
 import numpy as np
 import warp as wp
 
+from .fields import Fields, hydro_fields
 from .kernels import hydro, pairs
 from .kernels import reduce as reduce_kernels
 from .neighbours import NeighbourGrid
 from .parallel import Launcher, pair_candidates
 from .reduction import Reducer
 from .params import Params
-from .scheme import HydroScheme, ViscositySwitchKind
-from .terms import PeriodicBox, ViscositySwitch
+from .scheme import HydroScheme
+from .terms import Term, TermSetup, wanted_terms
 from .state import ParticleState
 
 
@@ -80,7 +81,6 @@ class ForceModel:
         conditions set in internal units (``G``, ``periodic_box``), overriding the scene's."""
         self.state = state
         self.device = state.device
-        self.dim = state.dimension
         s = state.scalar
         n = state.count
         box = (internal or {}).get("periodic_box")  # (box_lo, period) of the initial conditions, if they set one
@@ -93,80 +93,56 @@ class ForceModel:
         self.visc_eps = s(visc.epsilon)
         # The report's sound speed sqrt((gamma-1)e) is the adiabatic one divided by sqrt(gamma).
         self.visc_c_factor = s(1.0 / math.sqrt(gas.gamma) if visc.sound_speed == "report" else 1.0)
-        self.support = scheme.support  # support radius / h
-        self.switch = scheme.switch is not ViscositySwitchKind.NONE  # per-particle alpha_i (terms.ViscositySwitch)
-        self.balsara = scheme.balsara
         cond = hydro_cfg.conductivity
         self.alpha_u = s(0.0 if cond is None else cond.alpha_u)
-        self.periodic = scheme.periodic
-        self.gradients = scheme.velocity_gradients
-        # velocity-gradient quantities where the scheme has them (None otherwise: no kernel of
-        # the scheme reads them); without the gradient pass (1-D) the Balsara factor and the
-        # limiter are identically 1
-        ones = lambda: wp.ones(n, dtype=s, device=self.device)  # noqa: E731
-        self.div_v_old = state.zeros() if self.switch or self.gradients else None
-        self.balsara_factor = state.zeros() if self.gradients else (ones() if self.balsara else None)
-        self.limiter = state.zeros() if self.gradients else (ones() if self.switch else None)
-        # individual time steps with pairwise kicks: the force pass marks the inactive neighbours
-        # of active particles (kernels/pairs/pair_kicks.py)
-        self.halo = state.zeros() if scheme.individual else None
         self.launcher = Launcher(self.device, state.count, candidates=pair_candidates(params, state.count, state.dimension))
-        # the terms beyond the hydro pair loops, in the order of their end-of-step updates
-        self.terms = []
-        self.viscosity_switch = None
-        # what the force loop reads and writes for a switch (alpha_i; div v_i, v_signal_i), None without
-        self.alpha_particle = self.div_v = self.v_signal = None
-        if self.switch:
-            self.viscosity_switch = ViscositySwitch(scheme, state, visc, self.div_v_old, self.limiter, self.launcher)
-            self.terms.append(self.viscosity_switch)
-            # the switch's arrays, read (alpha_i) and written (div v_i, v_signal_i) by the force loop
-            self.alpha_particle = self.viscosity_switch.alpha
-            self.div_v, self.v_signal = self.viscosity_switch.div_v, self.viscosity_switch.v_signal
-        if scheme.individual and not self.switch:
-            # div v_i of each particle's last evaluation: individual time steps predict h from it
-            # (with a switch, its div v array: the force loop writes it for the active particles)
-            self.div_v = state.zeros()
-        if self.periodic:
-            self.terms.append(PeriodicBox(state, scheme.box_lo, scheme.period, self.launcher))
-        smoothing = hydro_cfg.smoothing
-        self.adaptive_h = scheme.adaptive_h
-        self.use_reach = scheme.reach
-        self.reach = state.zeros() if self.use_reach else None
+        # the per-particle fields of the scheme's options and of its terms (fields.py), then the
+        # terms beyond the hydro pair loops, in the order of their end-of-step updates (terms/)
+        fields = self.fields = Fields(state)
+        fields.declare(*hydro_fields(scheme))
+        term_classes = wanted_terms(params, scheme)
+        for cls in term_classes:
+            fields.declare(*cls.fields(params, scheme))
         self.bin_h, self.bin_count, self.bin_cell, self._bins_version = None, 1, 1.0, None
-        if self.adaptive_h:
+        if scheme.adaptive_h:
+            smoothing = hydro_cfg.smoothing
             self.eta = s(smoothing.eta)
             self.h_tolerance = s(smoothing.tolerance)
             self.h_iterations = int(smoothing.max_iterations)
-            self.iterations = wp.zeros(state.count, dtype=int, device=self.device)
         integ = params.integrator
         self.c_courant = s(integ.courant)
         self.c_force = s(integ.force_factor)
         # 2-D/3-D adaptive h: one row of reach marks per thread part (see _reach_launches)
-        self.marks = scheme.marks
-        self.reach_parts = wp.zeros((self.launcher.parts, n), dtype=s, device=self.device) if self.marks else None
-        self.reach_parts_flat = self.reach_parts.flatten() if self.marks else None
+        self.reach_parts = wp.zeros((self.launcher.parts, n), dtype=s, device=self.device) if scheme.marks else None
+        self.reach_parts_flat = self.reach_parts.flatten() if scheme.marks else None
         self.reducer = Reducer(state.count, s, self.device)
         self.h_max_slot = Reducer.SLOTS.index("h_max")
         # 2-D/3-D adaptive h: grouped grids per h level, for the neighbours of larger h
-        self.levels = scheme.levels
         self.grid = NeighbourGrid(
-            state.count, self.dim, self.device, s, levels=self.levels, support=self.support, points=state.points, h=state.smoothing_length
+            state.count, state.dimension, self.device, s, levels=scheme.levels, support=scheme.support,
+            points=state.points, h=state.smoothing_length,
         )
         self.kernels = SchemeKernels(scheme, s)
         self._nb, self._nb_version, self._context_cache = None, None, {}
-        self.gravity = None
-        if params.gravity is not None:
-            from .gravity import SelfGravity  # imported (and compiled) only for scenes with gravity
-
-            G = (internal or {}).get("G", params.gravity.G)
-            self.gravity = SelfGravity(
-                G, state, self.grid, adaptive_h=self.adaptive_h, config=params.gravity, launcher=self.launcher, zeta_from_density=self.adaptive_h
-            )
-            self.terms.append(self.gravity)
-        # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)
-        self.want_zeta = scheme.zeta
-        self.zeta = self.gravity.zeta if self.want_zeta else None
+        setup = TermSetup(params, scheme, state, fields, self.launcher, self.grid, dict(internal or {}))
+        terms = [cls.build(setup) for cls in term_classes]
+        for term in terms:
+            for name, array in term.checkpoint_state().items():
+                fields.keep(name, array)
+        #: the self-gravity term (None without gravity): individual steps evaluate it per block
+        self.gravity = next((t for t in terms if t.name == "gravity"), None)
+        self.use_terms(terms)
         self.refit_grid()
+
+    def use_terms(self, terms) -> None:
+        """Evaluate these terms from now on (in this order): the wanted ones at construction;
+        tests and benchmarks take one out (hydro alone). Captured steps must be recaptured."""
+        self.terms = tuple(terms)
+        # what rhs calls after the hydro forces: every term that adds to F, or those that are
+        # not long-range (rhs(..., gravity=False)); terms that only act once per step are left out
+        adds = [t for t in self.terms if type(t).accumulate is not Term.accumulate]
+        self._accumulate_all = tuple(adds)
+        self._accumulate_short = tuple(t for t in adds if not t.long_range)
 
     # ------------------------------------------------------------------ set-up and bookkeeping
 
@@ -184,13 +160,14 @@ class ForceModel:
         # candidates; with the reach bound (adaptive h) the pair loops query only as far as the
         # particles around them reach, so the cell follows a typical h instead:
         # the median in a periodic box, the CELL_QUANTILE of h in 2-D and 3-D.
-        if self.periodic:
+        scheme = self.scheme
+        if scheme.periodic:
             h_cell = float(np.median(h))
-        elif self.use_reach and self.dim > 1:
-            h_cell = float(np.quantile(h, self.CELL_QUANTILE if self.marks else self.CELL_QUANTILE_INDIVIDUAL))
+        elif scheme.reach and scheme.dimension > 1:
+            h_cell = float(np.quantile(h, self.CELL_QUANTILE if scheme.marks else self.CELL_QUANTILE_INDIVIDUAL))
         else:
             h_cell = h_max
-        self.grid.fit(positions, self.support * h_cell, period=self.scheme.period)
+        self.grid.fit(positions, scheme.support * h_cell, period=scheme.period)
         self.grid_arrays()
 
     def grid_arrays(self) -> None:
@@ -200,29 +177,31 @@ class ForceModel:
         looks at about three of them); they change only with the grid, whose version the captured
         step graphs are keyed on. 2-D/3-D: nothing (the reach comes from the density pass's
         marks; the level grids belong to the NeighbourGrid)."""
-        if not self.use_reach or self._bins_version == self.grid.version:
+        scheme = self.scheme
+        if not scheme.reach or self._bins_version == self.grid.version:
             return
         self._bins_version = self.grid.version
         s = self.state.scalar
-        if self.dim > 1:
+        if scheme.dimension > 1:
             return
         span = self.grid.dims[0] * self.grid.cell_size  # the box (periodic) or the grid's extent
-        width = max(self.support * self.h_max_host, self.grid.cell_size)
+        width = max(scheme.support * self.h_max_host, self.grid.cell_size)
         self.bin_count = max(1, int(math.floor(span / width)))
-        self.bin_cell = span / self.bin_count if self.periodic else width
+        self.bin_cell = span / self.bin_count if scheme.periodic else width
         self.bin_h = wp.zeros(self.bin_count, dtype=s, device=self.device)
 
     def _reach_launches(self) -> None:
         """reach_i >= max h_j over the particles j that can interact with i (adaptive h): the
         force loop then queries support reach_i instead of support h_max."""
         st, dev, n, s = self.state, self.device, self.state.count, self.state.scalar
-        if self.dim > 1 and not self.marks:
+        scheme, reach = self.scheme, self.fields.reach
+        if scheme.dimension > 1 and not scheme.marks:
             # individual time steps: only the active particles' density passes ran (no marks)
-            wp.launch(hydro.fill_from_slot, dim=n, inputs=[self.reach, self.reducer.slots, self.h_max_slot], device=dev)
+            wp.launch(hydro.fill_from_slot, dim=n, inputs=[reach, self.reducer.slots, self.h_max_slot], device=dev)
             return
-        if self.dim > 1:
+        if scheme.dimension > 1:
             # the density passes marked every particle with the h of each support containing it
-            wp.launch(hydro.reach_combine, dim=n, inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]], outputs=[self.reach], device=dev)
+            wp.launch(hydro.reach_combine, dim=n, inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]], outputs=[reach], device=dev)
             return
         # 1-D: the bins' max h on one thread (an atomic max into shared bins: Warp's CPU
         # atomics are not atomic across host threads), then the reach of each particle
@@ -231,8 +210,8 @@ class ForceModel:
         with self.launcher.rows():
             self.launcher.row_launch(
                 hydro.neighbour_reach,
-                inputs=[st.points, st.smoothing_length, self.reducer.slots, self.h_max_slot, s(self.bin_cell), self.bin_count, s(self.support), self.bin_h],
-                outputs=[self.reach],
+                inputs=[st.points, st.smoothing_length, self.reducer.slots, self.h_max_slot, s(self.bin_cell), self.bin_count, s(scheme.support), self.bin_h],
+                outputs=[reach],
             )
 
     # ------------------------------------------------------------------ the right-hand side
@@ -252,9 +231,9 @@ class ForceModel:
         nb.periods = self.state.vector(*self.scheme.period)
         nb.reduced = self.reducer.slots
         nb.h_max_slot = self.h_max_slot
-        if self.use_reach:
-            nb.reach = self.reach
-        if self.levels:
+        if self.scheme.reach:
+            nb.reach = self.fields.reach
+        if self.scheme.levels:
             nb.level_grids, nb.level_cap, nb.level_of = g.levels.ids, g.levels.caps, g.levels.groups
         self._nb, self._nb_version = nb, g.version
         return nb
@@ -266,25 +245,25 @@ class ForceModel:
         found = self._context_cache.get(key)
         if found is not None:
             return found
-        st, s, fill = self.state, self.state.scalar, pairs.fill
+        st, s, fill, f = self.state, self.state.scalar, pairs.fill, self.fields
         p = fill(
             pairs.particles(s), points=st.points, Y=Y, mass=st.mass, h=st.smoothing_length, density=st.density,
             pressure=st.pressure, p_over_rho2=st.p_over_rho2, sound_speed=st.sound_speed, omega=st.omega, active=st.active,
         )
         solve = {}
-        if self.adaptive_h:
+        if self.scheme.adaptive_h:
             solve = dict(eta=self.eta, h_min=s(0.0), h_max_allowed=s(1.0e30), tolerance=self.h_tolerance,
-                         max_iterations=self.h_iterations, iterations=self.iterations)
-        dens = fill(pairs.density_context(s), p=p, reach_parts=self.reach_parts, zeta=self.zeta, **solve)
+                         max_iterations=self.h_iterations, iterations=f.iterations)
+        dens = fill(pairs.density_context(s), p=p, reach_parts=self.reach_parts, zeta=f.get("zeta"), **solve)
         force = fill(
             pairs.force_context(s), p=p, alpha=self.alpha, beta=self.beta, visc_eps=self.visc_eps,
             visc_c_factor=self.visc_c_factor, alpha_u=self.alpha_u, viscous_phi_max=st.viscous_phi_max,
-            alpha_particle=self.alpha_particle, div_v=self.div_v, v_signal=self.v_signal, halo=self.halo,
-            balsara=self.balsara_factor if self.balsara else None,
+            alpha_particle=f.get("alpha"), div_v=f.get("div_v"), v_signal=f.get("v_signal"), halo=f.get("halo"),
+            balsara=f.balsara if self.scheme.balsara else None,
         )
         grad = None
-        if self.gradients:
-            grad = fill(pairs.gradient_context(s), p=p, div_old=self.div_v_old, balsara=self.balsara_factor, limiter=self.limiter)
+        if self.scheme.velocity_gradients:
+            grad = fill(pairs.gradient_context(s), p=p, div_old=f.div_v_old, balsara=f.balsara, limiter=f.gradient_limiter)
         found = self._context_cache[key] = (dens, force, grad)
         return found
 
@@ -298,33 +277,32 @@ class ForceModel:
         nb = self.neighbour_struct()
         dens, force, grad = self.pair_contexts(Y)
         split = self.launcher.split
-        if self.marks:
+        if self.scheme.marks:
             wp.launch(hydro.fill_values, dim=self.reach_parts_flat.shape[0], inputs=[self.reach_parts_flat, st.scalar(0.0)], device=dev)
         split("density", lambda part, parts, dim: wp.launch(kernels.density, dim=dim, inputs=[part, parts, n, nb, dens], device=dev))
         self._after_density(Y)
-        if self.gradients:
+        if self.scheme.velocity_gradients:
             split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
         if force.F is not F:
             force.F = F
         split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force], device=dev))
-        for term in self.terms:
-            if gravity or term is not self.gravity:
-                term.accumulate(F)
+        for term in self._accumulate_all if gravity else self._accumulate_short:
+            term.accumulate(F)
 
     def _after_density(self, Y: wp.array) -> None:
         """What the force loop needs once h and density are known: h_max, the equation of state,
         the reach and the h-level grids."""
         st, dev, n = self.state, self.device, self.state.count
         # on one thread: split, these two short launches would save less than the hand-off costs
-        if self.adaptive_h:
+        if self.scheme.adaptive_h:
             self.reducer.max(st.smoothing_length, "h_max")
         wp.launch(hydro.ideal_gas_eos, dim=n, inputs=[Y, st.density, self.gamma], outputs=[st.pressure, st.sound_speed, st.p_over_rho2], device=dev)
-        if self.use_reach:
+        if self.scheme.reach:
             self._reach_launches()
         self.grid.sort_h(st.smoothing_length)
-        if self.levels:
+        if self.scheme.levels:
             lv = self.grid.levels
-            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.levels], outputs=[lv.groups], device=dev)
+            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.scheme.levels], outputs=[lv.groups], device=dev)
             lv.build(st.points)
 
     def pairs_at(self, Y: wp.array) -> None:
@@ -342,8 +320,11 @@ class ForceModel:
 
     def add_gravity(self, G: wp.array) -> None:
         """G[:, 3:6] += the gravitational acceleration of the active particles at the positions
-        and h of the last rhs() (which must have run with the same active set)."""
-        self.gravity.accumulate(G)
+        and h of the last rhs() (which must have run with the same active set): the long-range
+        terms that rhs(..., gravity=False) left out."""
+        for term in self._accumulate_all:
+            if term.long_range:
+                term.accumulate(G)
 
     # ------------------------------------------------------------------ once per step
 
@@ -352,16 +333,6 @@ class ForceModel:
         once-per-step update (the switch's alpha_i, the periodic wrap). Device launches only."""
         for term in self.terms:
             term.end_of_step(Y, dt)
-
-    def extra_state(self) -> dict:
-        """Per-particle arrays beyond Y, F and h that a resumed run needs (checkpoints): the
-        terms' state, and the previous div v of the gradient pass."""
-        out = {}
-        for term in self.terms:
-            out.update(term.checkpoint_state())
-        if self.gradients:
-            out["VelocityDivergence"] = self.div_v_old
-        return out
 
     def term_energy(self) -> float:
         """Sum of the terms' energies (internal units; self-gravity's potential energy)."""

@@ -100,18 +100,20 @@ class IndividualLeapfrog(Integrator):
         self.bin_floor = wp.zeros(n, dtype=wp.int32, device=dev)  # limiter: the finest bin of i's neighbours - 2
         self.wake = wp.full(n, -1, dtype=wp.int32, device=dev)  # limiter: the bin an inactive particle is woken into
         self.limiter = limiter_kernel(model.scheme, self.scalar) if integrator.limiter else None
+        fields = model.fields
         # adaptive h: h and density of each particle's last evaluation, and its div v
-        self.h_eval, self.density_eval, self.div_v = st.zeros(), st.zeros(), model.div_v
+        self.h_eval, self.density_eval, self.div_v = st.zeros(), st.zeros(), fields.div_v
         self._limiter_ctx = None
         # the step each particle finished at the substep (0 if none): a viscosity switch's alpha_i
-        # is advanced over it (terms.ViscositySwitch), once per evaluation of i
-        self.step_done = st.zeros()
-        if model.viscosity_switch is not None:
-            model.viscosity_switch.use_particle_steps(self.step_done)
+        # is advanced over it (terms/viscosity_switch.py), once per evaluation of i
+        self.step_done = fields.step_done
+        # the pairwise kicks' marks of the inactive neighbours of active particles
+        self.halo = fields.halo
+        self.has_gravity = model.gravity is not None
         # self-gravity once per block (module docstring, "Gravity"): g of the block's start, held
         # through the block (F = hydro + G), and g of its end (columns 3-5)
         gravity_steps = GravitySteps.named(integrator.gravity_steps)
-        self.block_gravity = model.gravity is not None and gravity_steps in (GravitySteps.BLOCK, GravitySteps.SPLIT)
+        self.block_gravity = self.has_gravity and gravity_steps in (GravitySteps.BLOCK, GravitySteps.SPLIT)
         # split: the block's gravity as two half kicks at its ends (module docstring)
         self.split_gravity = self.block_gravity and gravity_steps is GravitySteps.SPLIT
         self.G = self._zeros() if self.block_gravity else st.F  # g of the block's start; never read without block gravity
@@ -126,13 +128,21 @@ class IndividualLeapfrog(Integrator):
             block_gravity=self.block_gravity,
             split_gravity=self.split_gravity,
             pair_kicks=self.pair_kicks is not None,
-            predict_h=model.adaptive_h,
+            predict_h=model.scheme.adaptive_h,
             dimension=st.dimension,
         )
         self.kernels = timebin_kernels(options, self.scalar)
         self.fields = self._block_fields()
         self._kick_ctx = None
         self.substeps = 0
+        # what the first block of a resumed run reads beyond Y, F and h: every particle's limit
+        # (its bin) and what inactive neighbours contribute from their last evaluation; the
+        # fields of the scheme (div v, zeta, the gradient pass's factors) are declared with theirs
+        fields.keep("TimeStepLimit", st.dt_limit)
+        fields.keep("Density", st.density)
+        fields.keep("Omega", st.omega)
+        if self.block_gravity:
+            fields.keep("GravityAcceleration", self.G)
         #: single-particle force evaluations (sum of the active counts; N per global step)
         self.particle_evaluations = 0.0
         #: single-particle gravity evaluations (N per block with block gravity)
@@ -141,12 +151,12 @@ class IndividualLeapfrog(Integrator):
     def _block_fields(self):
         """The time-bin kernels' struct (kernels/timebins.block_fields); its arrays keep their
         addresses for the life of the integrator, so one struct serves every launch and graph."""
-        st, model = self.state, self.model
+        st = self.state
         f = block_fields(self.scalar)()
         f.Y, f.F, f.Y_pred, f.dt_limit, f.dt, f.bins = st.Y, st.F, self.Y_pred, st.dt_limit, self.dt_device, self.bins
         f.ticks, f.tick_dt, f.tick_begin, f.tick_end = self.ticks, self.tick_dt, self.tick_begin, self.tick_end
         f.tick_end_value, f.time_bin, f.unfit, f.active = self.tick_end_value, self.time_bin, self.unfit, st.active
-        f.bin_floor, f.wake, f.halo = self.bin_floor, self.wake, model.halo
+        f.bin_floor, f.wake, f.halo = self.bin_floor, self.wake, self.halo
         f.h, f.density, f.h_eval, f.density_eval = st.smoothing_length, st.density, self.h_eval, self.density_eval
         f.div_v, f.step_done, f.kick_close, f.kick_open = self.div_v, self.step_done, self.kick_close, self.kick_open
         f.pending, f.G, f.G_new = self.pending, self.G, self.G_new
@@ -203,7 +213,7 @@ class IndividualLeapfrog(Integrator):
         else:
             scalars = super().start()
         self.particle_evaluations += self.state.count
-        if self.model.gravity is not None:
+        if self.has_gravity:
             self.gravity_evaluations += self.state.count
         return scalars
 
@@ -220,7 +230,7 @@ class IndividualLeapfrog(Integrator):
             # the opening kicks' pair weights: the pairs at the synchronised state Y, every
             # particle active (the same launches after a checkpoint as within a run)
             wp.launch(hydro.fill_values, dim=st.count, inputs=[st.active, self.scalar(1.0)], device=dev)
-            wp.launch(hydro.fill_values, dim=st.count, inputs=[self.model.halo, self.scalar(0.0)], device=dev)
+            wp.launch(hydro.fill_values, dim=st.count, inputs=[self.halo, self.scalar(0.0)], device=dev)
             self.model.pairs_at(self.Y_pred)
             self._pair_kick_launches(own=False)
 
@@ -309,26 +319,10 @@ class IndividualLeapfrog(Integrator):
             self.substeps += 1
             self.evaluations += 1
             self.particle_evaluations += scalars["active"]
-            if self.model.gravity is not None and (not self.block_gravity or next_tick == end):
+            if self.has_gravity and (not self.block_gravity or next_tick == end):
                 self.gravity_evaluations += self.state.count if self.block_gravity else scalars["active"]
             if scalars["bad"] > 0.0:
                 break  # the time loop names the bad quantity
             tick = next_tick
         self.dt_next = self.block_length_from(scalars)
         return dt, scalars
-
-    # ------------------------------------------------------------------ resumed runs
-
-    def checkpoint_state(self) -> dict:
-        """What the first block of a resumed run reads beyond Y, F and h: every particle's limit
-        (its bin) and what inactive neighbours contribute from their last evaluation."""
-        st, model = self.state, self.model
-        out = {"TimeStepLimit": st.dt_limit, "Density": st.density, "Omega": st.omega, "LastVelocityDivergence": self.div_v}
-        if model.want_zeta:
-            out["Zeta"] = model.zeta
-        if self.block_gravity:
-            out["GravityAcceleration"] = self.G
-        if model.gradients:
-            out["BalsaraFactor"] = model.balsara_factor
-            out["VelocityGradientLimiter"] = model.limiter
-        return out

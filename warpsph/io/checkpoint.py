@@ -66,7 +66,7 @@ class Checkpoint:
     particle_id: np.ndarray
     body: np.ndarray | None
     path: Path | None = None
-    extra: dict = None  # name -> per-particle array (ForceModel.extra_state)
+    extra: dict = None  # name -> per-particle array (ForceModel.fields.checkpoint_arrays)
 
 
 def write_checkpoint(folder, ckpt: Checkpoint, keep: int) -> Path:
@@ -279,7 +279,7 @@ def make_checkpoint(sim, t: float, step: int, next_output: int, output_index: in
         masses=st.mass.numpy(),
         particle_id=st.particle_id,
         body=st.body,
-        extra={name: values.numpy() for name, values in {**model.extra_state(), **integ.checkpoint_state()}.items()},
+        extra={name: values.numpy() for name, values in model.fields.checkpoint_arrays().items()},
     )
 
 
@@ -293,7 +293,7 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
     st.F.assign(ckpt.F.astype(st.numpy_type))
     st.smoothing_length.assign(ckpt.smoothing_length.astype(st.numpy_type))
     st.mass.assign(ckpt.masses.astype(st.numpy_type))
-    for name, values in {**model.extra_state(), **integ.checkpoint_state()}.items():
+    for name, values in model.fields.checkpoint_arrays().items():
         if name not in (ckpt.extra or {}):
             raise SceneError(f"{ckpt.path}: does not match the scene (no {name} in the checkpoint)")
         if ckpt.extra[name].shape != tuple(values.shape):
