@@ -1,4 +1,4 @@
-"""The right-hand side F = dY/dt of a scene, assembled from only the terms the scene declares.
+"""The right-hand side F = dY/dt of a run, assembled from only the terms its parameters want.
 
 ``ForceModel.rhs`` is the one place where the order of a force evaluation is written:
 
@@ -8,7 +8,7 @@
               -> [reach and h-level grids, if adaptive h in 2-D/3-D]
               -> [velocity gradients, if the Cullen & Dehnen switch or the Balsara factor is on, 2-D/3-D]
               -> pressure + viscosity (+ conductivity) forces, de/dt
-              -> for each term (terms.py): its contribution to F (self-gravity)
+              -> for each term (terms/): its contribution to F (self-gravity)
 
 The pair kernels are generated for the scene's HydroScheme (kernels/pairs, SchemeKernels below)
 and split over host threads on a CPU (parallel.py); everything else is one launch.
@@ -16,9 +16,15 @@ and split over host threads on a CPU (parallel.py); everything else is one launc
 Once per step, after the step's last evaluation, ``end_of_step`` runs each term's update (the
 switch's alpha_i, the periodic wrap; device launches inside the captured step).
 
-Gravity code is neither compiled nor launched for a scene without a ``gravity`` section: the
-gravity kernel modules are imported only when that section is present, and the density kernel
-sums zeta only when the scheme has self-gravity with adaptive h.
+Built once from the run's typed parameters (params.Params; the model never sees the scene
+dict): the HydroScheme, the per-particle fields the scheme's options and the terms declare
+(``model.fields``, fields.py; integrators and checkpoints read them there), and the terms the
+registry (terms/registry.py) finds wanted, in their end-of-step order. A new term is a file in
+terms/ and its registry entry; nothing here changes.
+
+Gravity code is neither compiled nor launched for a scene without a ``gravity`` section: its
+registry entry is lazy (the gravity modules are imported only when that section is present),
+and the density kernel sums zeta only when the scheme has self-gravity with adaptive h.
 """
 
 from __future__ import annotations
@@ -56,7 +62,7 @@ class SchemeKernels:
 
 
 class ForceModel:
-    """Hydrodynamics (+ optional self-gravity) for one scene on one device."""
+    """Hydrodynamics and the wanted terms (self-gravity, ...) for one run on one device."""
 
     #: adaptive h: bound each particle's pair-loop query by its neighbour reach (1-D: bins of
     #: max h, kernels/hydro.neighbour_reach; 2-D/3-D: the density pass's marks, reach_combine,
