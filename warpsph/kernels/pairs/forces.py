@@ -96,25 +96,41 @@ def _sums(scalar):
 
 
 @functools.cache
+def force_pair(scalar):
+    """What one pair (i, j) adds to particle i (force_pair_terms' ``terms``), by name."""
+    vec = vector_type(scalar)
+
+    @wp.struct
+    class ForcePair:
+        acc: vec  # dv_i/dt
+        dedt: scalar  # de_i/dt without the conductivity
+        conduction: scalar  # the conductivity's de_i/dt
+        signal: scalar  # the viscous signal -phi_ij (0 if not approaching)
+        div: scalar  # the div v sum's term
+        v_signal: scalar  # the signal-velocity candidate (below any v_signal where it does not apply)
+
+    return ForcePair
+
+
+@functools.cache
 def force_pair_terms(scheme, scalar):
     """The pieces of the force loop of ``scheme`` in precision ``scalar`` that the pair-kick pass
     of individual time steps (pair_kicks.py) shares: ``(terms, particle_i)``; both traverse
     ``Traversal.of(scheme, pair_support=True)``.
 
     ``particle_i(c, i)`` fills i's struct, ``terms(c, me, j, dx, r2, h_j)`` is what the pair adds
-    to i."""
+    to i (a ``force_pair`` struct)."""
     KIND, DIM = scheme.kernel, scheme.dimension
     GRAD_H, SWITCH, BALSARA, COND = scheme.adaptive_h, scheme.switch != 0, scheme.balsara, scheme.conductivity
     vec = vector_type(scalar)
     Particle = _particle_i(scalar)
     viscosity = viscosity_term(scheme.viscosity_form, SWITCH, BALSARA)
     conductivity = conductivity_term(scheme.conductivity_signal)
+    Pair = force_pair(scalar)
 
     @wp.func
     def terms(c: force_context(scalar), me: Particle, j: int, dx: vector_type(scalar), r2: scalar, hj: scalar):
-        """What the pair (i, j), r < support max(h_i, h_j), adds to particle i: (dv_i/dt, de_i/dt,
-        its conductivity part, the viscous signal -phi_ij (0 if not approaching), the div v sum's
-        term, the signal-velocity candidate (below any v_signal where it does not apply))."""
+        """What the pair (i, j), r < support max(h_i, h_j), adds to particle i (force_pair)."""
         zero = scalar(0.0)
         half = scalar(0.5)
         p = c.p
@@ -166,7 +182,14 @@ def force_pair_terms(scheme, scalar):
         if wp.static(COND):
             if r > zero:
                 dcond = conductivity(c, me, j, vdotx, r, gw, dx, rhoj, mj)
-        return dacc, dedt, dcond, signal, div, vsig
+        out = Pair()
+        out.acc = dacc
+        out.dedt = dedt
+        out.conduction = dcond
+        out.signal = signal
+        out.div = div
+        out.v_signal = vsig
+        return out
 
     @wp.func
     def particle_i(c: force_context(scalar), i: int):
@@ -214,17 +237,17 @@ def forces_kernel(scheme, scalar):
         r2 = wp.dot(dx, dx)  # tested squared: no square root for the candidates outside
         s_j2 = me.support_h * me.support_h * hj * hj
         if j != me.i and r2 < wp.max(me.s_i2, s_j2):
-            dacc, dedt, dcond, signal, div, vsig = terms(c, me, j, dx, r2, hj)
-            acc.max_phi = wp.max(acc.max_phi, signal)
-            acc.acc += dacc
-            acc.dedt += dedt
+            t = terms(c, me, j, dx, r2, hj)
+            acc.max_phi = wp.max(acc.max_phi, t.signal)
+            acc.acc += t.acc
+            acc.dedt += t.dedt
             if wp.static(DIV_V):
-                acc.div_sum += div
+                acc.div_sum += t.div
             if wp.static(SWITCH):
-                acc.vsig_i = wp.max(acc.vsig_i, vsig)
+                acc.vsig_i = wp.max(acc.vsig_i, t.v_signal)
             if wp.static(COND):
                 if r2 > scalar(0.0):
-                    acc.dedt += dcond
+                    acc.dedt += t.conduction
             if wp.static(PAIR_KICKS):
                 if c.p.active[j] == scalar(0.0):
                     c.halo[j] = scalar(1.0)  # an inactive neighbour: it takes its share of the pair's impulse (pair_kicks.py)

@@ -127,9 +127,11 @@ def pair_kicks_kernel(scheme, scalar):
                     w_now = wp.min(me.c, k.kick_close[j]) - own * me.c
                     w_later = wp.min(me.o, k.kick_open[j]) - own * me.o
                 if w_now != zero or w_later != zero:
-                    dacc, dedt, dcond, signal, div, vsig = terms(k.f, fi, j, dx, r2, hj)
+                    t = terms(k.f, fi, j, dx, r2, hj)
+                    dacc = t.acc
+                    dedt = t.dedt
                     if wp.static(COND):
-                        dedt = dedt + dcond
+                        dedt = dedt + t.conduction
                     acc.dv_now += w_now * dacc
                     acc.de_now += w_now * dedt
                     acc.dv_later += w_later * dacc
