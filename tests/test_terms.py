@@ -67,7 +67,8 @@ OPTION_SETS = [
     ("sod.yaml", {}),
     ("sod_best.yaml", {}),
     ("sod_best.yaml", {"integrator.timesteps": "individual", "integrator.method": "leapfrog"}),
-    ("sod_best.yaml", {"hydro.viscosity.switch": "cullen_dehnen", "integrator.timesteps": "individual", "integrator.method": "leapfrog"}),
+    ("sod_best.yaml", {"hydro.viscosity.switch": "cullen_dehnen", "integrator.timesteps": "individual",
+                       "integrator.method": "leapfrog"}),
     ("sod_3d.yaml", {}),
     ("sod_3d.yaml", {"hydro.viscosity.switch": "none", "hydro.viscosity.balsara": False}),
     ("sod_3d.yaml", {"hydro.viscosity.switch": "cullen_dehnen", "integrator.timesteps": "individual"}),
@@ -109,9 +110,8 @@ def test_an_option_that_is_off_has_no_array(file, overrides):
     dens, force, grad = model.pair_contexts(state.Y)
     assert (force.alpha_particle is None) == (not switch) and (force.halo is None) == (not s.individual)
     assert (grad is None) == (not s.velocity_gradients)
-    assert [t.name for t in model.terms] == [
-        name for name, on in (("viscosity_switch", switch), ("periodic_box", s.periodic), ("gravity", params.gravity is not None)) if on
-    ]
+    wanted = (("viscosity_switch", switch), ("periodic_box", s.periodic), ("gravity", params.gravity is not None))
+    assert [t.name for t in model.terms] == [name for name, on in wanted if on]
 
 
 def test_the_container_refuses_two_meanings_of_one_name():
@@ -176,7 +176,8 @@ def test_a_registered_term_needs_no_edit_of_the_force_model(monkeypatch, file):
 def test_the_lazy_entry_imports_gravity_only_with_a_gravity_section():
     code = (
         "import sys\n"
-        "from warpsph.params import Params\nfrom warpsph.scene import load_scene\nfrom warpsph.scheme import HydroScheme\n"
+        "from warpsph.params import Params\nfrom warpsph.scene import load_scene\n"
+        "from warpsph.scheme import HydroScheme\n"
         "from warpsph.terms import wanted_terms\n"
         "for file, want in (('sod.yaml', []), ('sod_3d.yaml', ['ViscositySwitch', 'PeriodicBox'])):\n"
         "    p = Params.from_scene(load_scene(f'scenes/{file}'))\n"

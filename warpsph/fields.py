@@ -115,7 +115,8 @@ def hydro_fields(scheme) -> list[Field]:
     if switch or gradients:
         out.append(Field("div_v_old", checkpoint="VelocityDivergence"))
     if gradients or scheme.balsara:
-        out.append(Field("balsara", 0.0 if gradients else 1.0, checkpoint="BalsaraFactor" if individual and gradients else None))
+        balsara_checkpoint = "BalsaraFactor" if individual and gradients else None
+        out.append(Field("balsara", 0.0 if gradients else 1.0, checkpoint=balsara_checkpoint))
     if gradients or switch:
         limiter_checkpoint = "VelocityGradientLimiter" if individual and gradients else None
         out.append(Field("gradient_limiter", 0.0 if gradients else 1.0, checkpoint=limiter_checkpoint))

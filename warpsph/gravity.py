@@ -149,11 +149,11 @@ class SelfGravity(Term):
         """The run's self-gravity: G of the initial conditions' units (``internal``) or the scene's."""
         G = setup.internal.get("G", setup.params.gravity.G)
         adaptive = setup.scheme.adaptive_h
-        return cls(G, setup.state, setup.grid, adaptive_h=adaptive, config=setup.params.gravity, launcher=setup.launcher,
-                   zeta_from_density=adaptive, zeta=setup.fields.get("zeta"))
+        return cls(G, setup.state, setup.grid, adaptive_h=adaptive, config=setup.params.gravity,
+                   launcher=setup.launcher, zeta_from_density=adaptive, zeta=setup.fields.get("zeta"))
 
-    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict, launcher=None, zeta_from_density: bool = False,
-                 zeta=None):
+    def __init__(self, G: float, state, grid, adaptive_h: bool, config, launcher=None,
+                 zeta_from_density: bool = False, zeta=None):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the run's
         gravity parameters (params.GravityParams: method, opening_angle, leaf_size, group_size);
         ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).

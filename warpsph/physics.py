@@ -90,7 +90,9 @@ class ForceModel:
         s = state.scalar
         n = state.count
         box = (internal or {}).get("periodic_box")  # (box_lo, period) of the initial conditions, if they set one
-        scheme = self.scheme = HydroScheme.from_params(params, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE, box=box)
+        scheme = self.scheme = HydroScheme.from_params(
+            params, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE, box=box
+        )
         gas, hydro_cfg = params.gas, params.hydro
         visc = hydro_cfg.viscosity
         self.gamma = s(gas.gamma)
@@ -101,7 +103,8 @@ class ForceModel:
         self.visc_c_factor = s(1.0 / math.sqrt(gas.gamma) if visc.sound_speed == "report" else 1.0)
         cond = hydro_cfg.conductivity
         self.alpha_u = s(0.0 if cond is None else cond.alpha_u)
-        self.launcher = Launcher(self.device, state.count, candidates=pair_candidates(params, state.count, state.dimension))
+        candidates = pair_candidates(params, state.count, state.dimension)
+        self.launcher = Launcher(self.device, state.count, candidates=candidates)
         # the per-particle fields of the scheme's options and of its terms (fields.py), then the
         # terms beyond the hydro pair loops, in the order of their end-of-step updates (terms/)
         fields = self.fields = Fields(state)
@@ -207,7 +210,8 @@ class ForceModel:
             return
         if scheme.dimension > 1:
             # the density passes marked every particle with the h of each support containing it
-            wp.launch(hydro.reach_combine, dim=n, inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]], outputs=[reach], device=dev)
+            wp.launch(hydro.reach_combine, dim=n, inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]],
+                      outputs=[reach], device=dev)
             return
         # 1-D: the bins' max h on one thread (an atomic max into shared bins: Warp's CPU
         # atomics are not atomic across host threads), then the reach of each particle
@@ -216,7 +220,8 @@ class ForceModel:
         with self.launcher.rows():
             self.launcher.row_launch(
                 hydro.neighbour_reach,
-                inputs=[st.points, st.smoothing_length, self.reducer.slots, self.h_max_slot, s(self.bin_cell), self.bin_count, s(scheme.support), self.bin_h],
+                inputs=[st.points, st.smoothing_length, self.reducer.slots, self.h_max_slot, s(self.bin_cell), self.bin_count,
+                        s(scheme.support), self.bin_h],
                 outputs=[reach],
             )
 
@@ -269,7 +274,8 @@ class ForceModel:
         )
         grad = None
         if self.scheme.velocity_gradients:
-            grad = fill(pairs.gradient_context(s), p=p, div_old=f.div_v_old, balsara=f.balsara, limiter=f.gradient_limiter)
+            grad = fill(pairs.gradient_context(s), p=p, div_old=f.div_v_old, balsara=f.balsara,
+                        limiter=f.gradient_limiter)
         found = self._context_cache[key] = (dens, force, grad)
         return found
 
@@ -308,7 +314,8 @@ class ForceModel:
         self.grid.sort_h(st.smoothing_length)
         if self.scheme.levels:
             lv = self.grid.levels
-            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.scheme.levels], outputs=[lv.groups], device=dev)
+            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.scheme.levels], outputs=[lv.groups],
+                      device=dev)
             lv.build(st.points)
 
     def pairs_at(self, Y: wp.array) -> None:

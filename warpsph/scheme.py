@@ -156,7 +156,10 @@ class HydroScheme:
         cond = hydro.conductivity
         smoothing = hydro.smoothing
         adaptive = SmoothingMode.named(smoothing.mode) is SmoothingMode.ADAPTIVE
-        box_lo, period = periodic_box(params.initial) if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1])))
+        if box is None:
+            box_lo, period = periodic_box(params.initial)
+        else:
+            box_lo, period = tuple(map(float, box[0])), tuple(map(float, box[1]))
         integ = params.integrator
         individual = TimeSteps.named(integ.timesteps) is TimeSteps.INDIVIDUAL
         reach = bool(reach and adaptive and (dimension == 1 or particle_count >= levels_above))
