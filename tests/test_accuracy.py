@@ -312,7 +312,7 @@ def lattice_3d(velocity, n=8, h=1.3):
     scene = load_scene(SCENES / "sod.yaml", {"hydro.viscosity.balsara": True, "hydro.viscosity.switch": "cullen_dehnen", "hydro.viscosity.sound_speed": "adiabatic"})
     state = ParticleState(init, 3, "float64", "cpu")
     model = ForceModel(Params.from_scene(scene), state)
-    model.div_v_old.fill_(-1.0)  # R_i = -1 (converging neighbours): the limiter's 2(1-R)^4 = 32
+    model.fields.div_v_old.fill_(-1.0)  # R_i = -1 (converging neighbours): the limiter's 2(1-R)^4 = 32
     model.rhs(state.Y, state.F)
     wp.synchronize()
     interior = np.all((pos >= 2.5) & (pos <= n - 3.5), axis=1)
@@ -331,7 +331,7 @@ def test_balsara_factor_in_shear_and_compression():
     assert np.all(model.fields.balsara.numpy()[inner] > 0.99)
     assert np.allclose(model.fields.gradient_limiter.numpy()[inner], 1.0)
     tube = Simulation(load_scene(SCENES / "sod_best.yaml", {"hydro.viscosity.balsara": True})).model
-    assert not tube.gradients and np.all(tube.balsara_factor.numpy() == 1.0)
+    assert not tube.scheme.velocity_gradients and np.all(tube.fields.balsara.numpy() == 1.0)
 
 
 # --------------------------------------------------------------------------- viscosity forms
