@@ -22,6 +22,7 @@ import pytest
 import warp as wp
 
 import warpsph
+from warpsph.params import Params
 from warpsph.errors import Interrupted, SceneError
 from warpsph.physics import ForceModel
 from warpsph.run import Simulation
@@ -110,7 +111,7 @@ def test_periodic_layout_is_the_tube_and_its_mirror():
     scene = warpsph.load_scene(SCENES / "sod.yaml", {"initial.boundary": "periodic"})
     from warpsph.initial import build_initial
 
-    p = build_initial(scene).particles
+    p = build_initial(Params.from_scene(scene), scene).particles
     x = p.positions[:, 0]
     assert p.count == 800 and np.all(p.masses == p.masses[0])
     assert x.min() == pytest.approx(-0.6 + 0.0009375) and x.max() == pytest.approx(1.8 - 0.0009375)
@@ -269,7 +270,7 @@ def test_switch_lowers_alpha_away_from_the_shock(switch):
     assert np.allclose(alpha[right], 0.1 + 0.9 * np.exp(-0.2 / tau[right]), rtol=0, atol=1e-3)
     left = x < -0.3
     assert np.all(np.abs(alpha[left] - 0.1) < 2e-3)
-    x_shock = exact_solution(scene.data).wave_speeds()["right_shock"] * 0.2
+    x_shock = exact_solution(Params.from_scene(scene)).wave_speeds()["right_shock"] * 0.2
     near = np.abs(x - x_shock) < 0.02
     assert alpha[near].max() > 0.3, alpha[near].max()
 
@@ -376,7 +377,7 @@ def test_viscosity_pair_term_equals_its_formula(form):
 
 def contact_blip(result, scene):
     """max |p - p*| / p* over the particles within 0.03 of the contact at t_end."""
-    sol = exact_solution(scene.data)
+    sol = exact_solution(Params.from_scene(scene))
     x = result.final["positions"][:, 0]
     near = np.abs(x - sol.u_star * result.summary["t_end"]) < 0.03
     return np.max(np.abs(result.final["pressure"][near] - sol.p_star)) / sol.p_star
@@ -434,7 +435,7 @@ def test_sod_best_meets_gadget2_at_400_particles(best):
     1 % of p* and u*."""
     assert l1(best) <= 0.0037, l1(best)
     scene = warpsph.load_scene(SCENES / "sod_best.yaml")
-    sol = exact_solution(scene.data)
+    sol = exact_solution(Params.from_scene(scene))
     x, f = best.final["positions"][:, 0], best.final
     star = (x > -0.04) & (x < 0.1)
     assert np.mean(f["pressure"][star]) == pytest.approx(sol.p_star, rel=0.01)

@@ -15,6 +15,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from warpsph import preflight  # noqa: E402
+from warpsph.params import Params  # noqa: E402
 from warpsph.errors import SceneError  # noqa: E402
 from warpsph.initial import build_initial  # noqa: E402
 from warpsph.scene import Scene, resolve  # noqa: E402
@@ -95,9 +96,10 @@ def mutated_scene(draw, names=tuple(RAW)):
 def validate(raw):
     """What the command line does before a run: resolve, pre-flight, and for tubes the set-up."""
     data = resolve(raw)
-    preflight.check_scene(data, None)
-    if data["initial"]["kind"] == "riemann_tube" and preflight.particle_count(data)[0] <= 100_000:
-        build_initial(Scene(data))
+    params = Params.from_scene(data)
+    preflight.check_scene(params, None)
+    if params.initial.kind == "riemann_tube" and preflight.particle_count(params)[0] <= 100_000:
+        build_initial(params, Scene(data))
     return data
 
 
@@ -142,8 +144,9 @@ def _quick(raw) -> bool:
         return True  # refused at load: quick
     except Exception:  # noqa: BLE001 - the subprocess must show it, not this filter
         return True
-    n, _ = preflight.particle_count(data)
-    return data["initial"]["kind"] == "riemann_tube" and n <= 400 and preflight.output_count(data) <= 20
+    params = Params.from_scene(data)
+    n, _ = preflight.particle_count(params)
+    return params.initial.kind == "riemann_tube" and n <= 400 and preflight.output_count(params) <= 20
 
 
 @settings(max_examples=5, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from warpsph import cli, preflight
+from warpsph.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import load_body
@@ -138,17 +139,17 @@ def test_preflight_refuses_before_anything_runs(overrides, expected, tmp_path):
     scene = load_scene(SCENES / "sod.yaml", overrides)
     start = time.perf_counter()
     with pytest.raises(SceneError, match=expected.replace("+", r"\+").replace("(", r"\(")):
-        preflight.check_scene(scene.data, tmp_path / "out")
+        preflight.check_scene(Params.from_scene(scene), tmp_path / "out")
     assert time.perf_counter() - start < 1.0
 
 
 def test_preflight_disk_estimate(tmp_path, monkeypatch):
     """Outputs that need more disk than is free are refused, naming the estimate and the limit."""
     scene = load_scene(SCENES / "sod.yaml")
-    preflight.check_scene(scene.data, tmp_path / "out")  # fits
+    preflight.check_scene(Params.from_scene(scene), tmp_path / "out")  # fits
     monkeypatch.setattr(preflight, "free_disk_bytes", lambda folder: 1000)
     with pytest.raises(SceneError, match=r"time.output_interval: 42 outputs of 400 particles need about .* MiB of disk; .* MiB is free"):
-        preflight.check_scene(scene.data, tmp_path / "out")
+        preflight.check_scene(Params.from_scene(scene), tmp_path / "out")
 
 
 def test_run_refuses_before_writing(tmp_path, capsys):
@@ -177,7 +178,7 @@ def test_lane_emden_near_five_is_refused_quickly():
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"source": "polytrope", "polytropic_index": 4.999}]})
     start = time.perf_counter()
     with pytest.raises(SceneError, match=r"initial.bodies\[0\]: the Lane–Emden solution for n = 4.999 has no surface below xi = 200"):
-        load_body(scene, 0)
+        load_body(Params.from_scene(scene), 0)
     assert time.perf_counter() - start < 15.0  # 2e6 RK4 steps at most (the old bound took hours)
 
 
@@ -220,14 +221,14 @@ RNG = np.random.default_rng(3)
 def test_degenerate_lab_planets_are_refused(positions, expected, tmp_path):
     scene = _lab_scene(tmp_path, positions)
     with pytest.raises(SceneError, match=r"initial.bodies\[0\].file: " + expected):
-        load_body(scene, 0)
+        load_body(Params.from_scene(scene), 0)
 
 
 @pytest.mark.parametrize("key", ["mass", "radius"])
 def test_planets_of_tiny_mass_or_radius_are_refused(key):
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"source": "polytrope", key: 1e-300}]})
     with pytest.raises(SceneError, match=r"initial.bodies\[0\]: .*leave floating-point range"):
-        load_body(scene, 0)
+        load_body(Params.from_scene(scene), 0)
 
 
 def test_relax_cache_that_cannot_be_written_says_so_once(tmp_path, capsys):
@@ -237,7 +238,7 @@ def test_relax_cache_that_cannot_be_written_says_so_once(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("")
     scene = load_scene(SCENES / "planet.yaml")
-    body = load_body(scene, 0)
+    body = load_body(Params.from_scene(scene), 0)
     u = planets._body_units(body, scene["gravity"]["G"])
     relaxed = planets._to_internal(body, u, scene["hydro"]["smoothing"])
     n = len(body.masses)

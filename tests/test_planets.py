@@ -16,6 +16,7 @@ import pytest
 import warp as wp
 import yaml
 
+from warpsph.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import cache_dir, planets_setup
@@ -159,7 +160,7 @@ def test_relaxation_cache_is_reused_and_keyed(tmp_path, monkeypatch):
 
     scene = planet_scene(tmp_path, bodies=[{"particles": 60}], relax_times=0.5)
     first = planets_setup(scene).particles
-    cached = list(cache_dir(scene).glob("planet-*.hdf5"))
+    cached = list(cache_dir(Params.from_scene(scene)).glob("planet-*.hdf5"))
     assert len(cached) == 1
     # reuse: no second relaxation, the same particles bit for bit (a run that relaxes starts
     # from what the cache gives later runs, so running a scene twice gives the same files)
@@ -174,9 +175,9 @@ def test_relaxation_cache_is_reused_and_keyed(tmp_path, monkeypatch):
     monkeypatch.undo()
     # a different planet gets its own entry; cache: false writes nothing
     planets_setup(scene.with_overrides({"initial.bodies": [{"particles": 62}]}))
-    assert len(list(cache_dir(scene).glob("planet-*.hdf5"))) == 2
+    assert len(list(cache_dir(Params.from_scene(scene)).glob("planet-*.hdf5"))) == 2
     planets_setup(scene.with_overrides({"initial.bodies": [{"particles": 64}], "initial.relax.cache": False}))
-    assert len(list(cache_dir(scene).glob("planet-*.hdf5"))) == 2
+    assert len(list(cache_dir(Params.from_scene(scene)).glob("planet-*.hdf5"))) == 2
 
 
 # --------------------------------------------------------------------------- imports

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import warpsph
+from warpsph.params import Params
 from warpsph.cli import main as warpsph_main
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import MAX_FILE_BYTES, read_lab_planet
@@ -428,7 +429,7 @@ def test_valid_snapshot_body_is_accepted(planet_snapshot, tmp_path):
     from warpsph.initial.planets import load_body
 
     scene = warpsph.load_scene(planet_scene(tmp_path, {"source": "snapshot", "file": str(planet_snapshot)}))
-    assert len(load_body(scene, 0).masses) == 100
+    assert len(load_body(Params.from_scene(scene), 0).masses) == 100
 
 
 def test_huge_lab_planet_file_is_refused_before_reading(tmp_path, capsys):

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from warpsph.params import Params
 from warpsph.relax_criterion import SettleCriterion
 
 
@@ -52,7 +53,7 @@ def test_relaxation_stops_on_the_verdict_at_a_whole_dynamical_time(tmp_path):
     from conftest import SCENES
 
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"particles": 100}], "initial.relax.cache": False})
-    body = P.load_body(scene, 0)
+    body = P.load_body(Params.from_scene(scene), 0)
     u = P._body_units(body, scene["gravity"]["G"])
     particles = P._to_internal(body, u, scene["hydro"]["smoothing"])
     entropy = P._entropy_internal(body, u)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import warpsph
+from warpsph.params import Params
 from warpsph.verification import exact_solution
 
 from conftest import SCENES
@@ -44,7 +45,7 @@ def test_lab_tube_rk4_fixed_step_matches_report():
 def plateau(result, scene, side):
     """Particles of the star region on one side of the contact, at least 4h (two kernel supports)
     from every wave front, where SPH smearing of the fronts does not reach."""
-    sol = exact_solution(scene.data)
+    sol = exact_solution(Params.from_scene(scene))
     speeds = sol.wave_speeds()
     t, h = result.summary["t_end"], scene["hydro"]["smoothing"]["length"]
     x = result.final["positions"][:, 0]

@@ -22,6 +22,7 @@ import pytest
 import warp as wp
 
 import warpsph
+from warpsph.params import Params
 from warpsph.errors import NumericalError, SceneError
 from warpsph.exact.riemann import l1_errors
 from warpsph.physics import ForceModel
@@ -44,11 +45,11 @@ def initial_data_l1(scene, t):
     init, gamma = scene["initial"], scene["gas"]["gamma"]
     from warpsph.initial.tube import riemann_tube
 
-    x = riemann_tube(init, gamma, 1.0).positions[:, 0]
+    x = riemann_tube(Params.from_scene(scene).initial, gamma, 1.0).positions[:, 0]
     left = x < init["interface"]
     side = {q: np.where(left, init["left"][q], init["right"][q]) for q in ("density", "velocity", "pressure")}
     e = side["pressure"] / ((gamma - 1.0) * side["density"])
-    return l1_errors(x, side["density"], side["velocity"], side["pressure"], e, exact_solution(scene.data), t, window=scene["verification"]["window"])
+    return l1_errors(x, side["density"], side["velocity"], side["pressure"], e, exact_solution(Params.from_scene(scene)), t, window=scene["verification"]["window"])
 
 
 def assert_all_finite(final):
@@ -121,7 +122,7 @@ def test_lab_tube_gamma_five_thirds_against_exact():
     errors = result.summary["l1_errors"]
     for q, ref in GAMMA53_L1.items():
         assert abs(errors[q] - ref) <= 0.1 * ref, (q, errors[q])
-    sol = exact_solution(scene.data)
+    sol = exact_solution(Params.from_scene(scene))
     speeds, t, h = sol.wave_speeds(), result.summary["t_end"], 0.01
     x = result.final["positions"][:, 0]
     sel = (x > speeds["left_tail"] * t + 4 * h) & (x < speeds["right_shock"] * t - 4 * h) & (np.abs(x - sol.u_star * t) > 4 * h)
@@ -282,7 +283,7 @@ def test_float32_planet_in_si_units_against_float64(planet_cache):
     r64 = planet_run(planet_cache, **body)
     r32 = planet_run(planet_cache, **body, **{"scene.precision": "float32"})
     scene = load_scene(SCENES / "planet.yaml")
-    m64, m32 = diagnostic_metrics(r64.diagnostics, scene), diagnostic_metrics(r32.diagnostics, scene)
+    m64, m32 = diagnostic_metrics(r64.diagnostics, Params.from_scene(scene)), diagnostic_metrics(r32.diagnostics, Params.from_scene(scene))
     assert_all_finite(r32.final)
     r90 = r64.diagnostics[0]["r90_body0"]
     dx = np.abs(r32.final["positions"] - r64.final["positions"]).max() / r90

@@ -14,6 +14,7 @@ import pytest
 
 import warpsph
 from warpsph import cli
+from warpsph.params import Params
 from warpsph.arith import ExpressionError, evaluate, names
 from warpsph.errors import SceneError
 from warpsph.study import load_study
@@ -157,7 +158,7 @@ def test_planet_metrics_are_relative_to_stated_scales():
         {"total_energy": -1.0e35, "gravitational_energy": -4.0e35, "angular_momentum_x": 0.0, "angular_momentum_y": 0.0, "angular_momentum_z": 0.0, "r90_body0": r90},
         {"total_energy": -0.99e35, "gravitational_energy": -4.0e35, "angular_momentum_x": 3e-6 * l_ref, "angular_momentum_y": 4e-6 * l_ref, "angular_momentum_z": 0.0, "r90_body0": 1.02 * r90},
     ]
-    m = diagnostic_metrics(rows, scene)
+    m = diagnostic_metrics(rows, Params.from_scene(scene))
     assert m["energy_error"] == pytest.approx(0.01e35 / 4.0e35)
     assert m["angular_momentum_error"] == pytest.approx(5e-6)
     assert m["r90_drift"] == pytest.approx(0.02)

@@ -11,6 +11,7 @@ import warp as wp
 
 import warpsph
 from warpsph import preflight
+from warpsph.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.sod_box import sod_box_layout
 from warpsph.kernels import hydro
@@ -121,7 +122,7 @@ def test_scheme_box_of_a_sod_box_scene_is_the_initial_conditions_box():
     """The scheme reads the periodic box from the scene (periodic_box): for sod_box it is the
     box the particles were placed in (initial/sod_box.py), periodic along x, y and z."""
     scene = load_scene(SCENES / "sod_3d.yaml", QUIET)
-    layout = sod_box_layout(scene["initial"])
+    layout = sod_box_layout(Params.from_scene(scene).initial)
     scheme = HydroScheme.from_scene(scene, scene["initial"]["particles"], 3)
     assert scheme.periodic and scheme.period == layout["period"] and scheme.box_lo == layout["box_lo"]
 
@@ -132,7 +133,7 @@ def test_preflight_memory_estimate_covers_the_3d_kinds(file):
     particle): 10^12 of them are refused before anything is built, naming the key."""
     scene = load_scene(SCENES / file, {**QUIET, "initial.particles": 10**12})
     with pytest.raises(SceneError, match=r"initial\.particles: 1000000000000 particles need about"):
-        preflight.check_scene(scene.data)
+        preflight.check_scene(Params.from_scene(scene))
 
 
 # --------------------------------------------------------------------------- the scenes

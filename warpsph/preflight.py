@@ -26,6 +26,8 @@ import shutil
 from pathlib import Path
 
 from .errors import SceneError
+from .initial.kinds import initial_kind
+from .params import Params
 
 #: Host and device memory one particle needs during a run, by dimension, about 1.3x the measured
 #: peaks (module docstring) [bytes].
@@ -79,73 +81,60 @@ def free_disk_bytes(folder: Path) -> int | None:
     return None
 
 
-def particle_count(data: dict) -> tuple[int, str]:
+def particle_count(params: Params) -> tuple[int, str]:
     """Particles a scene asks for (files counted as 0: their size bounds them) and the key."""
-    init = data["initial"]
-    if init["kind"] == "riemann_tube":
-        factor = 2 if init.get("boundary") == "periodic" else 1
-        return factor * int(init["particles"]), "initial.particles"
-    if init["kind"] == "planets":
-        counts = [int(b["particles"]) for b in init["bodies"] if b["source"] == "polytrope"]
-        return sum(counts), "initial.bodies[k].particles"
-    return int(init.get("particles", 0) or 0), "initial.particles"
+    return initial_kind(params.initial).particle_count(params.initial)
 
 
-def output_count(data: dict) -> float:
+def output_count(params: Params) -> float:
     """Outputs of a run: one at t = 0, one per output_interval, and one at t_end (a float: it
     may exceed any integer worth storing)."""
-    return data["time"]["t_end"] / data["time"]["output_interval"] + 2.0
+    return params.time.t_end / params.time.output_interval + 2.0
 
 
-def check_scene(data: dict, out_dir=None) -> None:
+def check_scene(params: Params, out_dir=None) -> None:
     """Refuse a scene whose particles, outputs or steps exceed what can be done (SceneError)."""
-    n, key = particle_count(data)
+    n, key = particle_count(params)
     memory = available_memory_bytes()
-    per_particle = BYTES_PER_PARTICLE[1 if data["initial"]["kind"] == "riemann_tube" else 3]
+    per_particle = BYTES_PER_PARTICLE[initial_kind(params.initial).dimension]
     need = n * per_particle
     if memory is not None and need > memory:
         raise SceneError(f"{key}: {n} particles need about {_gib(need)} of memory ({per_particle} bytes each); {_gib(memory)} is available")
-    outputs = output_count(data)
+    outputs = output_count(params)
+    time = params.time
     if outputs > MAX_OUTPUTS:
         raise SceneError(
-            f"time.output_interval: {data['time']['output_interval']:g} gives about {outputs:.3g} outputs to time.t_end "
-            f"{data['time']['t_end']:g}; at most {MAX_OUTPUTS}"
+            f"time.output_interval: {time.output_interval:g} gives about {outputs:.3g} outputs to time.t_end "
+            f"{time.t_end:g}; at most {MAX_OUTPUTS}"
         )
     if out_dir is not None:
-        per_output = OUTPUT_BYTES_PER_PARTICLE * (bool(data["output"]["vtk"]) + bool(data["output"]["snapshots"])) / 2
-        disk = n * (outputs * per_output + data["checkpoints"]["keep"] * CHECKPOINT_BYTES_PER_PARTICLE)
+        per_output = OUTPUT_BYTES_PER_PARTICLE * (bool(params.output.vtk) + bool(params.output.snapshots)) / 2
+        disk = n * (outputs * per_output + params.checkpoints.keep * CHECKPOINT_BYTES_PER_PARTICLE)
         free = free_disk_bytes(out_dir)
         if free is not None and disk > free:
             raise SceneError(
                 f"time.output_interval: {outputs:.0f} outputs of {n} particles need about {_gib(disk)} of disk; "
                 f"{_gib(free)} is free under {out_dir}"
             )
-    _check_static_steps(data)
+    _check_static_steps(params)
 
 
-def _signal_speed(data: dict) -> float | None:
-    """Largest sound speed plus flow speed of a tube's initial states (scene units); else None."""
-    init = data["initial"]
-    if init["kind"] != "riemann_tube":
-        return None
-    gamma = data["gas"]["gamma"]
-    return max(math.sqrt(gamma * s["pressure"] / s["density"]) + abs(s["velocity"]) for s in (init["left"], init["right"]))
-
-
-def _check_static_steps(data: dict) -> None:
+def _check_static_steps(params: Params) -> None:
     """Steps to t_end from the scene alone: a fixed dt, or a constant h in a tube."""
-    t_end, max_steps = data["time"]["t_end"], data["integrator"]["max_steps"]
-    dt = data["integrator"]["dt"]
+    t_end, max_steps = params.time.t_end, params.integrator.max_steps
+    dt = params.integrator.dt
     if dt != "adaptive" and t_end / dt > max_steps:
         raise SceneError(f"integrator.dt: {dt:g} needs {t_end / dt:.3g} steps to time.t_end {t_end:g}; integrator.max_steps is {max_steps}")
-    smoothing = data["hydro"]["smoothing"]
-    c = _signal_speed(data)
-    if smoothing["mode"] == "constant" and smoothing["length"] is not None and c:
-        dt_max = STEP_STABILITY_LIMIT * smoothing["length"] / c
+    smoothing = params.hydro.smoothing
+    if smoothing.mode != "constant" or smoothing.length is None:
+        return
+    c = initial_kind(params.initial).signal_speed(params)  # None where the scene alone does not give it
+    if c:
+        dt_max = STEP_STABILITY_LIMIT * smoothing.length / c
         steps = t_end / dt_max
         if steps > max_steps:
             raise SceneError(
-                f"hydro.smoothing.length: h = {smoothing['length']:g} allows steps of at most about {dt_max:.3g} "
+                f"hydro.smoothing.length: h = {smoothing.length:g} allows steps of at most about {dt_max:.3g} "
                 f"({STEP_STABILITY_LIMIT:g} h/c, c = {c:.3g}): at least {steps:.3g} steps to time.t_end {t_end:g}; "
                 f"integrator.max_steps is {max_steps}"
             )

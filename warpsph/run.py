@@ -21,11 +21,14 @@ from . import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
 from .io.checkpoint import check_next_output, latest_valid, make_checkpoint, restore_checkpoint
 from .initial import build_initial
+from .initial.kinds import dimension
 from .integrators import make_integrator
+from .params import CheckpointParams, IntegratorParams, Params
 from .physics import ForceModel
 from .scene import Scene
 from .state import ParticleState
 from .stepper import Stepper
+from .verification_registry import verify
 
 
 class UnstableTimeStepWarning(UserWarning):
@@ -43,28 +46,27 @@ class RunResult:
 
 
 class Simulation:
-    """One scene on one device: state, force model, integrator, outputs."""
+    """One scene on one device: state, force model, integrator, outputs.
 
-    def __init__(self, scene: Scene, device: str | None = None):
+    ``params`` (built from ``scene`` where not given) is what the set-up reads; the scene itself
+    is kept for what records it (a checkpoint's scene.yaml)."""
+
+    def __init__(self, scene: Scene, device: str | None = None, params: Params | None = None):
         self.scene = scene
-        self.device = device or scene["scene"]["device"]
+        self.params = params = params or Params.from_scene(scene)
+        self.device = device or params.scene.device
         try:
             wp.get_device(self.device)
         except (ValueError, RuntimeError, KeyError):
             raise SceneError(f"scene.device: device '{self.device}' is not available (have: {', '.join(d.alias for d in wp.get_devices())})") from None
-        if scene["initial"]["kind"] == "planets":
-            # relaxation hook: the planets are relaxed (or read from the cache) on this run's device
-            from .initial.planets import planets_setup
-
-            self.setup = planets_setup(scene, device=self.device)
-        else:
-            self.setup = build_initial(scene)
+        # planets are relaxed (or read from the cache) on this run's device
+        self.setup = build_initial(params, scene, self.device)
         self.units = self.setup.units
-        self.dimension = scene.dimension
-        self.state = ParticleState(self.setup.particles, self.dimension, scene["scene"]["precision"], self.device)
+        self.dimension = dimension(params.initial)
+        self.state = ParticleState(self.setup.particles, self.dimension, params.scene.precision, self.device)
         self.model = ForceModel(scene, self.state, internal=self.setup.internal)
         self.integrator = make_integrator(self.model, scene)
-        self.integrator.t_scale = self.t_end = scene["time"]["t_end"] / self.units.time
+        self.integrator.t_scale = self.t_end = params.time.t_end / self.units.time
 
     # ------------------------------------------------------------------ host views
 
@@ -120,35 +122,36 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     t_wall0 = clock.perf_counter()
     from .preflight import check_scene, check_steps, check_time_bins
 
-    check_scene(scene.data, out_dir)  # memory, disk, outputs and steps, before any set-up
+    params = Params.from_scene(scene)
+    check_scene(params, out_dir)  # memory, disk, outputs and steps, before any set-up
     if out_dir is not None and resume_from is None:
         from .io.outputs import check_output_dir
 
         check_output_dir(Path(out_dir), overwrite)  # refuse before any set-up work (relaxation)
-    sim = Simulation(scene, device)
+    sim = Simulation(scene, device, params)
     integ, units = sim.integrator, sim.units
-    cfg = scene["integrator"]
-    fixed_dt = None if cfg["dt"] == "adaptive" else cfg["dt"] / units.time
+    cfg = params.integrator
+    fixed_dt = None if cfg.dt == "adaptive" else cfg.dt / units.time
     if resume_from is None:
         scalars = integ.start()
         if fixed_dt is not None:
             _check_fixed_dt(cfg, integ, fixed_dt, scalars["dt"], units)
         else:
-            if cfg["timesteps"] == "individual":
-                check_time_bins(sim.t_end, scalars["dt"], cfg["time_bins"], integ.SPARE_BINS, cfg["max_steps"])
+            if cfg.individual:
+                check_time_bins(sim.t_end, scalars["dt"], cfg.time_bins, integ.SPARE_BINS, cfg.max_steps)
             else:
-                check_steps("the Courant and force limits at t = 0", sim.t_end, scalars["dt"], cfg["max_steps"])
+                check_steps("the Courant and force limits at t = 0", sim.t_end, scalars["dt"], cfg.max_steps)
     else:
         # a checkpoint at t_end itself (the final one, of a run whose summary could not be
         # written) is resumed too: the run only writes what it still owes, the summary
         if resume_from.time > sim.t_end * (1 + 1e-12):
-            raise SceneError(f"time.t_end: {scene['time']['t_end']:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})")
+            raise SceneError(f"time.t_end: {params.time.t_end:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})")
         restore_checkpoint(sim, resume_from)
     wp.synchronize_device(sim.device)
     t_startup = clock.perf_counter() - t_wall0
 
     t_end = sim.t_end
-    interval = scene["time"]["output_interval"] / units.time
+    interval = params.time.output_interval / units.time
     n_outputs = int(math.floor(t_end / interval + 1e-9))
     output_times = [k * interval for k in range(1, n_outputs + 1)]
     if not output_times or output_times[-1] < t_end * (1 - 1e-12):
@@ -161,7 +164,7 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         from .io.outputs import OutputWriter
 
         try:
-            writer = OutputWriter(out_dir, scene, units, sim.dimension, overwrite=overwrite, resume=resume_from)
+            writer = OutputWriter(out_dir, scene, params, units, sim.dimension, overwrite=overwrite, resume=resume_from)
         except OSError as exc:
             raise OutputError(f"cannot write {exc.filename or out_dir}: {exc.strerror or exc}; no checkpoint") from None
         if writer.lock is not None:
@@ -195,7 +198,7 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     if progress:
         from .progress import progress_bar
 
-        bar = progress_bar(float(scene["time"]["t_end"]), t * units.time, sys.stderr)
+        bar = progress_bar(float(params.time.t_end), t * units.time, sys.stderr)
 
         def on_step(t, dt_taken):
             bar.set_postfix_str(f"step {stepper.step} dt {dt_taken * units.time:.3g}", refresh=False)
@@ -206,16 +209,16 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
             return None
         elapsed = stepping_before + stepper.stepping_seconds()
         ckpt = make_checkpoint(sim, stepper.t, stepper.step, stepper.next_target, writer.index, records, elapsed)
-        return _guard_io(writer, lambda: writer.write_checkpoint(ckpt, scene["checkpoints"]["keep"]))
+        return _guard_io(writer, lambda: writer.write_checkpoint(ckpt, params.checkpoints.keep))
 
     stepper = Stepper(
         integ,
         output_times,
         fixed_dt=fixed_dt,
-        max_steps=cfg["max_steps"],
+        max_steps=cfg.max_steps,
         on_step=on_step,
         on_output=output,
-        on_checkpoint=CheckpointSchedule(scene["checkpoints"], units, t, checkpoint),
+        on_checkpoint=CheckpointSchedule(params.checkpoints, units, t, checkpoint),
         should_stop=should_stop,
         t=t,
         step=step,
@@ -261,9 +264,9 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
     timed_steps = step - (1 if resume_from is None else 2)
     summary = {
         "status": "completed",
-        "scene": scene["scene"]["name"],
+        "scene": params.scene.name,
         "device": sim.device,
-        "precision": scene["scene"]["precision"],
+        "precision": params.scene.precision,
         "integrator": integ.name,
         "particles": n,
         "steps": step,
@@ -290,20 +293,7 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         summary["force_evaluations_per_particle"] = integ.particle_evaluations / n
         if sim.model.gravity is not None:
             summary["gravity_evaluations_per_particle"] = integ.gravity_evaluations / n
-    if scene["verification"] is not None:
-        exact = scene["verification"]["exact"]
-        if exact == "riemann":
-            from .verification import riemann_errors
-
-            summary["l1_errors"] = riemann_errors(scene, final, t * units.time)
-        elif exact == "sedov":
-            from .verification_spherical import sedov_errors
-
-            summary["sedov"] = sedov_errors(scene, final, t * units.time)
-        else:
-            from .verification_spherical import collapse_energies
-
-            summary["spherical_collapse"] = collapse_energies(scene, records)
+    summary.update(verify(params, final, t * units.time, records))
     if records:
         first, last = records[0], records[-1]
         scale = max(abs(first["total_energy"]), 1e-300)
@@ -316,21 +306,21 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         if sim.model.gravity is not None and records:
             from .plots import plot_diagnostics
 
-            _guard_io(writer, lambda: plot_diagnostics(records, writer.out_dir / "diagnostics.png", title=scene["scene"]["name"]))
+            _guard_io(writer, lambda: plot_diagnostics(records, writer.out_dir / "diagnostics.png", title=params.scene.name))
     return RunResult(summary=summary, final=final, out_dir=None if writer is None else writer.out_dir, diagnostics=records)
 
 
-def _check_fixed_dt(cfg, integ, fixed_dt, limit, units) -> None:
+def _check_fixed_dt(cfg: IntegratorParams, integ, fixed_dt, limit, units) -> None:
     """Refuse a fixed dt beyond what the integrator survives; warn above the Courant limit."""
-    if fixed_dt > integ.stability_multiple * limit and not cfg["allow_unstable_dt"]:
+    if fixed_dt > integ.stability_multiple * limit and not cfg.allow_unstable_dt:
         raise SceneError(
-            f"integrator.dt: {cfg['dt']:g} is {fixed_dt / limit:.1f}x the Courant limit {limit * units.time:.3g} "
+            f"integrator.dt: {cfg.dt:g} is {fixed_dt / limit:.1f}x the Courant limit {limit * units.time:.3g} "
             f"at t = 0, beyond what {integ.name} survives ({integ.stability_multiple:g}x); "
             "use a smaller dt, dt: adaptive, or integrator.allow_unstable_dt: true"
         )
     if fixed_dt > limit:
         warnings.warn(
-            f"integrator.dt = {cfg['dt']:g} exceeds the Courant limit {limit * units.time:.3g} at t = 0 "
+            f"integrator.dt = {cfg.dt:g} exceeds the Courant limit {limit * units.time:.3g} at t = 0 "
             f"({fixed_dt / limit:.1f}x)",
             UnstableTimeStepWarning,
             stacklevel=4,  # the caller of run()
@@ -341,10 +331,10 @@ class CheckpointSchedule:
     """Checkpoint hook of a run: writes through ``write`` when the scene's checkpoints.interval
     (simulated time) or checkpoints.wall_interval (wall seconds) has passed."""
 
-    def __init__(self, config: dict, units, t: float, write: Callable[[], object]):
+    def __init__(self, config: CheckpointParams, units, t: float, write: Callable[[], object]):
         self.write = write
-        self.interval = None if config["interval"] is None else config["interval"] / units.time
-        self.wall_interval = config["wall_interval"]
+        self.interval = None if config.interval is None else config.interval / units.time
+        self.wall_interval = config.wall_interval
         self.next_t = None if self.interval is None else (math.floor(t / self.interval + 1e-9) + 1) * self.interval
         self.last_wall = clock.perf_counter()
 

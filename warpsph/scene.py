@@ -20,6 +20,7 @@ from typing import Any
 from .errors import SceneError
 from .yaml_safe import dumps, load_file, loads, short
 from .scheme import support_radius_factor
+from .verification_registry import VERIFICATIONS
 
 REQUIRED = object()  # marker: the key has no default
 
@@ -495,9 +496,10 @@ def _check_scene(data: dict) -> None:
             _fail("hydro.smoothing.length", "required when hydro.smoothing.mode is constant (a length > 0)")
         if data["gravity"] is not None:
             _fail("gravity", "self-gravity is for 3-D planet scenes, not for initial.kind riemann_tube")
-        if not math.isfinite(sum(tube_masses(init))):
-            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(tube_masses(init))}")
-        n_left, n_right = tube_counts(init)
+        layout = (init["x_range"], init["interface"], init["left"]["density"], init["right"]["density"])
+        if not math.isfinite(sum(tube_masses(*layout))):
+            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(tube_masses(*layout))}")
+        n_left, n_right = tube_counts(*layout, init["particles"])
         if n_left < 2 or n_right < 2:
             _fail("initial.particles", f"too few to resolve both sides (left {n_left}, right {n_right}); use at least 10")
     hydro = data["hydro"]
@@ -532,7 +534,7 @@ def _check_scene(data: dict) -> None:
     if data["render"] is not None:
         _check_image_size("render.size", data["render"]["size"])
     if data["verification"] is not None:
-        applies = {"riemann": ("riemann_tube", "sod_box"), "sedov": ("sedov_blast",), "spherical_collapse": ("evrard_sphere",)}[data["verification"]["exact"]]
+        applies = VERIFICATIONS[data["verification"]["exact"]].applies_to
         if init["kind"] not in applies:
             _fail("verification.exact", f"{data['verification']['exact']} applies to initial.kind {' or '.join(applies)} only, got {init['kind']}")
     if init["kind"] == "sod_box":
@@ -582,17 +584,15 @@ def _check_scene(data: dict) -> None:
             _fail("units.system", "planet scenes are written in SI units (set units.system: SI)")
 
 
-def tube_masses(init: dict) -> tuple[float, float]:
+def tube_masses(x_range, interface: float, left_density: float, right_density: float) -> tuple[float, float]:
     """Mass left and right of the interface: density x length on each side (scene units)."""
-    lo, hi = init["x_range"]
-    x0 = init["interface"]
-    return init["left"]["density"] * (x0 - lo), init["right"]["density"] * (hi - x0)
+    lo, hi = x_range
+    return left_density * (interface - lo), right_density * (hi - interface)
 
 
-def tube_counts(init: dict) -> tuple[int, int]:
+def tube_counts(x_range, interface: float, left_density: float, right_density: float, n: int) -> tuple[int, int]:
     """Particle counts left and right of the interface for equal masses (m = total mass / N)."""
-    mass_left, mass_right = tube_masses(init)
-    n = init["particles"]
+    mass_left, mass_right = tube_masses(x_range, interface, left_density, right_density)
     n_left = int(round(n * (mass_left / (mass_left + mass_right))))
     return n_left, n - n_left
 

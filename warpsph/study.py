@@ -260,10 +260,11 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
         point_maps.append(("scene", {}))  # no sweep, no points: the scene as it is
 
     metric = raw.get("metric")
+    from .params import Params
     from .study_report import METRICS, default_metric
 
     if metric is None:
-        metric = default_metric(scene)
+        metric = default_metric(Params.from_scene(scene))
     if metric not in METRICS:
         fail("metric", f"expected one of {', '.join(METRICS)}, got {metric!r}")
     cost = raw.get("cost", "total")

@@ -38,7 +38,10 @@ import statistics
 import time
 from pathlib import Path
 
+from .initial.kinds import initial_kind
 from .io.atomic import atomic_path, atomic_write_text
+from .params import Params
+from .verification_registry import verification_of
 
 L1_METRICS = ("l1_density", "l1_velocity", "l1_pressure", "l1_internal_energy")
 PLANET_METRICS = ("angular_momentum_error", "r90_drift")
@@ -61,14 +64,14 @@ AXIS_LABELS = {
 }
 
 
-def default_metric(scene) -> str:
-    if scene["verification"] is not None:
-        return {"riemann": "l1_density", "sedov": "shock_radius_error", "spherical_collapse": "collapse_energy_error"}[scene["verification"]["exact"]]
-    return "energy_error"
+def default_metric(params: Params) -> str:
+    """A study's accuracy metric where it names none: its verification's, else the energy error."""
+    check = verification_of(params)
+    return "energy_error" if check is None else check.study_metric
 
 
 def metric_columns(study) -> tuple:
-    if study.kind == "planets":
+    if initial_kind(Params.from_scene(study.scene).initial).bodies:
         return ("energy_error", "relative_energy_change") + PLANET_METRICS
     return L1_METRICS + ("energy_error", "relative_energy_change") + SPHERICAL_METRICS
 
@@ -122,7 +125,7 @@ def point_row(study, point, point_dir: Path, status: str, message: str, warnings
     row.update(spherical_metrics(summary))
     rows = _diagnostics(point_dir / "diagnostics.csv")
     if rows:
-        row.update(diagnostic_metrics(rows, study.scene.with_overrides(point.overrides)))
+        row.update(diagnostic_metrics(rows, Params.from_scene(study.scene.with_overrides(point.overrides))))
     return row
 
 
@@ -150,34 +153,34 @@ def _diagnostics(path: Path) -> list[dict]:
         return [{k: float(v) for k, v in r.items() if v not in ("", None)} for r in csv.DictReader(f)]
 
 
-def diagnostic_metrics(rows: list[dict], scene) -> dict:
+def diagnostic_metrics(rows: list[dict], params: Params) -> dict:
     """energy_error (all scenes); angular_momentum_error and r90_drift (planets), from the
     diagnostics rows of a run (diagnostics.csv or RunResult.diagnostics)."""
     first = rows[0]
     e_grav0 = abs(first.get("gravitational_energy", 0.0))
     e_ref = e_grav0 if e_grav0 > 0 else abs(first["total_energy"])
     out = {"energy_error": max(abs(r["total_energy"] - first["total_energy"]) for r in rows) / e_ref if e_ref > 0 else None}
-    if scene["initial"]["kind"] == "planets" and "r90_body0" in first:
+    if initial_kind(params.initial).bodies and "r90_body0" in first:
         r90 = first["r90_body0"]
         out["r90_drift"] = max(abs(r["r90_body0"] / r90 - 1.0) for r in rows)
-        mass = first.get("total_mass") or total_mass(scene)
-        G = scene["gravity"]["G"]
+        mass = first.get("total_mass") or total_mass(params)
+        G = params.gravity.G
         l_ref = mass * math.sqrt(G * mass * r90)
         L0 = [first[f"angular_momentum_{c}"] for c in "xyz"]
         out["angular_momentum_error"] = max(math.dist([r[f"angular_momentum_{c}"] for c in "xyz"], L0) for r in rows) / l_ref
     return out
 
 
-def total_mass(scene) -> float:
+def total_mass(params: Params) -> float:
     """Mass of all bodies of a planet scene [kg]: the polytropes' mass keys, the files' particles."""
     total = 0.0
-    for k, body in enumerate(scene["initial"]["bodies"]):
-        if body["source"] == "polytrope":
-            total += body["mass"]
+    for k, body in enumerate(params.initial.bodies):
+        if body.source == "polytrope":
+            total += body.mass
         else:
             from .initial.planets import load_body
 
-            total += load_body(scene, k).mass
+            total += load_body(params, k).mass
     return total
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from .exact.sedov import SedovSolution
 from .exact.spherical_lagrangian import evrard_sphere
+from .params import Params
 
 #: radial bins per shock radius for the binned Sedov profile (shock position and peak)
 SEDOV_BINS_PER_RADIUS = 100
@@ -67,7 +68,7 @@ def exact_kinetic_energy(solution: SedovSolution, t: float, points: int = 20001)
     return float(2.0 * np.pi * integral), float(np.trapezoid(weight * r, r) / integral / R)
 
 
-def sedov_errors(scene, final: dict, t: float) -> dict:
+def sedov_errors(params: Params, final: dict, t: float) -> dict:
     """Shock radius, the radius and height of the binned density's peak, and particle-mean L1
     errors of rho, v_r, p over the radii window x R_s (exact), all against the exact solution at
     time t.
@@ -77,14 +78,15 @@ def sedov_errors(scene, final: dict, t: float) -> dict:
     energy sits in the shell behind the shock, and smoothing it over +-h moves the weighted mean
     only in second order, where the peak of a smoothed density falls about h inside the shock
     (reported as peak_radius)."""
-    init = scene["initial"]
-    solution = SedovSolution(scene["gas"]["gamma"], init["energy"], init["density"])
+    init = params.initial
+    gamma = params.gas.gamma
+    solution = SedovSolution(gamma, init.energy, init.density)
     x = final["positions"]
     r = np.linalg.norm(x, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         v_r = np.where(r > 0.0, np.sum(final["velocities"] * x, axis=1) / r, 0.0)
     R = solution.shock_radius(t)
-    lo, hi = scene["verification"]["window"]
+    lo, hi = params.verification.window
     inside = (r >= max(lo, 0.0) * R) & (r <= hi * R)
     exact = solution.profiles(r[inside], t)
     edges = np.linspace(0.0, 1.5 * R, int(1.5 * SEDOV_BINS_PER_RADIUS) + 1)
@@ -98,7 +100,6 @@ def sedov_errors(scene, final: dict, t: float) -> dict:
     speed2 = np.sum(final["velocities"][near] ** 2, axis=1)
     kinetic_exact, radius_ratio = exact_kinetic_energy(solution, t)
     r_shock = kinetic_energy_radius(r[near], final["masses"][near], speed2) / radius_ratio
-    gamma = scene["gas"]["gamma"]
     return {
         "time": t,
         "particles_in_window": int(inside.sum()),
@@ -107,7 +108,7 @@ def sedov_errors(scene, final: dict, t: float) -> dict:
         "shock_radius_relative_error": r_shock / R - 1.0,
         "peak_radius": r_peak,
         "peak_density": rho_peak,
-        "peak_density_exact": init["density"] * (gamma + 1.0) / (gamma - 1.0),
+        "peak_density_exact": init.density * (gamma + 1.0) / (gamma - 1.0),
         "kinetic_energy": 0.5 * float(np.sum(final["masses"][near] * speed2)),
         "kinetic_energy_exact": kinetic_exact,
         "kinetic_energy_split": kinetic_energy_split(x, final["velocities"], final["masses"], edges),
@@ -119,13 +120,13 @@ def sedov_errors(scene, final: dict, t: float) -> dict:
     }
 
 
-def collapse_energies(scene, records: list) -> dict:
+def collapse_energies(params: Params, records: list) -> dict:
     """Kinetic, thermal, potential and total energy at every output against the 1-D Lagrangian
     solution of the same sphere (``verification.shells`` shells), and the run's total-energy
     drift, all in units of |E_pot(0)| of the reference (2/3 G M^2 / R for Evrard's sphere)."""
-    init = scene["initial"]
-    G = scene["gravity"]["G"]
-    reference = evrard_sphere(scene["verification"]["shells"], init["mass"], init["radius"], G, init["thermal_energy"], scene["gas"]["gamma"])
+    init = params.initial
+    G = params.gravity.G
+    reference = evrard_sphere(params.verification.shells, init.mass, init.radius, G, init.thermal_energy, params.gas.gamma)
     scale = abs(reference.energies()["potential"])
     rows = []
     for rec in records:

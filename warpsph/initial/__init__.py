@@ -1,4 +1,5 @@
-"""Initial conditions: which builder a scene's ``initial.kind`` uses."""
+"""Initial conditions: the particles a scene starts from, built by its ``initial.kind``
+(the registry of kinds is initial/kinds.py)."""
 
 from __future__ import annotations
 
@@ -17,31 +18,9 @@ class Setup:
     internal: dict = field(default_factory=dict)
 
 
-def build_initial(scene) -> Setup:
-    init = scene["initial"]
-    if init["kind"] == "riemann_tube":
-        from .tube import riemann_tube
+def build_initial(params, scene=None, device: str | None = None) -> Setup:
+    """The initial particles of ``params.initial.kind`` (initial/kinds.py). ``scene``: the
+    resolved scene, which only a kind that relaxes its bodies reads (planets)."""
+    from .kinds import initial_kind
 
-        smoothing = scene["hydro"]["smoothing"]
-        h = smoothing["length"] if smoothing["mode"] == "constant" else None
-        return Setup(riemann_tube(init, scene["gas"]["gamma"], h), Units())
-    if init["kind"] == "planets":
-        from .planets import planets_setup
-
-        return planets_setup(scene)
-    eta = scene["hydro"]["smoothing"]["eta"]
-    if init["kind"] == "sedov_blast":
-        from .sedov_blast import sedov_blast
-
-        return Setup(sedov_blast(init, scene["gas"]["gamma"], eta), Units())
-    if init["kind"] == "evrard_sphere":
-        from .evrard import evrard_sphere
-
-        G = scene["gravity"]["G"]
-        return Setup(evrard_sphere(init, G, eta), Units(), internal={"G": G})
-    if init["kind"] == "sod_box":
-        from .sod_box import sod_box
-
-        particles, box = sod_box(init, scene["gas"]["gamma"], eta)
-        return Setup(particles, Units(), internal={"periodic_box": box})
-    raise AssertionError(init["kind"])
+    return initial_kind(params.initial).build(params, scene, device)

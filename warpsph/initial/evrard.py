@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..params import EvrardSphereParams
 from ..state import InitialParticles
 from .lattice import cubic_lattice
+from .smoothing import initial_smoothing_length
 
 
-def evrard_sphere(init: dict, G: float, eta: float) -> InitialParticles:
-    M, R = init["mass"], init["radius"]
+def evrard_sphere(init: EvrardSphereParams, G: float, eta: float) -> InitialParticles:
+    M, R = init.mass, init.radius
     # lattice in the unit ball with ~N points, N = (pi/6) n_side^3; n_side even, so that no
     # point sits at the centre (where rho ~ 1/r is infinite and h would be 0)
-    n_side = max(4, 2 * int(round(0.5 * (6.0 * init["particles"] / np.pi) ** (1.0 / 3.0))))
+    n_side = max(4, 2 * int(round(0.5 * (6.0 * init.particles / np.pi) ** (1.0 / 3.0))))
     x = cubic_lattice(n_side, 2.0)
     r0 = np.linalg.norm(x, axis=1)
     x = x[r0 < 1.0]
@@ -33,7 +35,7 @@ def evrard_sphere(init: dict, G: float, eta: float) -> InitialParticles:
         positions=x,
         velocities=np.zeros((n, 3)),
         masses=np.full(n, m),
-        internal_energy=np.full(n, init["thermal_energy"] * G * M / R),
-        smoothing_length=eta * (m / rho) ** (1.0 / 3.0),
+        internal_energy=np.full(n, init.thermal_energy * G * M / R),
+        smoothing_length=initial_smoothing_length(eta, m, rho),
         particle_id=np.arange(n, dtype=np.int64),
     )

@@ -35,6 +35,7 @@ or the largest particle distance from the centre for a file), mass = the first b
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -46,9 +47,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
+from ..params import BodyParams, Params, SmoothingParams
 from ..state import InitialParticles
 from ..units import Units, gravitational_units
 from . import Setup
+from .smoothing import initial_smoothing_length
 
 #: Bump when the relaxation or placement changes, so that old cached planets are not reused.
 RELAX_VERSION = 2
@@ -87,10 +90,10 @@ def _centre(x, v, m):
     return x - np.sum(m[:, None] * x, axis=0) / M, v - np.sum(m[:, None] * v, axis=0) / M
 
 
-def _resolve_file(scene, k: int, body: dict) -> Path:
-    path = Path(body["file"]).expanduser()
+def _resolve_file(params: Params, body: BodyParams) -> Path:
+    path = Path(body.file).expanduser()
     if not path.is_absolute():
-        path = scene.base_dir / path
+        path = params.base_dir / path
     return path
 
 
@@ -103,12 +106,12 @@ def _file_digest(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _polytrope_body(scene, k: int, body: dict) -> Body:
+def _polytrope_body(params: Params, k: int, body: BodyParams) -> Body:
     from .polytrope import build_polytrope, place_particles
 
-    gamma = scene["gas"]["gamma"]
-    G = scene["gravity"]["G"]
-    n = body["polytropic_index"]
+    gamma = params.gas.gamma
+    G = params.gravity.G
+    n = body.polytropic_index
     if n is None:
         n = 1.0 / (gamma - 1.0)
         if not n < 5.0:
@@ -117,36 +120,34 @@ def _polytrope_body(scene, k: int, body: dict) -> Body:
                 "(needs gamma > 1.2); set an index < 5"
             )
     try:
-        poly = build_polytrope(n, body["mass"], body["radius"], G)
+        poly = build_polytrope(n, body.mass, body.radius, G)
     except ValueError as exc:
         raise SceneError(f"initial.bodies[{k}]: {exc}") from None
-    N = body["particles"]
-    x = place_particles(poly, N, seed=body["seed"])
+    N = body.particles
+    x = place_particles(poly, N, seed=body.seed)
     m = np.full(N, poly.mass / N)
     rho = poly.density(np.linalg.norm(x, axis=1))
     rho = np.maximum(rho, 1e-3 * poly.mean_density)
-    eta = scene["hydro"]["smoothing"]["eta"]
-    h = eta * (m / rho) ** (1.0 / 3.0)
+    h = initial_smoothing_length(params.hydro.smoothing.eta, m, rho)
     K = poly.K if n > 0 else None
     if K is None:
         raise SceneError(f"initial.bodies[{k}].polytropic_index: n = 0 (incompressible) is not a gas; use n > 0")
-    key = {"source": "polytrope", "n": n, "mass": body["mass"], "radius": body["radius"], "particles": N, "seed": body["seed"]}
+    key = {"source": "polytrope", "n": n, "mass": body.mass, "radius": body.radius, "particles": N, "seed": body.seed}
     return Body(x, np.zeros_like(x), m, None, h, np.full(N, K), 1.0 + 1.0 / n, poly.radius, True, key)
 
 
-def _lab_body(scene, k: int, body: dict) -> Body:
+def _lab_body(params: Params, k: int, body: BodyParams) -> Body:
     from .planet_files import read_lab_planet
 
-    path = _resolve_file(scene, k, body)
+    path = _resolve_file(params, body)
     try:
         table = read_lab_planet(path)
     except SceneError as exc:
         raise SceneError(f"initial.bodies[{k}].file: {exc}") from None
-    gamma = scene["gas"]["gamma"]
+    gamma = params.gas.gamma
     x, v = _centre(table.positions, table.velocities, table.masses)
     m = table.masses
-    eta = scene["hydro"]["smoothing"]["eta"]
-    h = eta * (m / table.densities) ** (1.0 / 3.0)
+    h = initial_smoothing_length(params.hydro.smoothing.eta, m, table.densities)
     A = table.pressures / table.densities**gamma
     e = table.internal_energy(gamma)
     key = {"source": "lab_file", "sha256": _file_digest(path)}
@@ -157,10 +158,10 @@ def _lab_body(scene, k: int, body: dict) -> Body:
 _CGS = {"length": ("Unit length in cgs (U_L)", 100.0), "mass": ("Unit mass in cgs (U_M)", 1000.0), "time": ("Unit time in cgs (U_t)", 1.0)}
 
 
-def _snapshot_body(scene, k: int, body: dict) -> Body:
+def _snapshot_body(params: Params, k: int, body: BodyParams) -> Body:
     from ..io.snapshot import read_snapshot
 
-    path = _resolve_file(scene, k, body)
+    path = _resolve_file(params, body)
     try:
         snap = read_snapshot(path)
     except SceneError as exc:
@@ -195,25 +196,25 @@ def _snapshot_body(scene, k: int, body: dict) -> Body:
     if np.any(h <= 0):
         raise SceneError(f"initial.bodies[{k}].file: {path}: /PartType0/SmoothingLengths must be > 0")
     key = {"source": "snapshot", "sha256": _file_digest(path)}
-    return Body(x, v, m, e, h, None, scene["gas"]["gamma"], float(np.max(np.linalg.norm(x, axis=1))), False, key)
+    return Body(x, v, m, e, h, None, params.gas.gamma, float(np.max(np.linalg.norm(x, axis=1))), False, key)
 
 
-def load_body(scene, k: int) -> Body:
+def load_body(params: Params, k: int) -> Body:
     """Body k of the scene in SI units, before relaxation."""
-    body = scene["initial"]["bodies"][k]
-    source = body["source"]
+    body = params.initial.bodies[k]
+    source = body.source
     try:
         with np.errstate(all="ignore"):  # overflow is reported by _check_body, not as a warning
             if source == "polytrope":
-                loaded = _polytrope_body(scene, k, body)
+                loaded = _polytrope_body(params, k, body)
             elif source == "lab_file":
-                loaded = _lab_body(scene, k, body)
+                loaded = _lab_body(params, k, body)
             else:
-                loaded = _snapshot_body(scene, k, body)
+                loaded = _snapshot_body(params, k, body)
     except ArithmeticError as exc:  # e.g. a radius of 1e-300 m
-        what = f"mass {body['mass']:.3g} kg and radius {body['radius']:.3g} m" if source == "polytrope" else f"the values of {body['file']}"
+        what = f"mass {body.mass:.3g} kg and radius {body.radius:.3g} m" if source == "polytrope" else f"the values of {body.file}"
         raise SceneError(f"initial.bodies[{k}]: {what} leave floating-point range ({exc.__class__.__name__} while building the body)") from None
-    _check_body(scene, k, loaded)
+    _check_body(params, k, loaded)
     return loaded
 
 
@@ -221,7 +222,7 @@ def load_body(scene, k: int) -> Body:
 MIN_BODY_PARTICLES = 10
 
 
-def _check_body(scene, k: int, body: Body) -> None:
+def _check_body(params: Params, k: int, body: Body) -> None:
     """Refuse a body that cannot be simulated: too few particles, particles at one point, or
     values that leave floating-point range in the body's own units (length R, mass M, G = 1)."""
     where = f"initial.bodies[{k}]" + ("" if body.key.get("source") == "polytrope" else ".file")
@@ -237,7 +238,7 @@ def _check_body(scene, k: int, body: Body) -> None:
         if distinct < n:
             raise SceneError(f"{where}: {n - distinct + 1} particles share one position; every particle needs its own")
         radius, mass = body.radius, body.mass
-        u = _body_units(body, scene["gravity"]["G"]) if radius > 0 and mass > 0 and math.isfinite(radius * mass) else None
+        u = _body_units(body, params.gravity.G) if radius > 0 and mass > 0 and math.isfinite(radius * mass) else None
         scales = (u.length, u.mass, u.time, u.velocity, u.specific_energy, u.density, u.pressure, u.energy) if u else (0.0,)
         if not all(math.isfinite(f) and f > 0 and math.isfinite(1.0 / f) for f in scales):
             raise SceneError(
@@ -252,12 +253,12 @@ def _check_body(scene, k: int, body: Body) -> None:
 # --------------------------------------------------------------------------- relaxation + cache
 
 
-def cache_dir(scene) -> Path:
+def cache_dir(params: Params) -> Path:
     """Folder of relaxed planets: relax.cache_dir, $WARPSPH_CACHE_DIR or ~/.cache/warpsph/relaxed."""
-    configured = scene["initial"]["relax"]["cache_dir"]
+    configured = params.initial.relax.cache_dir
     if configured:
         path = Path(configured).expanduser()
-        return path if path.is_absolute() else scene.base_dir / path
+        return path if path.is_absolute() else params.base_dir / path
     env = os.environ.get("WARPSPH_CACHE_DIR")
     if env:
         return Path(env).expanduser()
@@ -265,34 +266,36 @@ def cache_dir(scene) -> Path:
     return Path(base) / "warpsph" / "relaxed"
 
 
-def cache_key(scene, body: Body) -> str:
+def cache_key(params: Params, body: Body) -> str:
     """Hash of everything that determines a relaxed body (not its placement, spin or offsets):
     the name of its cache entry."""
-    return hashlib.sha256(cache_key_text(scene, body).encode()).hexdigest()[:16]
+    return hashlib.sha256(cache_key_text(params, body).encode()).hexdigest()[:16]
 
 
-def cache_key_text(scene, body: Body) -> str:
+def cache_key_text(params: Params, body: Body) -> str:
     """Everything that determines a relaxed body, as canonical JSON (stored in its cache entry
-    and compared on read: a hash names the file, the text proves what it was made for)."""
-    relax = scene["initial"]["relax"]
-    integ = scene["integrator"]
-    hydro = json.loads(json.dumps(scene["hydro"]))
+    and compared on read: a hash names the file, the text proves what it was made for). The
+    hydro section is written key for key as the scene has it, so that entries made before
+    stay valid."""
+    relax = params.initial.relax
+    integ = params.integrator
+    hydro = json.loads(json.dumps(dataclasses.asdict(params.hydro)))
     if hydro["smoothing"]["mode"] != "constant":
         hydro["smoothing"].pop("length", None)
     key = {
         "version": RELAX_VERSION,
         "body": body.key,
-        "gamma": scene["gas"]["gamma"],
-        "G": scene["gravity"]["G"],
+        "gamma": params.gas.gamma,
+        "G": params.gravity.G,
         "hydro": hydro,
-        "courant": integ["courant"],
-        "force_factor": integ["force_factor"],
-        "dynamical_times": relax["dynamical_times"],
-        "max_dynamical_times": relax["max_dynamical_times"],
-        "settled_kinetic_energy": relax["settled_kinetic_energy"],
-        "settled_r90_change": relax["settled_r90_change"],
-        "damping_time": relax["damping_time"],
-        "precision": scene["scene"]["precision"],
+        "courant": integ.courant,
+        "force_factor": integ.force_factor,
+        "dynamical_times": relax.dynamical_times,
+        "max_dynamical_times": relax.max_dynamical_times,
+        "settled_kinetic_energy": relax.settled_kinetic_energy,
+        "settled_r90_change": relax.settled_r90_change,
+        "damping_time": relax.damping_time,
+        "precision": params.scene.precision,
     }
     return json.dumps(key, sort_keys=True)
 
@@ -301,10 +304,10 @@ def _body_units(body: Body, G: float) -> Units:
     return gravitational_units(body.radius, body.mass, G)
 
 
-def _to_internal(body: Body, u: Units, smoothing: dict) -> InitialParticles:
+def _to_internal(body: Body, u: Units, smoothing: SmoothingParams) -> InitialParticles:
     n = len(body.masses)
-    if smoothing["mode"] == "constant":
-        h = np.full(n, smoothing["length"] / u.length)
+    if smoothing.mode == "constant":
+        h = np.full(n, smoothing.length / u.length)
     else:
         h = body.smoothing_length / u.length
     e = np.zeros(n) if body.internal_energy is None else body.internal_energy / u.specific_energy
@@ -371,13 +374,13 @@ def _stored_digest(path: Path, key_text: str) -> None:
         raise _BadCacheEntry(f"its particle data do not match its checksum ({CACHE_GROUP}/@sha256): changed after it was written")
 
 
-def _read_cached(path: Path, scene, k: int, body: Body) -> Body:
+def _read_cached(path: Path, params: Params, k: int, body: Body) -> Body:
     """The relaxed body in cache entry ``path``, after checking that it was made for ``body``
     (stored key), is unchanged (checksum), and passes the checks of any body; raises
     _BadCacheEntry saying what is wrong."""
     from ..io.snapshot import read_snapshot
 
-    _stored_digest(path, cache_key_text(scene, body))
+    _stored_digest(path, cache_key_text(params, body))
     try:
         snap = read_snapshot(path)
     except SceneError as exc:
@@ -393,13 +396,13 @@ def _read_cached(path: Path, scene, k: int, body: Body) -> Body:
         np.asarray(snap["smoothing_length"], dtype=np.float64), body.entropy, body.gamma_poly, body.radius, False, body.key,
     )
     try:
-        _check_body(scene, k, cached)
+        _check_body(params, k, cached)
     except SceneError as exc:
         raise _BadCacheEntry(str(exc).split(": ", 1)[-1]) from None
     return cached
 
 
-def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> bool:
+def _write_cached(path: Path, params: Params, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> bool:
     """Save a relaxed body in the cache, with the key it was made for and the checksum of its
     particle data; False (with a notice) if it cannot be written."""
     from ..io.atomic import atomic_write_bytes
@@ -420,17 +423,17 @@ def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: U
         "scene": {"name": f"relaxed-planet-{digest}"},
         "relaxed_planet": {
             "key": digest,
-            "from_scene": scene["scene"]["name"],
+            "from_scene": params.scene.name,
             "body": json.dumps(body.key, sort_keys=True),
             "dynamical_times": report["dynamical_times"],
-            "damping_time": scene["initial"]["relax"]["damping_time"],
+            "damping_time": params.initial.relax.damping_time,
             "steps": report["steps"],
         },
     }
     layout = snapshot_layout(particles, 0.0, 3, u, meta, None)
     part = layout.members["PartType0"].members
     stamp = layout.create_group(CACHE_GROUP)
-    stamp.attrs["key"] = cache_key_text(scene, body)
+    stamp.attrs["key"] = cache_key_text(params, body)
     stamp.attrs["sha256"] = _particle_digest({name: ds.data for name, ds in part.items()}, layout.members["Header"].attrs["Shift"])
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -441,39 +444,40 @@ def _write_cached(path: Path, scene, body: Body, relaxed: InitialParticles, u: U
     return True
 
 
-def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = None) -> Body:
+def relaxed_body(params: Params, scene, k: int, body: Body, device: str, memo: dict | None = None) -> Body:
     """Relax ``body`` (polytrope or lab file), or reuse its cached relaxation (or, via ``memo``,
-    that of an identical body of the same scene)."""
-    relax = scene["initial"]["relax"]
-    G = scene["gravity"]["G"]
+    that of an identical body of the same scene). ``scene`` is the resolved scene the relaxation
+    (relax.relax_body) builds its force model from."""
+    relax = params.initial.relax
+    G = params.gravity.G
     if not body.relaxable:
         return body
     u = _body_units(body, G)
-    digest = cache_key(scene, body)
+    digest = cache_key(params, body)
     if memo is not None and digest in memo:
         return memo[digest]
     if memo is not None:
-        memo[digest] = out = relaxed_body(scene, k, body, device)
+        memo[digest] = out = relaxed_body(params, scene, k, body, device)
         return out
-    path = cache_dir(scene) / f"planet-{digest}.hdf5"
-    if relax["cache"] and (path.exists() or path.is_symlink()):
+    path = cache_dir(params) / f"planet-{digest}.hdf5"
+    if relax.cache and (path.exists() or path.is_symlink()):
         try:
-            return _read_cached(path, scene, k, body)
+            return _read_cached(path, params, k, body)
         except _BadCacheEntry as exc:
             _notice(f"ignoring the cached planet {path}: {exc}; relaxing body {k} again")
     from ..relax import relax_body
     from ..relax_criterion import SettleCriterion
 
-    particles = _to_internal(body, u, scene["hydro"]["smoothing"])
+    particles = _to_internal(body, u, params.hydro.smoothing)
     entropy = _entropy_internal(body, u)
     t_dyn = 1.0  # sqrt(R^3/(G M)) in the body's own units
-    n_dyn, n_max = relax["dynamical_times"], relax["max_dynamical_times"]
+    n_dyn, n_max = relax.dynamical_times, relax.max_dynamical_times
     if n_dyn == 0 and body.internal_energy is not None:
         return body  # a lab file taken as it is (its p, rho give e)
-    criterion = SettleCriterion(n_dyn, n_max, relax["settled_kinetic_energy"], relax["settled_r90_change"]) if n_dyn > 0 else None
+    criterion = SettleCriterion(n_dyn, n_max, relax.settled_kinetic_energy, relax.settled_r90_change) if n_dyn > 0 else None
     if n_dyn > 0:
         _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)")
-    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device, criterion)
+    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax.damping_time, device, criterion)
     out = Body(
         relaxed.positions * u.length, np.zeros_like(relaxed.positions), relaxed.masses * u.mass,
         relaxed.internal_energy * u.specific_energy, relaxed.smoothing_length * u.length,
@@ -481,14 +485,14 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
     )
     if report.verdict is not None:
         _notice(f"relaxed body {k} in {report.steps} steps, {report.verdict.reason}")
-    if relax["cache"] and n_dyn > 0:
-        if _write_cached(path, scene, body, relaxed, u, digest, {"steps": report.steps, "dynamical_times": report.dynamical_times, "density": report.density, "pressure": report.pressure}):
+    if relax.cache and n_dyn > 0:
+        if _write_cached(path, params, body, relaxed, u, digest, {"steps": report.steps, "dynamical_times": report.dynamical_times, "density": report.density, "pressure": report.pressure}):
             _notice(f"cached the relaxed body {k} as {path}")
             # Later runs start from the file, whose coordinates are stored shifted into the box
             # (SWIFT's layout) and so come back rounded in the last bit: this run starts from
             # the same bits, so that running a scene twice gives the same outputs.
             try:
-                return _read_cached(path, scene, k, body)
+                return _read_cached(path, params, k, body)
             except _BadCacheEntry as exc:  # written just now: only a file system that changes it
                 _notice(f"the cached planet {path} does not read back ({exc}); using the relaxed body")
     return out
@@ -497,13 +501,13 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
 # --------------------------------------------------------------------------- placement
 
 
-def _placement(scene, bodies: list[Body]) -> list[tuple[np.ndarray, np.ndarray]]:
+def _placement(params: Params, bodies: list[Body]) -> list[tuple[np.ndarray, np.ndarray]]:
     """Centre position and bulk velocity [SI] of each body in the centre-of-mass frame."""
-    init = scene["initial"]
+    init = params.initial
     if len(bodies) == 1:
         return [(np.zeros(3), np.zeros(3))]
-    G = scene["gravity"]["G"]
-    d, b = init["separation"], init["impact_parameter"]
+    G = params.gravity.G
+    d, b = init.separation, init.impact_parameter
     contact = bodies[0].extent + bodies[1].extent
     if not d > contact:
         raise SceneError(
@@ -512,7 +516,7 @@ def _placement(scene, bodies: list[Body]) -> list[tuple[np.ndarray, np.ndarray]]
         )
     M0, M1 = bodies[0].mass, bodies[1].mass
     M = M0 + M1
-    v = init["relative_speed"]
+    v = init.relative_speed
     if v is None:
         v = math.sqrt(2.0 * G * M / d)
     D = np.array([math.sqrt(d * d - b * b), b, 0.0])
@@ -520,23 +524,27 @@ def _placement(scene, bodies: list[Body]) -> list[tuple[np.ndarray, np.ndarray]]
     return [(-(M1 / M) * D, -(M1 / M) * V), ((M0 / M) * D, (M0 / M) * V)]
 
 
-def planets_setup(scene, device: str | None = None) -> Setup:
-    """Initial particles of a ``planets`` scene (internal units, G = 1), relaxed and placed."""
-    device = device or scene["scene"]["device"]
-    G = scene["gravity"]["G"]
-    cfg = scene["initial"]["bodies"]
+def planets_setup(scene, device: str | None = None, params: Params | None = None) -> Setup:
+    """Initial particles of a ``planets`` scene (internal units, G = 1), relaxed and placed.
+
+    ``scene`` is the resolved scene, which the relaxation's force model reads (relax.relax_body);
+    everything else reads ``params`` (built from the scene where not given)."""
+    params = params or Params.from_scene(scene)
+    device = device or params.scene.device
+    G = params.gravity.G
+    cfg = params.initial.bodies
     memo: dict = {}
-    bodies = [relaxed_body(scene, k, load_body(scene, k), device, memo) for k in range(len(cfg))]
+    bodies = [relaxed_body(params, scene, k, load_body(params, k), device, memo) for k in range(len(cfg))]
     units = gravitational_units(bodies[0].radius, bodies[0].mass, G)
-    placements = _placement(scene, bodies)
+    placements = _placement(params, bodies)
     parts = []
     for k, (body, (centre, velocity)) in enumerate(zip(bodies, placements)):
-        spin = np.asarray(cfg[k]["spin"], dtype=np.float64)
+        spin = np.asarray(cfg[k].spin, dtype=np.float64)
         x = body.positions
-        v = body.velocities + np.cross(spin, x) + velocity + np.asarray(cfg[k]["velocity"], dtype=np.float64)
-        x = x + centre + np.asarray(cfg[k]["position"], dtype=np.float64)
+        v = body.velocities + np.cross(spin, x) + velocity + np.asarray(cfg[k].velocity, dtype=np.float64)
+        x = x + centre + np.asarray(cfg[k].position, dtype=np.float64)
         placed = Body(x, v, body.masses, body.internal_energy, body.smoothing_length, body.entropy, body.gamma_poly, body.radius, False, body.key)
-        parts.append(_to_internal(placed, units, scene["hydro"]["smoothing"]))
+        parts.append(_to_internal(placed, units, params.hydro.smoothing))
     n = sum(p.count for p in parts)
     particles = InitialParticles(
         positions=np.concatenate([p.positions for p in parts]),

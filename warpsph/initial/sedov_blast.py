@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..params import SedovBlastParams
 from ..state import InitialParticles
 from .lattice import cubic_lattice, per_side
+from .smoothing import initial_smoothing_length
 
 
 def cubic_spline_3d(r: np.ndarray, h: float) -> np.ndarray:
@@ -23,21 +25,22 @@ def cubic_spline_3d(r: np.ndarray, h: float) -> np.ndarray:
     return w / (np.pi * h**3)
 
 
-def sedov_blast(init: dict, gamma: float, eta: float) -> InitialParticles:
-    n_side = per_side(init["particles"])
-    side = init["box_size"]
+def sedov_blast(init: SedovBlastParams, gamma: float, eta: float) -> InitialParticles:
+    n_side = per_side(init.particles)
+    side = init.box_size
     x = cubic_lattice(n_side, side)
     n = len(x)
     spacing = side / n_side
-    m = init["density"] * side**3 / n
-    e = np.full(n, init["ambient_pressure"] / ((gamma - 1.0) * init["density"]))
-    weights = cubic_spline_3d(np.linalg.norm(x, axis=1), eta * spacing)
-    e += init["energy"] * weights / (m * weights.sum())
+    m = init.density * side**3 / n
+    e = np.full(n, init.ambient_pressure / ((gamma - 1.0) * init.density))
+    h0 = initial_smoothing_length(eta, spacing=spacing)
+    weights = cubic_spline_3d(np.linalg.norm(x, axis=1), h0)
+    e += init.energy * weights / (m * weights.sum())
     return InitialParticles(
         positions=x,
         velocities=np.zeros((n, 3)),
         masses=np.full(n, m),
         internal_energy=e,
-        smoothing_length=np.full(n, eta * spacing),
+        smoothing_length=np.full(n, h0),
         particle_id=np.arange(n, dtype=np.int64),
     )

@@ -24,7 +24,9 @@ import math
 import numpy as np
 
 from ..errors import SceneError
+from ..params import SodBoxParams
 from ..state import InitialParticles
+from .smoothing import initial_smoothing_length
 
 
 def _count(length: float, spacing: float, what: str) -> int:
@@ -34,16 +36,16 @@ def _count(length: float, spacing: float, what: str) -> int:
     return int(round(n))
 
 
-def sod_box_layout(init: dict) -> dict:
+def sod_box_layout(init: SodBoxParams) -> dict:
     """Spacings and counts of both lattices (SceneError if they cannot tile the box)."""
-    lo, hi = init["x_range"]
-    x0 = init["interface"]
-    L = init["cross_section"]
-    rho_l, rho_r = init["left"]["density"], init["right"]["density"]
+    lo, hi = init.x_range
+    x0 = init.interface
+    L = init.cross_section
+    rho_l, rho_r = init.left.density, init.right.density
     len_left, len_right = 2.0 * (x0 - lo), 2.0 * (hi - x0)  # with the mirror image
     ratio = (rho_l / rho_r) ** (1.0 / 3.0)  # d_R / d_L
     # N = L^2 (len_left / d_L^3 + len_right / d_R^3) with d_L = d_R / ratio
-    d_right = (L * L * (len_left * ratio**3 + len_right) / init["particles"]) ** (1.0 / 3.0)
+    d_right = (L * L * (len_left * ratio**3 + len_right) / init.particles) ** (1.0 / 3.0)
     across_right = max(1, int(round(L / d_right)))
     d_right = L / across_right
     d_left = d_right / ratio
@@ -62,11 +64,11 @@ def _lattice(x_start: float, n_x: int, n_yz: int, spacing: float) -> np.ndarray:
     return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
 
 
-def sod_box(init: dict, gamma: float, eta: float) -> tuple[InitialParticles, tuple]:
+def sod_box(init: SodBoxParams, gamma: float, eta: float) -> tuple[InitialParticles, tuple]:
     """The particles and the periodic box ((x_lo, 0, 0), (P, L, L))."""
     lay = sod_box_layout(init)
-    lo, hi = init["x_range"]
-    x0 = init["interface"]
+    lo, hi = init.x_range
+    x0 = init.interface
     P = lay["period"][0]
     left = _lattice(2.0 * hi - x0 - P, lay["along_left"], lay["across_left"], lay["d_left"])
     right = _lattice(x0, lay["along_right"], lay["across_right"], lay["d_right"])
@@ -74,22 +76,22 @@ def sod_box(init: dict, gamma: float, eta: float) -> tuple[InitialParticles, tup
     is_left = np.arange(len(positions)) < len(left)
     n = len(positions)
     spacing = np.where(is_left, lay["d_left"], lay["d_right"])
-    rng = np.random.default_rng(init["seed"])
-    positions += init["jitter"] * rng.uniform(-1.0, 1.0, (n, 3)) * spacing[:, None]
+    rng = np.random.default_rng(init.seed)
+    positions += init.jitter * rng.uniform(-1.0, 1.0, (n, 3)) * spacing[:, None]
     box_lo, period = np.array(lay["box_lo"]), np.array(lay["period"])
     positions = box_lo + np.mod(positions - box_lo, period)  # into the box [x_lo, x_lo + P) x [0, L)^2
     # velocities: +u in the tube, -u in its mirror image (x beyond x_hi)
     sign = np.where(positions[:, 0] > hi, -1.0, 1.0)
     velocities = np.zeros((n, 3))
-    velocities[:, 0] = sign * np.where(is_left, init["left"]["velocity"], init["right"]["velocity"])
-    rho = np.where(is_left, init["left"]["density"], init["right"]["density"])
-    p = np.where(is_left, init["left"]["pressure"], init["right"]["pressure"])
-    m = init["left"]["density"] * lay["d_left"] ** 3
-    if not math.isclose(m, init["right"]["density"] * lay["d_right"] ** 3, rel_tol=1e-9):
+    velocities[:, 0] = sign * np.where(is_left, init.left.velocity, init.right.velocity)
+    rho = np.where(is_left, init.left.density, init.right.density)
+    p = np.where(is_left, init.left.pressure, init.right.pressure)
+    m = init.left.density * lay["d_left"] ** 3
+    if not math.isclose(m, init.right.density * lay["d_right"] ** 3, rel_tol=1e-9):
         raise AssertionError("unequal lattice masses")
-    h = eta * np.where(is_left, lay["d_left"], lay["d_right"])
+    h = initial_smoothing_length(eta, spacing=np.where(is_left, lay["d_left"], lay["d_right"]))
     if 2.0 * h.max() >= 0.5 * min(lay["period"]):
-        raise SceneError(f"initial.particles: the support 2h = {2.0 * h.max():.3g} must be below half the cross section ({0.5 * init['cross_section']:g}); use more particles or a wider cross_section")
+        raise SceneError(f"initial.particles: the support 2h = {2.0 * h.max():.3g} must be below half the cross section ({0.5 * init.cross_section:g}); use more particles or a wider cross_section")
     particles = InitialParticles(
         positions=positions,
         velocities=velocities,

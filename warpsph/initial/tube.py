@@ -16,19 +16,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..params import RiemannTubeParams
 from ..scene import tube_counts
 from ..state import InitialParticles
 
 
-def riemann_tube(init: dict, gamma: float, smoothing_length: float | None) -> InitialParticles:
-    lo, hi = init["x_range"]
-    x0 = init["interface"]
-    left, right = init["left"], init["right"]
-    n_left, n_right = tube_counts(init)
-    total_mass = left["density"] * (x0 - lo) + right["density"] * (hi - x0)
+def riemann_tube(init: RiemannTubeParams, gamma: float, smoothing_length: float | None) -> InitialParticles:
+    lo, hi = init.x_range
+    x0 = init.interface
+    left, right = init.left, init.right
+    n_left, n_right = tube_counts(init.x_range, x0, left.density, right.density, init.particles)
+    total_mass = left.density * (x0 - lo) + right.density * (hi - x0)
     m = total_mass / (n_left + n_right)
-    dx_left, dx_right = m / left["density"], m / right["density"]
-    periodic = init.get("boundary", "free") == "periodic"
+    dx_left, dx_right = m / left.density, m / right.density
+    periodic = init.boundary == "periodic"
     # free ends: the lab's layout; periodic: cell-centred (each particle at the centre of its m/rho)
     offset = 0.5 if periodic else 0.0
     x = np.concatenate([lo + dx_left * (np.arange(n_left) + offset), x0 + dx_right * (np.arange(1, n_right + 1) - offset)])
@@ -43,9 +44,9 @@ def riemann_tube(init: dict, gamma: float, smoothing_length: float | None) -> In
     positions = np.zeros((n, 3))
     positions[:, 0] = x
     velocities = np.zeros((n, 3))
-    velocities[:, 0] = sign * np.where(is_left, left["velocity"], right["velocity"])
-    rho = np.where(is_left, left["density"], right["density"])
-    p = np.where(is_left, left["pressure"], right["pressure"])
+    velocities[:, 0] = sign * np.where(is_left, left.velocity, right.velocity)
+    rho = np.where(is_left, left.density, right.density)
+    p = np.where(is_left, left.pressure, right.pressure)
     e = p / ((gamma - 1.0) * rho)  # eq. (7)
     if smoothing_length is None:
         # adaptive h starts from 1.2 times the local spacing; the density loop refines it

@@ -12,6 +12,11 @@ diagnostics.csv) are rewritten at the first output, then at most once per INDEX_
 wall time and at every sync: each is valid at any moment and lists only files that exist.
 Replacing an existing file costs 1-3 ms on this machine's ext4 disk (it flushes the new
 file's data before the rename), about as much as everything else an output writes.
+
+The per-output formats (OUTPUT_FORMATS: VTK frames, HDF5 snapshots) are one class each, switched
+on by their ``output.<name>`` key; the writer loops over the enabled ones. A new format is one
+class here (open / reopen / write / write_index, its folder) and its key in the ``output``
+section (scene.py, params.OutputParams).
 """
 
 from __future__ import annotations
@@ -47,22 +52,118 @@ def check_output_dir(out_dir: Path, overwrite: bool) -> None:
     check_new_folder(out_dir, RUN_LAYOUT, overwrite, "output folder")
 
 
+class OutputFormat:
+    """One per-output format: a numbered file per output in OUT/<folder>/, and optionally an
+    index file over them. ``open`` starts a new run's, ``reopen`` continues a resumed run's
+    after the outputs past its checkpoint were removed, ``write_index`` rewrites the index."""
+
+    name = ""  # the output.<name> switch
+    folder = ""
+
+    def __init__(self, out_dir: Path, deferred: DeferredSync, *, units, dimension: int, scene_data: dict):
+        self.out_dir = out_dir
+        self.deferred = deferred
+
+    def open(self) -> None:
+        pass
+
+    def reopen(self, t_checkpoint: float) -> None:
+        pass
+
+    def write(self, name: str, particles: dict, time: float, diagnostics: dict) -> Path:
+        raise NotImplementedError
+
+    def write_index(self) -> None:
+        pass
+
+    def files(self) -> list:
+        """(number, path) of this format's numbered files in the folder, in order."""
+        return numbered_files(self.out_dir / self.folder)
+
+
+class VtkFrames(OutputFormat):
+    """frames/frame_NNNNN.vtp (point clouds, io/vtk.py) and their collection frames.pvd."""
+
+    name = "vtk"
+    folder = "frames"
+
+    def __init__(self, out_dir: Path, deferred: DeferredSync, **context):
+        super().__init__(out_dir, deferred, **context)
+        self.pvd = None
+
+    def open(self) -> None:
+        from .vtk import PvdWriter
+
+        self.pvd = PvdWriter(self.out_dir / "frames.pvd", defer=self.deferred)
+
+    def reopen(self, t_checkpoint: float) -> None:
+        from .vtk import PvdWriter
+
+        self.pvd = PvdWriter(self.out_dir / "frames.pvd", keep_existing=True, defer=self.deferred)
+        self.pvd.truncate(t_checkpoint)
+
+    def write(self, name: str, particles: dict, time: float, diagnostics: dict) -> Path:
+        from .vtk import write_vtp
+
+        frame = self.out_dir / self.folder / f"frame_{name}.vtp"
+        point_data = {
+            "density": particles["density"],
+            "pressure": particles["pressure"],
+            "internal_energy": particles["internal_energy"],
+            "velocity": particles["velocities"],
+            "mass": particles["masses"],
+            "smoothing_length": particles["smoothing_length"],
+            "particle_id": particles["particle_id"],
+        }
+        if particles.get("body") is not None:
+            point_data["body"] = particles["body"]
+        write_vtp(frame, particles["positions"], point_data, time, defer=self.deferred)
+        self.pvd.add(time, frame, write=False)
+        return frame
+
+    def write_index(self) -> None:
+        self.pvd.write()
+
+
+class Snapshots(OutputFormat):
+    """snapshots/snapshot_NNNNN.hdf5 (SWIFT's layout, io/snapshot.py), each recording the scene."""
+
+    name = "snapshots"
+    folder = "snapshots"
+
+    def __init__(self, out_dir: Path, deferred: DeferredSync, *, units, dimension: int, scene_data: dict):
+        super().__init__(out_dir, deferred, units=units, dimension=dimension, scene_data=scene_data)
+        self.units = units
+        self.dimension = dimension
+        self.scene_data = scene_data
+        self.writer = SnapshotWriter(deferred)
+
+    def write(self, name: str, particles: dict, time: float, diagnostics: dict) -> Path:
+        path = self.out_dir / self.folder / f"snapshot_{name}.hdf5"
+        self.writer.write(path, particles, time, self.dimension, self.units, self.scene_data, diagnostics)
+        return path
+
+
+#: every per-output format, in the order an output writes them
+OUTPUT_FORMATS: tuple[type[OutputFormat], ...] = (VtkFrames, Snapshots)
+
+
 class OutputWriter:
-    def __init__(self, out_dir, scene, units, dimension: int, overwrite: bool = False, resume=None):
-        """``resume``: a Checkpoint whose run continues in ``out_dir``; outputs written after it
-        (by the interrupted run) are dropped and written again."""
+    def __init__(self, out_dir, scene, params, units, dimension: int, overwrite: bool = False, resume=None):
+        """``scene``: the resolved scene, written to OUT/scene.yaml and recorded in every snapshot;
+        ``params`` (params.Params) its parameters. ``resume``: a Checkpoint whose run continues
+        in ``out_dir``; outputs written after it (by the interrupted run) are dropped and written
+        again."""
         self.out_dir = Path(out_dir)
         self.scene = scene
         self.units = units
-        self.dimension = dimension
-        self.write_vtk = scene["output"]["vtk"]
-        self.write_snapshots = scene["output"]["snapshots"]
         self.index = 0
         self.rows: list[dict] = []
         self.last_snapshot: Path | None = None
-        self.pvd = None
         self.deferred = DeferredSync()
-        self.snapshots = SnapshotWriter(self.deferred)
+        context = {"units": units, "dimension": dimension, "scene_data": scene.data}
+        self.all_formats = [cls(self.out_dir, self.deferred, **context) for cls in OUTPUT_FORMATS]
+        self.formats = [f for f in self.all_formats if getattr(params.output, f.name)]
         self.csv_lines: list[str] = []  # diagnostics.csv, one formatted line per row
         self.index_written_at: float | None = None  # wall clock of the last index rewrite
         self.index_stale = False  # outputs written since
@@ -79,10 +180,8 @@ class OutputWriter:
         write_marker(self.out_dir, "run")  # before any output: the folder is a run's
         if overwrite:
             remove_outputs(self.out_dir, RUN_LAYOUT)  # warpsph's own names only, temporaries included
-        if self.write_vtk:
-            from .vtk import PvdWriter
-
-            self.pvd = PvdWriter(self.out_dir / "frames.pvd", defer=self.deferred)
+        for fmt in self.formats:
+            fmt.open()
         atomic_write_text(self.out_dir / "scene.yaml", scene.to_yaml())
 
     def _reopen(self, ckpt) -> None:
@@ -96,46 +195,25 @@ class OutputWriter:
             atomic_write_text(self.out_dir / "scene.yaml", self.scene.to_yaml())
         self.index = ckpt.output_index
         self.rows = list(ckpt.records)
-        t_ck = ckpt.time * self.units.time
-        for folder in ("frames", "snapshots"):  # the outputs after the checkpoint: written again
-            for number, path in numbered_files(self.out_dir / folder):
+        for fmt in self.all_formats:  # the outputs after the checkpoint: written again
+            for number, path in fmt.files():
                 if number >= self.index:
                     remove_file(path)
-        snaps = numbered_files(self.out_dir / "snapshots")
+        snaps = numbered_files(self.out_dir / Snapshots.folder)
         self.last_snapshot = snaps[-1][1] if snaps else None
-        if self.write_vtk:
-            from .vtk import PvdWriter
-
-            self.pvd = PvdWriter(self.out_dir / "frames.pvd", keep_existing=True, defer=self.deferred)
-            self.pvd.truncate(t_ck)
+        for fmt in self.formats:
+            fmt.reopen(ckpt.time * self.units.time)
         if self.rows:
             self._write_csv()
         remove_file(self.out_dir / "summary.json")
 
     def write(self, particles: dict, time: float, diagnostics: dict) -> None:
-        """One output: frame + snapshot + a diagnostics row; all in scene units."""
+        """One output: a file per enabled format + a diagnostics row; all in scene units."""
         name = f"{self.index:05d}"
-        if self.write_vtk:
-            from .vtk import write_vtp
-
-            frame = self.out_dir / "frames" / f"frame_{name}.vtp"
-            point_data = {
-                "density": particles["density"],
-                "pressure": particles["pressure"],
-                "internal_energy": particles["internal_energy"],
-                "velocity": particles["velocities"],
-                "mass": particles["masses"],
-                "smoothing_length": particles["smoothing_length"],
-                "particle_id": particles["particle_id"],
-            }
-            if particles.get("body") is not None:
-                point_data["body"] = particles["body"]
-            write_vtp(frame, particles["positions"], point_data, time, defer=self.deferred)
-            self.pvd.add(time, frame, write=False)
-        if self.write_snapshots:
-            path = self.out_dir / "snapshots" / f"snapshot_{name}.hdf5"
-            self.snapshots.write(path, particles, time, self.dimension, self.units, self.scene.data, diagnostics)
-            self.last_snapshot = path
+        for fmt in self.formats:
+            path = fmt.write(name, particles, time, diagnostics)
+            if isinstance(fmt, Snapshots):
+                self.last_snapshot = path
         self.rows.append({"time": time, **diagnostics})
         self.index += 1
         self.index_stale = True
@@ -143,9 +221,9 @@ class OutputWriter:
             self._write_index()
 
     def _write_index(self) -> None:
-        """Rewrite frames.pvd and diagnostics.csv with every output so far."""
-        if self.pvd is not None:
-            self.pvd.write()
+        """Rewrite the formats' index files (frames.pvd) and diagnostics.csv with every output so far."""
+        for fmt in self.formats:
+            fmt.write_index()
         self._write_csv()
         self.index_written_at = clock.perf_counter()
         self.index_stale = False
