@@ -61,7 +61,10 @@ def test_a_tubes_count_and_box_are_those_it_builds(overrides):
         assert (lo, period) == OPEN_BOX
 
 
-@pytest.mark.parametrize("file, particles", [("sedov.yaml", 1000), ("sedov.yaml", 1728), ("sod_3d.yaml", 20000), ("evrard.yaml", 1000), ("evrard.yaml", 3000)])
+@pytest.mark.parametrize(
+    "file, particles",
+    [("sedov.yaml", 1000), ("sedov.yaml", 1728), ("sod_3d.yaml", 20000), ("evrard.yaml", 1000), ("evrard.yaml", 3000)],
+)
 def test_a_3d_kinds_count_estimates_what_it_builds_and_h_follows_eta(file, particles):
     """The preflight's count is the cubic lattice's exactly (sedov, a whole cube asked for) and
     within 10 % of what the lattices that must tile a box (sod_box) or the stretched sphere
@@ -102,7 +105,10 @@ def test_initial_smoothing_length_is_eta_times_the_mean_spacing(d):
 def test_every_verification_has_one_entry_and_the_scene_applies_it_as_the_entry_says():
     """Each verification.exact is accepted exactly for the kinds its entry names."""
     assert set(VERIFICATIONS) == set(SCHEMA.keys["verification"].keys["exact"].choices)
-    per_kind = {"riemann_tube": "sod.yaml", "sod_box": "sod_3d.yaml", "sedov_blast": "sedov.yaml", "evrard_sphere": "evrard.yaml"}
+    per_kind = {
+        "riemann_tube": "sod.yaml", "sod_box": "sod_3d.yaml",
+        "sedov_blast": "sedov.yaml", "evrard_sphere": "evrard.yaml",
+    }
     for exact, entry in VERIFICATIONS.items():
         assert entry.scores_on in ("final", "outputs")
         for kind, file in per_kind.items():
@@ -135,3 +141,22 @@ def test_a_run_writes_the_files_of_its_enabled_formats_only(tmp_path, vtk, snaps
     assert len(frames) == (3 if vtk else 0) and (out / "frames.pvd").exists() == vtk
     assert len(snaps) == (3 if snapshots else 0)
     assert (out / "diagnostics.csv").read_text().count("\n") == 4  # the header and three outputs
+
+
+@pytest.mark.parametrize(
+    "overrides", [{}, {"hydro.conductivity": {"alpha_u": 1.0}}, {"hydro.viscosity.switch": "cullen_dehnen"}]
+)
+def test_a_relaxed_planets_cache_key_records_the_hydro_section_as_the_scene_has_it(overrides):
+    """Cache entries are named by a hash of this text: built from the typed parameters it must
+    be the scene's own section key for key, or every entry made before would be missed."""
+    import json
+
+    from warpsph.initial.planets import cache_key_text, load_body
+
+    scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"particles": 100}], **overrides})
+    params = Params.from_scene(scene)
+    key = json.loads(cache_key_text(params, load_body(params, 0)))
+    hydro = json.loads(json.dumps(scene["hydro"]))
+    hydro["smoothing"].pop("length", None)  # adaptive h: the length does not enter the relaxation
+    assert key["hydro"] == hydro and key["G"] == scene["gravity"]["G"]
+    assert key["precision"] == scene["scene"]["precision"]

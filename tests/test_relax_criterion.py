@@ -55,7 +55,7 @@ def test_relaxation_stops_on_the_verdict_at_a_whole_dynamical_time(tmp_path):
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"particles": 100}], "initial.relax.cache": False})
     body = P.load_body(Params.from_scene(scene), 0)
     u = P._body_units(body, scene["gravity"]["G"])
-    particles = P._to_internal(body, u, scene["hydro"]["smoothing"])
+    particles = P._to_internal(body, u, Params.from_scene(scene).hydro.smoothing)
     entropy = P._entropy_internal(body, u)
     rule = SettleCriterion(1, 5, kinetic_tolerance=np.inf, r90_tolerance=np.inf)  # settled as soon as it can be
     _, report = relax_body(scene, particles, entropy, body.gamma_poly, 1.0, 0.0, 0.5, "cpu", rule)

@@ -124,10 +124,6 @@ class Study:
     out: Path
     swept_keys: list = field(default_factory=list)
 
-    @property
-    def kind(self) -> str:
-        return self.scene["initial"]["kind"]
-
 
 def _short(key: str) -> str:
     return key.split(".")[-1]

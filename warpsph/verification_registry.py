@@ -49,7 +49,10 @@ VERIFICATIONS: dict[str, Verification] = {
     for v in (
         Verification("riemann", ("riemann_tube", "sod_box"), "final", "l1_errors", "l1_density", _riemann),
         Verification("sedov", ("sedov_blast",), "final", "sedov", "shock_radius_error", _sedov),
-        Verification("spherical_collapse", ("evrard_sphere",), "outputs", "spherical_collapse", "collapse_energy_error", _collapse),
+        Verification(
+            "spherical_collapse", ("evrard_sphere",), "outputs", "spherical_collapse", "collapse_energy_error",
+            _collapse,
+        ),
     )
 }
 

@@ -3,8 +3,9 @@
 An entry says what the rest of the code needs to know about a kind without asking for its name:
 its dimension, its periodic box, how many particles it asks for (for the preflight's estimates,
 before anything is built), the largest signal speed of its initial state where the scene alone
-gives it (the preflight's step bound), whether its particles form bodies, and how to build it. A new kind is one builder module, its
-``*Params`` dataclass (params.py) with its schema section (scene.py), and one entry here.
+gives it (the preflight's step bound), whether its particles form bodies, and how to build it.
+A new kind is one builder module, its ``*Params`` dataclass (params.py) with its schema section
+(scene.py), and one entry here.
 """
 
 from __future__ import annotations
