@@ -11,7 +11,9 @@ import argparse
 import json
 
 import warpsph
+from warpsph.params import Params
 from warpsph.scene import Scene, resolve
+from warpsph.verification_registry import verification_of
 
 
 def main(folders: list[str], shells: int | None) -> None:
@@ -22,21 +24,9 @@ def main(folders: list[str], shells: int | None) -> None:
         data = yaml.safe_load(open(f"{folder}/scene.yaml"))
         if shells is not None and data.get("verification", {}).get("exact") == "spherical_collapse":
             data["verification"]["shells"] = shells
-        scene = Scene(resolve(data))
-        exact = scene["verification"]["exact"]
-        t = results["summary"]["t_end"]
-        if exact == "sedov":
-            from warpsph.verification_spherical import sedov_errors
-
-            figures = sedov_errors(scene, results["final"], t)
-        elif exact == "spherical_collapse":
-            from warpsph.verification_spherical import collapse_energies
-
-            figures = collapse_energies(scene, results["diagnostics"])
-        else:
-            from warpsph.verification import riemann_errors
-
-            figures = riemann_errors(scene, results["final"], t)
+        params = Params.from_scene(Scene(resolve(data)))
+        check = verification_of(params)
+        figures = check.score(params, results["final"], results["summary"]["t_end"], results["diagnostics"])
         print(folder, json.dumps(figures, indent=1))
 
 
