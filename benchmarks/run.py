@@ -107,7 +107,7 @@ def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     ones = wp.array(np.ones(n), dtype=wp.float64)
     F = wp.zeros((n, 7), dtype=wp.float64)
     pot = wp.zeros(n, dtype=wp.float64)
-    args = [x, m, h, ones, ones, wp.float64(1.0), n, ones]
+    args = [x, m, h, ones, ones, wp.float64(1.0), wp.float64(0.0), n, ones]  # G, softening (unused: adaptive)
     kernel = gk.direct_gravity_kernel(False, wp.float64)
     launcher = Launcher("cpu", n, threads=available_threads())
 

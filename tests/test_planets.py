@@ -68,7 +68,7 @@ def test_polytrope_planet_in_internal_units_with_energy_from_sph_density(tmp_pat
     scene = planet_scene(tmp_path)
     setup = planets_setup(scene)
     p, u = setup.particles, setup.units
-    assert setup.internal == {"G": 1.0}
+    assert setup.internal == {"G": 1.0, "length": R}
     assert u.length == R and u.mass == pytest.approx(M) and u.time == pytest.approx(T_DYN)
     assert p.count == 150 and np.all(p.body == 0)
     assert np.sum(p.masses) == pytest.approx(1.0, rel=1e-12)

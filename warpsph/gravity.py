@@ -40,17 +40,26 @@ TREE_ABOVE = 1000
 #: Chunk length of the bounding-box reduction (as in reduction.py).
 _CHUNK = 1024
 
+#: ``gravity.softening: <epsilon>``: the cubic spline's h per Plummer-equivalent epsilon. The
+#: spline's support 2h = 2.8 epsilon (GADGET-2's h_GADGET = 2.8 epsilon; SWIFT's
+#: kernel_gravity_softening_plummer_equivalent with its GADGET-2 spline), so that the potential
+#: at r = 0, -1.4 G m/h, is the Plummer sphere's -G m/epsilon (docs/physics.md).
+SPLINE_H_PER_EPSILON = 1.4
+
 
 class GravityTree:
     """Device buffers and launches of the tree build (allocated once for N particles)."""
 
-    def __init__(self, state, opening_angle: float, leaf_size: int, group_size: int, launcher, correction: bool):
+    def __init__(self, state, opening_angle: float, leaf_size: int, group_size: int, launcher, correction: bool, softening=None):
         """``correction``: the walk adds the adaptive-softening correction (kernels/tree.py's
-        kernels are generated with or without it)."""
+        kernels are generated with or without it); ``softening``: the fixed spline softening
+        length h (internal units) of every pair, or None for h_i, h_j."""
         from .kernels import tree
 
         self.launcher = launcher
-        self.tk = tree.tree_kernels(correction, state.scalar)
+        self.fixed = softening is not None
+        self.softening = state.scalar(softening if self.fixed else 0.0)
+        self.tk = tree.tree_kernels(correction, state.scalar, self.fixed)
         self.state = state
         self.device = state.device
         n = self.n = state.count
@@ -88,7 +97,7 @@ class GravityTree:
         wp.launch(tk.bbox_final, dim=1, inputs=[self.partial, self.n_chunks, self.box], device=dev)
         wp.launch(tk.morton_codes, dim=n, inputs=[points, self.box, self.keys, self.order], device=dev)
         wp.utils.radix_sort_pairs(self.keys, self.order, n)
-        wp.launch(tk.gather_sorted, dim=n, inputs=[self.order, points, mass, h], outputs=[self.points, self.mass, self.h], device=dev)
+        wp.launch(tk.gather_sorted, dim=n, inputs=[self.order, points, mass, h, self.softening], outputs=[self.points, self.mass, self.h], device=dev)
         wp.launch(tk.clear_groups, dim=n, inputs=[n], outputs=[self.group_node], device=dev)
         if n > 1:
             wp.launch(
@@ -111,7 +120,7 @@ class GravityTree:
         """Walk with (or without) the adaptive-softening correction from now on."""
         from .kernels import tree
 
-        self.tk = tree.tree_kernels(on, self.state.scalar)
+        self.tk = tree.tree_kernels(on, self.state.scalar, self.fixed)
 
     def _tree_args(self):
         return [self.first, self.last, self.left, self.right_of_split, self.node, self.n, self.leaf_size]
@@ -139,21 +148,30 @@ def resolve_method(method: str, count: int) -> str:
 
 
 class SelfGravity:
-    """Adds (15)-(16) to F; with adaptive h also the Price & Monaghan (2007) correction."""
+    """Adds (15)-(16) to F; with adaptive h and softening also the Price & Monaghan (2007) correction."""
 
-    def __init__(self, G: float, state, grid, adaptive_h: bool, config: dict, launcher=None, zeta_from_density: bool = False):
+    def __init__(
+        self, G: float, state, grid, adaptive_h: bool, config: dict, launcher=None, zeta_from_density: bool = False,
+        softening: float | None = None,
+    ):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the scene's
         gravity section as resolved by the schema (method, opening_angle, leaf_size, group_size);
         ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).
         ``zeta_from_density``: the density pass fills ``self.zeta`` (physics.ForceModel does, from
-        the same pairs); otherwise accumulate() computes it with a pass over the hash grid."""
+        the same pairs); otherwise accumulate() computes it with a pass over the hash grid.
+        ``softening``: gravity.softening's Plummer-equivalent epsilon in internal units, or None
+        (``adaptive``: the pairs are softened by h_i, h_j)."""
         from .parallel import Launcher
 
         self.launcher = launcher if launcher is not None else Launcher(state.device, state.count)
         self.state = state
         self.grid = grid
         self.G = state.scalar(G)
-        self._correction = bool(adaptive_h)
+        # a fixed softening: every pair's spline softening length (h_i, h_j: 0, unused)
+        self.fixed_softening = softening is not None
+        spline_h = SPLINE_H_PER_EPSILON * float(softening) if self.fixed_softening else None
+        self.softening = state.scalar(spline_h if self.fixed_softening else 0.0)
+        self._correction = bool(adaptive_h) and not self.fixed_softening
         self.zeta = state.zeros()
         self.zeta_from_density = bool(zeta_from_density)
         self.potential = state.zeros()
@@ -163,14 +181,17 @@ class SelfGravity:
         self.group_size = int(config["group_size"])
         self.direct = None  # the direct-sum kernel, with or without the correction
         if self.method == "direct":
-            self.direct = gk.direct_gravity_kernel(self._correction, state.scalar)
+            self.direct = gk.direct_gravity_kernel(self._correction, state.scalar, self.fixed_softening)
         self.tree = None
         if self.method == "tree":
-            self.tree = GravityTree(state, self.opening_angle, self.leaf_size, self.group_size, self.launcher, self._correction)
+            self.tree = GravityTree(
+                state, self.opening_angle, self.leaf_size, self.group_size, self.launcher, self._correction, spline_h
+            )
 
     @property
     def correction(self) -> bool:
-        """Whether the Price & Monaghan (2007) adaptive-softening correction is added (adaptive h)."""
+        """Whether the Price & Monaghan (2007) adaptive-softening correction is added (adaptive h and
+        softening)."""
         return self._correction
 
     @correction.setter
@@ -178,7 +199,7 @@ class SelfGravity:
         """Switching it selects the kernels generated for the new value (a test compares both)."""
         self._correction = bool(on)
         if self.direct is not None:
-            self.direct = gk.direct_gravity_kernel(self._correction, self.state.scalar)
+            self.direct = gk.direct_gravity_kernel(self._correction, self.state.scalar, self.fixed_softening)
         if self.tree is not None:
             self.tree.use_correction(self._correction)
 
@@ -202,7 +223,7 @@ class SelfGravity:
         self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
             self.direct,
             dim=dim,
-            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, st.count, st.active],
+            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, self.softening, st.count, st.active],
             outputs=[F, self.potential],
             device=st.device,
         ))

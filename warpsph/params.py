@@ -221,6 +221,7 @@ class GravityParams:
     opening_angle: float
     leaf_size: int
     group_size: int
+    softening: float | str  # a fixed Plummer-equivalent epsilon [scene units], or "adaptive"
 
 
 @dataclass(frozen=True)

@@ -156,8 +156,12 @@ class ForceModel:
             from .gravity import SelfGravity  # imported (and compiled) only for scenes with gravity
 
             G = (internal or {}).get("G", scene["gravity"]["G"])
+            # gravity.softening in internal units: "length" is the internal unit of length in scene units
+            epsilon = scene["gravity"]["softening"]
+            epsilon = None if epsilon == "adaptive" else epsilon / (internal or {}).get("length", 1.0)
             self.gravity = SelfGravity(
-                G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h
+                G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h,
+                softening=epsilon,
             )
             self.terms.append(self.gravity)
         # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)

@@ -91,17 +91,19 @@ def relax_body(
     damping_time: float,
     device: str,
     criterion=None,
+    length_unit: float = 1.0,
 ) -> tuple[InitialParticles, RelaxReport]:
     """Relax one body (internal units, G = 1) and return it at rest with a consistent energy.
 
     ``entropy`` holds A_i (internal units), ``gamma_poly`` the exponent Gamma of p = A rho^Gamma,
     ``t_dyn`` the body's dynamical time (internal units); ``damping_time`` is in t_dyn.
     ``criterion``: a SettleCriterion; then ``dynamical_times`` is ignored and the relaxation runs
-    until its verdict stops it (the verdict is in the report).
+    until its verdict stops it (the verdict is in the report). ``length_unit``: the body's unit of
+    length in scene units (its radius), for the scene's lengths (gravity.softening).
     """
     gamma = scene["gas"]["gamma"]
     state = ParticleState(particles, 3, scene["scene"]["precision"], device)
-    model = ForceModel(scene, state, internal={"G": 1.0})
+    model = ForceModel(scene, state, internal={"G": 1.0, "length": length_unit})
     s = state.scalar
     A = state.array(entropy)
     args_const = (s(gamma_poly - 1.0), s(1.0 / (gamma - 1.0)))

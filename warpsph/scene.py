@@ -294,6 +294,14 @@ SCHEMA = Section(
                 "opening_angle": Key("float", 0.5, "tree: opening angle theta, a node is used whole beyond b_max/theta of its centre of mass (median force error 5e-4 at 0.5, 2e-3 at 0.7)", gt=0.0, le=1.0),
                 "leaf_size": Key("int", 8, "tree: nodes of at most this many particles are summed particle by particle when opened", ge=1),
                 "group_size": Key("int", 16, "tree: particles per shared walk (tree nodes of at most this many); 1 = a walk per particle (most parallel, for GPUs)", ge=1, le=1024),
+                "softening": Key(
+                    "float_or_adaptive", "adaptive",
+                    "adaptive: each pair softened by the particles' smoothing lengths h_i, h_j (15)-(16), with the Price & Monaghan (2007) "
+                    "correction under adaptive h; or a fixed Plummer-equivalent softening epsilon [scene units, m for SI scenes]: every pair "
+                    "softened by the same cubic spline of h = 1.4 epsilon (support 2.8 epsilon, potential -G m/epsilon at r = 0: "
+                    "GADGET-2's and SWIFT's convention), Newtonian beyond 2.8 epsilon",
+                    gt=0.0,
+                ),
             },
             optional=True,
             doc="self-gravity with cubic-spline softening (15)-(16); absent = no gravity",
@@ -414,7 +422,8 @@ def _check_value(path: str, key: Key, value: Any) -> Any:
     if kind == "float_or_adaptive":
         if value == "adaptive":
             return value
-        if isinstance(value, str) and not _SCIENTIFIC.match(value.strip()):
+        written_as_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not written_as_number and not (isinstance(value, str) and _SCIENTIFIC.match(value.strip())):
             _fail(path, f"expected 'adaptive' or a number, got {short(value)}")
         return _check_number(path, key, value)
     if kind == "pair":

@@ -185,7 +185,7 @@ class HydroScheme:
             # only the active particles run it, and the reach is h_max (the h levels still keep
             # the queries of small-h particles small)
             marks=reach and dimension > 1 and not individual,
-            zeta=scene["gravity"] is not None and adaptive,
+            zeta=scene["gravity"] is not None and adaptive and scene["gravity"]["softening"] == "adaptive",
             individual=individual,
             pair_kicks=individual and HydroKicks.named(integ["hydro_kicks"]) is HydroKicks.PAIRWISE,
         )

@@ -294,6 +294,8 @@ def cache_key_text(scene, body: Body) -> str:
         "damping_time": relax["damping_time"],
         "precision": scene["scene"]["precision"],
     }
+    if scene["gravity"]["softening"] != "adaptive":  # absent for adaptive: the keys of earlier caches stay valid
+        key["softening"] = scene["gravity"]["softening"]
     return json.dumps(key, sort_keys=True)
 
 
@@ -473,7 +475,7 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
     criterion = SettleCriterion(n_dyn, n_max, relax["settled_kinetic_energy"], relax["settled_r90_change"]) if n_dyn > 0 else None
     if n_dyn > 0:
         _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)")
-    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device, criterion)
+    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device, criterion, u.length)
     out = Body(
         relaxed.positions * u.length, np.zeros_like(relaxed.positions), relaxed.masses * u.mass,
         relaxed.internal_energy * u.specific_energy, relaxed.smoothing_length * u.length,
@@ -547,4 +549,4 @@ def planets_setup(scene, device: str | None = None) -> Setup:
         particle_id=np.arange(n, dtype=np.int64),
         body=np.concatenate([np.full(p.count, k, dtype=np.int32) for k, p in enumerate(parts)]),
     )
-    return Setup(particles, units, internal={"G": 1.0})
+    return Setup(particles, units, internal={"G": 1.0, "length": units.length})

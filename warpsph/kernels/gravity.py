@@ -104,14 +104,26 @@ def gravity_zeta(
     zeta[i] = -hi / (type(hi)(3.0) * density[i]) * s
 
 
+def softening_variant(correction: bool, fixed: bool) -> str:
+    """Name of a gravity kernel set's softening option: ``corrected`` (adaptive softening with the
+    Price & Monaghan 2007 correction), ``plain`` (adaptive, without it) or ``fixed`` (one
+    softening length for every pair, never corrected)."""
+    if fixed and correction:
+        raise ValueError("a fixed softening has no adaptive-softening correction")
+    return "fixed" if fixed else ("corrected" if correction else "plain")
+
+
 @functools.cache
-def direct_gravity_kernel(correction: bool, scalar):
+def direct_gravity_kernel(correction: bool, scalar, fixed: bool = False):
     """The direct-sum kernel ``gravity_direct`` in precision ``scalar``, with the Price & Monaghan
-    (2007) adaptive-softening correction (``correction``: adaptive h) or without it, a constant of
-    the generated code (``wp.static``); its own Warp module, named by both, forward only."""
+    (2007) adaptive-softening correction (``correction``: adaptive h) or without it, or with a
+    fixed softening (``fixed``: every pair softened by the kernel argument ``softening`` in place
+    of h_i and h_j), constants of the generated code (``wp.static``); its own Warp module, named
+    by them, forward only."""
     CORRECTION = bool(correction)
+    FIXED = bool(fixed)
     CORRECTION_CODE = 1 if CORRECTION else 0  # pair_near's argument
-    module = f"warpsph.kernels.gravity.direct_{scalar.__name__}_{'corrected' if CORRECTION else 'plain'}"
+    module = f"warpsph.kernels.gravity.direct_{scalar.__name__}_{softening_variant(CORRECTION, FIXED)}"
     wp.set_module_options(NO_ADJOINT, module=module)
 
     @wp.kernel(module=module)
@@ -125,6 +137,7 @@ def direct_gravity_kernel(correction: bool, scalar):
         omega: wp.array(dtype=Any),
         zeta: wp.array(dtype=Any),
         G: Any,
+        softening: Any,
         n: int,
         active: wp.array(dtype=Any),
         F: wp.array2d(dtype=Any),
@@ -137,6 +150,7 @@ def direct_gravity_kernel(correction: bool, scalar):
 
         and write the potential per unit mass, potential_i = (G/2) sum_j m_j [phi(r,h_i) + phi(r,h_j)],
         so that E_grav = 1/2 sum_i m_i potential_i (pair by pair: :func:`pair_near`, :func:`pair_newton`).
+        With a fixed softening, h_i = h_j = ``softening`` for every pair (unused otherwise).
         """
         i = split_index(wp.tid(), part, parts)
         if i >= count:
@@ -145,6 +159,8 @@ def direct_gravity_kernel(correction: bool, scalar):
             return  # individual time steps: only the active particles are targets
         xi = points[i]
         hi = h[i]
+        if wp.static(FIXED):
+            hi = softening
         zero = type(G)(0.0)
         acc = type(xi)(zero, zero, zero)
         pot = zero
@@ -157,6 +173,8 @@ def direct_gravity_kernel(correction: bool, scalar):
                 dx = xi - points[j]
                 r2 = wp.dot(dx, dx)
                 hj = h[j]
+                if wp.static(FIXED):
+                    hj = softening
                 mj = mass[j]
                 if pair_is_near(r2, hi, hj):
                     zj = zero

@@ -5,8 +5,8 @@ Built from scratch at every force evaluation (the positions change), all launche
 1. bounding box: chunked min/max of the positions (``bbox_chunks`` then ``bbox_final``);
 2. ``morton_codes``: 63-bit Morton keys (21 bits per axis) of the positions in the box's
    enclosing cube, sorted with ``wp.utils.radix_sort_pairs`` (key, particle index);
-3. ``gather_sorted``: positions, masses, h in Morton order, so that every tree node is a
-   contiguous range [first, last] of sorted particles;
+3. ``gather_sorted``: positions, masses, h (or a fixed softening length) in Morton order, so
+   that every tree node is a contiguous range [first, last] of sorted particles;
 4. ``radix_tree``: Karras (2012) binary radix tree over the sorted keys, one thread per internal
    node (duplicate keys are split by their index, so the tree exists for any input); it records
    each node's range and left child, and for each split position s the right child of the node
@@ -61,7 +61,7 @@ from typing import Any
 import warp as wp
 
 from . import concrete_type
-from .gravity import pair_is_near, pair_near, pair_newton
+from .gravity import pair_is_near, pair_near, pair_newton, softening_variant
 from .pairs.structs import vector_type
 from .split import split_index
 
@@ -230,17 +230,21 @@ class TreeKernels:
 
 
 @functools.cache
-def tree_kernels(correction: bool, scalar):
+def tree_kernels(correction: bool, scalar, fixed: bool = False):
     """The tree's kernels in precision ``scalar``, the walk with the Price & Monaghan (2007)
-    adaptive-softening correction (``correction``: adaptive h) or without it, a constant of the
-    generated code (``wp.static``). One Warp module per (correction, precision): the build
+    adaptive-softening correction (``correction``: adaptive h) or without it, or with a fixed
+    softening (``fixed``), constants of the generated code (``wp.static``). A fixed softening
+    enters at one place: ``gather_sorted`` writes it as every sorted particle's softening length
+    in place of h, so the node moments (h_max), the opening test's 2 max(h) and the exact pairs
+    all use it, with no change to the walk. One Warp module per option and precision: the build
     kernels do not depend on the option, but a module's compilation has a fixed cost of seconds
     on a CPU, so the set is one. Forward only: nothing differentiates through the tree, and the
     adjoint code would double the module's compile time (15 s -> 8 s on one CPU core)."""
     CORRECTION = bool(correction)
+    FIXED = bool(fixed)
     CORRECTION_CODE = 1 if CORRECTION else 0  # pair_near's argument
     vector = vector_type(scalar)
-    module = f"warpsph.kernels.tree.{scalar.__name__}_{'corrected' if CORRECTION else 'plain'}"
+    module = f"warpsph.kernels.tree.{scalar.__name__}_{softening_variant(CORRECTION, FIXED)}"
     wp.set_module_options({"enable_backward": False}, module=module)
 
     @wp.kernel(module=module)
@@ -295,15 +299,21 @@ def tree_kernels(correction: bool, scalar):
         points: wp.array(dtype=Any),
         mass: wp.array(dtype=Any),
         h: wp.array(dtype=Any),
+        softening: Any,
         sorted_points: wp.array(dtype=Any),
         sorted_mass: wp.array(dtype=Any),
         sorted_h: wp.array(dtype=Any),
     ):
+        """Positions, masses and softening lengths in Morton order: h, or with a fixed softening
+        ``softening`` for every particle (unused otherwise)."""
         k = wp.tid()
         p = order[k]
         sorted_points[k] = points[p]
         sorted_mass[k] = mass[p]
-        sorted_h[k] = h[p]
+        if wp.static(FIXED):
+            sorted_h[k] = softening
+        else:
+            sorted_h[k] = h[p]
 
     @wp.kernel(module=module)
     def radix_tree(
