@@ -181,7 +181,8 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
             F.zero_()
             wp.launch(
                 gk.direct_gravity_kernel(True, state.scalar), dim=k,
-                inputs=[0, 1, k, state.points, state.mass, state.smoothing_length, state.omega, direct.zeta, direct.G, direct.softening, n, state.active],
+                inputs=[0, 1, k, state.points, state.mass, state.smoothing_length, state.omega, direct.zeta, direct.G,
+                        direct.softening, n, state.active],
                 outputs=[F, direct.potential], device=device,
             )
 

@@ -50,7 +50,9 @@ SPLINE_H_PER_EPSILON = 1.4
 class GravityTree:
     """Device buffers and launches of the tree build (allocated once for N particles)."""
 
-    def __init__(self, state, opening_angle: float, leaf_size: int, group_size: int, launcher, correction: bool, softening=None):
+    def __init__(
+        self, state, opening_angle: float, leaf_size: int, group_size: int, launcher, correction: bool, softening=None
+    ):
         """``correction``: the walk adds the adaptive-softening correction (kernels/tree.py's
         kernels are generated with or without it); ``softening``: the fixed spline softening
         length h (internal units) of every pair, or None for h_i, h_j."""
@@ -97,7 +99,10 @@ class GravityTree:
         wp.launch(tk.bbox_final, dim=1, inputs=[self.partial, self.n_chunks, self.box], device=dev)
         wp.launch(tk.morton_codes, dim=n, inputs=[points, self.box, self.keys, self.order], device=dev)
         wp.utils.radix_sort_pairs(self.keys, self.order, n)
-        wp.launch(tk.gather_sorted, dim=n, inputs=[self.order, points, mass, h, self.softening], outputs=[self.points, self.mass, self.h], device=dev)
+        wp.launch(
+            tk.gather_sorted, dim=n, inputs=[self.order, points, mass, h, self.softening],
+            outputs=[self.points, self.mass, self.h], device=dev,
+        )
         wp.launch(tk.clear_groups, dim=n, inputs=[n], outputs=[self.group_node], device=dev)
         if n > 1:
             wp.launch(
@@ -223,7 +228,8 @@ class SelfGravity:
         self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
             self.direct,
             dim=dim,
-            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G, self.softening, st.count, st.active],
+            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G,
+                    self.softening, st.count, st.active],
             outputs=[F, self.potential],
             device=st.device,
         ))

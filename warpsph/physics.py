@@ -160,8 +160,8 @@ class ForceModel:
             epsilon = scene["gravity"]["softening"]
             epsilon = None if epsilon == "adaptive" else epsilon / (internal or {}).get("length", 1.0)
             self.gravity = SelfGravity(
-                G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher, zeta_from_density=self.adaptive_h,
-                softening=epsilon,
+                G, state, self.grid, adaptive_h=self.adaptive_h, config=scene["gravity"], launcher=self.launcher,
+                zeta_from_density=self.adaptive_h, softening=epsilon,
             )
             self.terms.append(self.gravity)
         # adaptive softening: zeta_i comes from the density pass (its pairs are the density's)

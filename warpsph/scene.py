@@ -296,10 +296,11 @@ SCHEMA = Section(
                 "group_size": Key("int", 16, "tree: particles per shared walk (tree nodes of at most this many); 1 = a walk per particle (most parallel, for GPUs)", ge=1, le=1024),
                 "softening": Key(
                     "float_or_adaptive", "adaptive",
-                    "adaptive: each pair softened by the particles' smoothing lengths h_i, h_j (15)-(16), with the Price & Monaghan (2007) "
-                    "correction under adaptive h; or a fixed Plummer-equivalent softening epsilon [scene units, m for SI scenes]: every pair "
-                    "softened by the same cubic spline of h = 1.4 epsilon (support 2.8 epsilon, potential -G m/epsilon at r = 0: "
-                    "GADGET-2's and SWIFT's convention), Newtonian beyond 2.8 epsilon",
+                    "adaptive: each pair softened by the particles' smoothing lengths h_i, h_j (15)-(16), with the "
+                    "Price & Monaghan (2007) correction under adaptive h; or a fixed Plummer-equivalent softening "
+                    "epsilon [scene units, m for SI scenes]: every pair softened by the same cubic spline of "
+                    "h = 1.4 epsilon (support 2.8 epsilon, potential -G m/epsilon at r = 0: GADGET-2's and SWIFT's "
+                    "convention), Newtonian beyond 2.8 epsilon (docs/physics.md)",
                     gt=0.0,
                 ),
             },

@@ -475,7 +475,9 @@ def relaxed_body(scene, k: int, body: Body, device: str, memo: dict | None = Non
     criterion = SettleCriterion(n_dyn, n_max, relax["settled_kinetic_energy"], relax["settled_r90_change"]) if n_dyn > 0 else None
     if n_dyn > 0:
         _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)")
-    relaxed, report = relax_body(scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device, criterion, u.length)
+    relaxed, report = relax_body(
+        scene, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax["damping_time"], device, criterion, u.length
+    )
     out = Body(
         relaxed.positions * u.length, np.zeros_like(relaxed.positions), relaxed.masses * u.mass,
         relaxed.internal_energy * u.specific_energy, relaxed.smoothing_length * u.length,

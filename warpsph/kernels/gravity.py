@@ -11,6 +11,9 @@ the direct sum calls it for every pair, the tree walk for every pair inside an o
 the tree's opening test guarantees that every pair within 2 max(h_i, h_j) is such a pair (a
 node is never approximated while the particle is within 2 max(h) of its bounding box). So both
 methods apply the correction to exactly the same pairs, with no extra neighbour pass.
+
+A fixed softening (``gravity.softening: <epsilon>``) is a generated option of the kernels: the one
+softening length takes the place of h_i and h_j in every pair, and there is no correction.
 """
 
 import functools
