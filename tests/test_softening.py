@@ -87,17 +87,22 @@ def test_two_particles_match_the_analytic_softened_force_and_potential(method):
 @pytest.mark.parametrize("method", ["direct", "tree"])
 def test_many_particles_against_the_analytic_sum(method):
     """A clump with many pairs inside the softening and mixed SPH h: the direct sum equals the
-    reference to round-off; the tree at theta -> 0 too, at theta 0.5 within test_tree_gravity's
-    bound on the median error (4e-3 theta^2)."""
+    reference to round-off, the tree with every node opened too, and the tree at theta 0.5 keeps
+    test_tree_gravity's bounds (median force error 4e-3 theta^2, potential 3e-3 theta^2)."""
     x, m, h, _ = random_cloud(400, 4)
     a_ref, pot_ref = gadget2_sum(x, m, EPSILON)
-    for theta in (1e-6, 0.5) if method == "tree" else (None,):
-        extra = {} if theta is None else {"opening_angle": theta}
-        a, pot, _ = evaluate(*model_for(x, m, h, method=method, softening=EPSILON, **extra))
-        err = relative_errors(a, a_ref)
-        bound = 1e-12 if theta in (None, 1e-6) else 4e-3 * theta**2
-        assert (np.max(err) if bound == 1e-12 else np.median(err)) <= bound, (theta, np.max(err), np.median(err))
-        assert np.max(np.abs(pot - pot_ref) / np.abs(pot_ref)) <= max(bound, 1e-12) * 3, theta
+
+    def errors(**gravity):
+        a, pot, _ = evaluate(*model_for(x, m, h, method=method, softening=EPSILON, **gravity))
+        return relative_errors(a, a_ref), np.abs(pot - pot_ref) / np.abs(pot_ref)
+
+    force, potential = errors() if method == "direct" else errors(opening_angle=1e-6)
+    assert np.max(force) <= 1e-12 and np.max(potential) <= 1e-12, (np.max(force), np.max(potential))
+    if method == "tree":
+        theta = 0.5
+        force, potential = errors(opening_angle=theta)
+        assert np.median(force) <= 4e-3 * theta**2 and np.max(potential) <= 3e-3 * theta**2
+        assert np.max(force) > 1e-9  # the nodes were approximated
 
 
 def test_force_is_minus_the_energy_gradient_with_adaptive_h():

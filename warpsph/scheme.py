@@ -131,7 +131,7 @@ class HydroScheme:
     reach: bool  # per-particle neighbour reach instead of h_max
     levels: int  # h-level grids (2-D/3-D adaptive h; 0: none)
     marks: bool  # the density pass marks the reach (2-D/3-D adaptive h)
-    zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h)
+    zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h and softening)
     individual: bool  # individual time steps: the pair kernels evaluate only the active particles
     pair_kicks: bool = False  # individual time steps with pairwise hydrodynamic kicks (kernels/pairs/pair_kicks.py)
 
