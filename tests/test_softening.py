@@ -20,7 +20,7 @@ from warpsph.run import run
 
 from conftest import SCENES
 from test_gravity import _energy_gradient, _planet_like, evaluate
-from test_planets import R, T_DYN, planet_scene
+from test_planets import T_DYN, R, planet_scene
 from test_tree_gravity import model_for, random_cloud, relative_errors
 
 EPSILON = 0.3
@@ -148,7 +148,7 @@ def test_planet_energy_converges_at_second_order(tmp_path):
 
 def test_softening_reaches_relaxation_and_run_in_internal_units(tmp_path, monkeypatch):
     """Relaxation (the body's units) and the run (the first body's units) both get epsilon / R."""
-    import warpsph.gravity as gravity
+    from warpsph import gravity
 
     seen = []
     original = gravity.SelfGravity.__init__
