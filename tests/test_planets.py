@@ -16,11 +16,11 @@ import pytest
 import warp as wp
 import yaml
 
+from warpsph.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import cache_dir, planets_setup
 from warpsph.initial.polytrope import build_polytrope, place_particles
-from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.run import run
 from warpsph.scene import load_scene, resolve
@@ -69,7 +69,7 @@ def test_polytrope_planet_in_internal_units_with_energy_from_sph_density(tmp_pat
     scene = planet_scene(tmp_path)
     setup = planets_setup(scene)
     p, u = setup.particles, setup.units
-    assert setup.internal == {"G": 1.0}
+    assert setup.internal == {"G": 1.0, "length": R}
     assert u.length == R and u.mass == pytest.approx(M) and u.time == pytest.approx(T_DYN)
     assert p.count == 150 and np.all(p.body == 0)
     assert np.sum(p.masses) == pytest.approx(1.0, rel=1e-12)
@@ -160,7 +160,7 @@ def test_relaxation_cache_is_reused_and_keyed(tmp_path, monkeypatch):
 
     scene = planet_scene(tmp_path, bodies=[{"particles": 60}], relax_times=0.5)
     first = planets_setup(scene).particles
-    cached = list(cache_dir(scene).glob("planet-*.hdf5"))
+    cached = list(cache_dir(Params.from_scene(scene)).glob("planet-*.hdf5"))
     assert len(cached) == 1
     # reuse: no second relaxation, the same particles bit for bit (a run that relaxes starts
     # from what the cache gives later runs, so running a scene twice gives the same files)
@@ -175,9 +175,9 @@ def test_relaxation_cache_is_reused_and_keyed(tmp_path, monkeypatch):
     monkeypatch.undo()
     # a different planet gets its own entry; cache: false writes nothing
     planets_setup(scene.with_overrides({"initial.bodies": [{"particles": 62}]}))
-    assert len(list(cache_dir(scene).glob("planet-*.hdf5"))) == 2
+    assert len(list(cache_dir(Params.from_scene(scene)).glob("planet-*.hdf5"))) == 2
     planets_setup(scene.with_overrides({"initial.bodies": [{"particles": 64}], "initial.relax.cache": False}))
-    assert len(list(cache_dir(scene).glob("planet-*.hdf5"))) == 2
+    assert len(list(cache_dir(Params.from_scene(scene)).glob("planet-*.hdf5"))) == 2
 
 
 # --------------------------------------------------------------------------- imports

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from warpsph.params import Params
 from warpsph.relax_criterion import SettleCriterion
 
 
@@ -52,12 +53,12 @@ def test_relaxation_stops_on_the_verdict_at_a_whole_dynamical_time(tmp_path):
     from conftest import SCENES
 
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"particles": 100}], "initial.relax.cache": False})
-    body = P.load_body(scene, 0)
+    body = P.load_body(Params.from_scene(scene), 0)
     u = P._body_units(body, scene["gravity"]["G"])
-    particles = P._to_internal(body, u, scene["hydro"]["smoothing"])
+    particles = P._to_internal(body, u, Params.from_scene(scene).hydro.smoothing)
     entropy = P._entropy_internal(body, u)
     rule = SettleCriterion(1, 5, kinetic_tolerance=np.inf, r90_tolerance=np.inf)  # settled as soon as it can be
-    _, report = relax_body(scene, particles, entropy, body.gamma_poly, 1.0, 0.0, 0.5, "cpu", rule)
+    _, report = relax_body(Params.from_scene(scene), particles, entropy, body.gamma_poly, 1.0, 0.0, 0.5, "cpu", rule)
     # the rule needs r90 two t_dyn back, so it can first stop at 3 t_dyn, before its cap of 5
     assert report.verdict.settled and report.dynamical_times == pytest.approx(3.0, abs=1e-9)
     assert [row[0] for row in rule.history] == [1.0, 2.0, 3.0]

@@ -11,11 +11,11 @@ import warp as wp
 
 import warpsph
 from warpsph import preflight
+from warpsph.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.sod_box import sod_box_layout
 from warpsph.kernels import hydro
 from warpsph.neighbours import NeighbourGrid
-from warpsph.params import Params
 from warpsph.physics import ForceModel
 from warpsph.scene import load_scene
 from warpsph.scheme import HydroScheme
@@ -122,8 +122,9 @@ def test_scheme_box_of_a_sod_box_scene_is_the_initial_conditions_box():
     """The scheme reads the periodic box from the scene (periodic_box): for sod_box it is the
     box the particles were placed in (initial/sod_box.py), periodic along x, y and z."""
     scene = load_scene(SCENES / "sod_3d.yaml", QUIET)
-    layout = sod_box_layout(scene["initial"])
-    scheme = HydroScheme.from_params(Params.from_scene(scene), scene["initial"]["particles"], 3)
+    params = Params.from_scene(scene)
+    layout = sod_box_layout(params.initial)
+    scheme = HydroScheme.from_params(params, scene["initial"]["particles"], 3)
     assert scheme.periodic and scheme.period == layout["period"] and scheme.box_lo == layout["box_lo"]
 
 
@@ -133,7 +134,7 @@ def test_preflight_memory_estimate_covers_the_3d_kinds(file):
     particle): 10^12 of them are refused before anything is built, naming the key."""
     scene = load_scene(SCENES / file, {**QUIET, "initial.particles": 10**12})
     with pytest.raises(SceneError, match=r"initial\.particles: 1000000000000 particles need about"):
-        preflight.check_scene(scene.data)
+        preflight.check_scene(Params.from_scene(scene))
 
 
 # --------------------------------------------------------------------------- the scenes

@@ -83,7 +83,7 @@ def _mass_radii(positions: np.ndarray, masses: np.ndarray) -> tuple[float, float
 
 
 def relax_body(
-    scene,
+    params: Params,
     particles: InitialParticles,
     entropy: np.ndarray,
     gamma_poly: float,
@@ -92,20 +92,21 @@ def relax_body(
     damping_time: float,
     device: str,
     criterion=None,
+    length_unit: float = 1.0,
 ) -> tuple[InitialParticles, RelaxReport]:
     """Relax one body (internal units, G = 1) and return it at rest with a consistent energy.
 
-    ``scene``: the run's params.Params (or a resolved scene, whose Params are built here).
+    ``params``: the run's parameters (the relaxation uses its gas, hydro, integrator and gravity).
 
     ``entropy`` holds A_i (internal units), ``gamma_poly`` the exponent Gamma of p = A rho^Gamma,
     ``t_dyn`` the body's dynamical time (internal units); ``damping_time`` is in t_dyn.
     ``criterion``: a SettleCriterion; then ``dynamical_times`` is ignored and the relaxation runs
-    until its verdict stops it (the verdict is in the report).
+    until its verdict stops it (the verdict is in the report). ``length_unit``: the body's unit of
+    length in scene units (its radius), for the scene's lengths (gravity.softening).
     """
-    params = scene if isinstance(scene, Params) else Params.from_scene(scene)
     gamma = params.gas.gamma
     state = ParticleState(particles, 3, params.scene.precision, device)
-    model = ForceModel(params, state, internal={"G": 1.0})
+    model = ForceModel(params, state, internal={"G": 1.0, "length": length_unit})
     s = state.scalar
     A = state.array(entropy)
     args_const = (s(gamma_poly - 1.0), s(1.0 / (gamma - 1.0)))

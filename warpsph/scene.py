@@ -20,6 +20,7 @@ from typing import Any
 from .errors import SceneError
 from .yaml_safe import dumps, load_file, loads, short
 from .scheme import support_radius_factor
+from .verification_registry import VERIFICATIONS
 
 REQUIRED = object()  # marker: the key has no default
 
@@ -294,6 +295,15 @@ SCHEMA = Section(
                 "opening_angle": Key("float", 0.5, "tree: opening angle theta, a node is used whole beyond b_max/theta of its centre of mass (median force error 5e-4 at 0.5, 2e-3 at 0.7)", gt=0.0, le=1.0),
                 "leaf_size": Key("int", 8, "tree: nodes of at most this many particles are summed particle by particle when opened", ge=1),
                 "group_size": Key("int", 16, "tree: particles per shared walk (tree nodes of at most this many); 1 = a walk per particle (most parallel, for GPUs)", ge=1, le=1024),
+                "softening": Key(
+                    "float_or_adaptive", "adaptive",
+                    "adaptive: each pair softened by the particles' smoothing lengths h_i, h_j (15)-(16), with the "
+                    "Price & Monaghan (2007) correction under adaptive h; or a fixed Plummer-equivalent softening "
+                    "epsilon [scene units, m for SI scenes]: every pair softened by the same cubic spline of "
+                    "h = 1.4 epsilon (support 2.8 epsilon, potential -G m/epsilon at r = 0: GADGET-2's and SWIFT's "
+                    "convention), Newtonian beyond 2.8 epsilon (docs/physics.md)",
+                    gt=0.0,
+                ),
             },
             optional=True,
             doc="self-gravity with cubic-spline softening (15)-(16); absent = no gravity",
@@ -414,7 +424,8 @@ def _check_value(path: str, key: Key, value: Any) -> Any:
     if kind == "float_or_adaptive":
         if value == "adaptive":
             return value
-        if isinstance(value, str) and not _SCIENTIFIC.match(value.strip()):
+        written_as_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not written_as_number and not (isinstance(value, str) and _SCIENTIFIC.match(value.strip())):
             _fail(path, f"expected 'adaptive' or a number, got {short(value)}")
         return _check_number(path, key, value)
     if kind == "pair":
@@ -495,9 +506,10 @@ def _check_scene(data: dict) -> None:
             _fail("hydro.smoothing.length", "required when hydro.smoothing.mode is constant (a length > 0)")
         if data["gravity"] is not None:
             _fail("gravity", "self-gravity is for 3-D planet scenes, not for initial.kind riemann_tube")
-        if not math.isfinite(sum(tube_masses(init))):
-            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(tube_masses(init))}")
-        n_left, n_right = tube_counts(init)
+        layout = (init["x_range"], init["interface"], init["left"]["density"], init["right"]["density"])
+        if not math.isfinite(sum(tube_masses(*layout))):
+            _fail("initial.left.density", f"the tube's mass (density x length) overflows: {short(tube_masses(*layout))}")
+        n_left, n_right = tube_counts(*layout, init["particles"])
         if n_left < 2 or n_right < 2:
             _fail("initial.particles", f"too few to resolve both sides (left {n_left}, right {n_right}); use at least 10")
     hydro = data["hydro"]
@@ -532,7 +544,7 @@ def _check_scene(data: dict) -> None:
     if data["render"] is not None:
         _check_image_size("render.size", data["render"]["size"])
     if data["verification"] is not None:
-        applies = {"riemann": ("riemann_tube", "sod_box"), "sedov": ("sedov_blast",), "spherical_collapse": ("evrard_sphere",)}[data["verification"]["exact"]]
+        applies = VERIFICATIONS[data["verification"]["exact"]].applies_to
         if init["kind"] not in applies:
             _fail("verification.exact", f"{data['verification']['exact']} applies to initial.kind {' or '.join(applies)} only, got {init['kind']}")
     if init["kind"] == "sod_box":
@@ -582,17 +594,15 @@ def _check_scene(data: dict) -> None:
             _fail("units.system", "planet scenes are written in SI units (set units.system: SI)")
 
 
-def tube_masses(init: dict) -> tuple[float, float]:
+def tube_masses(x_range, interface: float, left_density: float, right_density: float) -> tuple[float, float]:
     """Mass left and right of the interface: density x length on each side (scene units)."""
-    lo, hi = init["x_range"]
-    x0 = init["interface"]
-    return init["left"]["density"] * (x0 - lo), init["right"]["density"] * (hi - x0)
+    lo, hi = x_range
+    return left_density * (interface - lo), right_density * (hi - interface)
 
 
-def tube_counts(init: dict) -> tuple[int, int]:
+def tube_counts(x_range, interface: float, left_density: float, right_density: float, n: int) -> tuple[int, int]:
     """Particle counts left and right of the interface for equal masses (m = total mass / N)."""
-    mass_left, mass_right = tube_masses(init)
-    n = init["particles"]
+    mass_left, mass_right = tube_masses(x_range, interface, left_density, right_density)
     n_left = int(round(n * (mass_left / (mass_left + mass_right))))
     return n_left, n - n_left
 
