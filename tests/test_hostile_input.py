@@ -237,11 +237,11 @@ def test_relax_cache_that_cannot_be_written_says_so_once(tmp_path, capsys):
 
     blocker = tmp_path / "file"
     blocker.write_text("")
-    scene = load_scene(SCENES / "planet.yaml")
-    body = load_body(Params.from_scene(scene), 0)
-    u = planets._body_units(body, scene["gravity"]["G"])
-    relaxed = planets._to_internal(body, u, scene["hydro"]["smoothing"])
+    params = Params.from_scene(load_scene(SCENES / "planet.yaml"))
+    body = load_body(params, 0)
+    u = planets._body_units(body, params.gravity.G)
+    relaxed = planets._to_internal(body, u, params.hydro.smoothing)
     n = len(body.masses)
-    ok = planets._write_cached(blocker / "sub" / "p.hdf5", scene, body, relaxed, u, "0" * 16, {"steps": 1, "dynamical_times": 5.0, "density": np.ones(n), "pressure": np.ones(n)})
+    ok = planets._write_cached(blocker / "sub" / "p.hdf5", params, body, relaxed, u, "0" * 16, {"steps": 1, "dynamical_times": 5.0, "density": np.ones(n), "pressure": np.ones(n)})
     assert ok is False
     assert capsys.readouterr().err.count("could not cache") == 1

@@ -1,4 +1,4 @@
-"""The registries of initial-condition kinds (initial/kinds.py), verifications
+"""The registries of initial-condition kinds (params.py's initial dataclasses, initial/kinds.py's builders), verifications
 (verification_registry.py) and output formats (io/outputs.py): each covers exactly the choices the
 schema allows, and what an entry says agrees with what the code does with that scene."""
 
@@ -12,14 +12,14 @@ import pytest
 import warpsph
 from warpsph.errors import SceneError
 from warpsph.initial import build_initial
-from warpsph.initial.kinds import KINDS, OPEN_BOX, dimension, periodic_box
+from warpsph.initial.kinds import BUILDERS
 from warpsph.initial.smoothing import initial_smoothing_length
 from warpsph.io.outputs import OUTPUT_FORMATS
 from warpsph.io.run_folder import RUN_LAYOUT
-from warpsph.params import INITIAL_PARAMS, OutputParams, Params
+from warpsph.params import INITIAL_PARAMS, OPEN_BOX, OutputParams, Params, VerificationParams
 from warpsph.preflight import particle_count
 from warpsph.scene import SCHEMA, load_scene
-from warpsph.scheme import periodic_box as scheme_periodic_box
+from warpsph.scheme import HydroScheme
 from warpsph.verification_registry import VERIFICATIONS, verification_of
 
 from conftest import SCENES
@@ -31,9 +31,9 @@ SMALL = {"initial.particles": 1000}
 
 def test_every_initial_kind_has_one_entry_and_one_params_dataclass():
     kinds = set(SCHEMA.keys["initial"].variants)
-    assert set(KINDS) == kinds == set(INITIAL_PARAMS)
-    for name, kind in KINDS.items():
-        assert kind.name == name and kind.dimension in (1, 2, 3)
+    assert set(BUILDERS) == kinds == set(INITIAL_PARAMS)
+    for name, cls in INITIAL_PARAMS.items():
+        assert cls.dimension in (1, 2, 3)
 
 
 @pytest.mark.parametrize("file", SHIPPED)
@@ -41,8 +41,9 @@ def test_a_shipped_scenes_kind_entry_agrees_with_the_scene(file):
     """Dimension and periodic box as the configuration and the scheme know them."""
     scene = load_scene(SCENES / file)
     params = Params.from_scene(scene)
-    assert dimension(params.initial) == scene.dimension == params.dimension
-    assert periodic_box(params.initial) == scheme_periodic_box(scene["initial"])
+    assert params.initial.dimension == scene.dimension == params.dimension
+    scheme = HydroScheme.from_params(params, 1000, params.dimension)
+    assert params.initial.periodic_box() == (scheme.box_lo, scheme.period)
     n, key = particle_count(params)
     assert n > 0 and key.startswith("initial.")
 
@@ -53,7 +54,7 @@ def test_a_tubes_count_and_box_are_those_it_builds(overrides):
     params = Params.from_scene(scene)
     setup = build_initial(params)
     assert particle_count(params)[0] == setup.particles.count
-    lo, period = periodic_box(params.initial)
+    lo, period = params.initial.periodic_box()
     if params.initial.boundary == "periodic":
         x = setup.particles.positions[:, 0]
         assert period[0] > 0 and np.all((x >= lo[0]) & (x < lo[0] + period[0]))
@@ -89,7 +90,7 @@ def test_a_3d_kinds_count_estimates_what_it_builds_and_h_follows_eta(file, parti
         spacing = np.unique(np.round(built.smoothing_length / params.hydro.smoothing.eta, 12))
         assert 1 <= len(spacing) <= 2
     if params.initial.kind == "sod_box":
-        lo, period = periodic_box(params.initial)
+        lo, period = params.initial.periodic_box()
         assert np.all(built.positions >= np.array(lo)) and np.all(built.positions < np.array(lo) + np.array(period))
 
 
@@ -104,7 +105,7 @@ def test_initial_smoothing_length_is_eta_times_the_mean_spacing(d):
 
 def test_every_verification_has_one_entry_and_the_scene_applies_it_as_the_entry_says():
     """Each verification.exact is accepted exactly for the kinds its entry names."""
-    assert set(VERIFICATIONS) == set(SCHEMA.keys["verification"].keys["exact"].choices)
+    assert set(VERIFICATIONS) == set(SCHEMA.keys["verification"].keys["exact"].choices) == set(VerificationParams.APPLIES_TO)
     per_kind = {
         "riemann_tube": "sod.yaml", "sod_box": "sod_3d.yaml",
         "sedov_blast": "sedov.yaml", "evrard_sphere": "evrard.yaml",

@@ -110,7 +110,7 @@ def test_force_is_minus_the_energy_gradient_with_adaptive_h():
     h and no correction term (which the scheme then leaves out: no zeta sum)."""
     x, m, h = _planet_like(120, 2)
     model, state = model_for(x, m, h, "adaptive", method="direct", softening=0.15)
-    assert not model.gravity.correction and not model.scheme.zeta and model.zeta is None
+    assert not model.gravity.correction and not model.scheme.zeta and model.fields.get("zeta") is None
     a, _, h_solved = evaluate(model, state, x)
     assert np.ptp(h_solved) > 0.05  # h really varies (all three branches of the spline occur)
     d = 1e-5
@@ -166,10 +166,10 @@ def test_softening_reaches_relaxation_and_run_in_internal_units(tmp_path, monkey
 def test_adaptive_is_the_default_and_a_fixed_softening_keys_the_relaxation_cache(tmp_path):
     scene = planet_scene(tmp_path)
     assert scene["gravity"]["softening"] == "adaptive" and Params.from_scene(scene).gravity.softening == "adaptive"
-    body = load_body(scene, 0)
-    adaptive = cache_key_text(scene, body)
+    body = load_body(Params.from_scene(scene), 0)
+    adaptive = cache_key_text(Params.from_scene(scene), body)
     assert "softening" not in adaptive  # the keys of planets relaxed before the option stay valid
-    keys = {cache_key_text(scene.with_overrides({"gravity.softening": e}), body) for e in (1e6, 2e6)}
+    keys = {cache_key_text(Params.from_scene(scene.with_overrides({"gravity.softening": e})), body) for e in (1e6, 2e6)}
     assert len(keys) == 2 and adaptive not in keys
     assert Params.from_scene(scene.with_overrides({"gravity.softening": "1.5e6"})).gravity.softening == 1.5e6
 

@@ -7,16 +7,27 @@ conditions, the outputs and the verifications take the section they need, by att
 (``params.gas.gamma``, ``params.hydro.viscosity.alpha``).
 
 Each field is named as its scene key (docs in scene.SCHEMA); lists become tuples, optional
-sections that a scene leaves out are None. tests/test_params.py checks that every dataclass here
+sections that a scene leaves out are None.
+
+An ``initial`` section's dataclass also says what the rest of the code needs to know about its
+kind without asking for its name: ``dimension``, ``periodic_box()``, ``particle_count()`` (the
+preflight's estimate, before anything is built), ``signal_speed(gamma)`` (the largest sound plus
+flow speed where the scene alone gives it) and ``has_bodies`` (its particles belong to bodies). How a
+kind is built is initial/kinds.py's. tests/test_params.py checks that every dataclass here
 has exactly its schema section's keys, so the two cannot drift apart.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
+
+#: (box_lo, period) per axis of a box without periodic axes (period 0 = open)
+OPEN_BOX = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
 @dataclass(frozen=True)
@@ -46,8 +57,27 @@ class FluidState:
     velocity: float
 
 
+class InitialParams:
+    """What every ``initial`` kind says about itself (defaults: 3-D, open, no bodies)."""
+
+    dimension: ClassVar[int] = 3
+    has_bodies: ClassVar[bool] = False  # the particles belong to bodies (initial.bodies)
+
+    def periodic_box(self) -> tuple:
+        """(box_lo, period) per axis, period 0 = open."""
+        return OPEN_BOX
+
+    def particle_count(self) -> tuple[int, str]:
+        """(particles asked for, the key that sets them); files count 0 (their size bounds them)."""
+        return int(self.particles), "initial.particles"
+
+    def signal_speed(self, gamma: float) -> float | None:
+        """The largest sound plus flow speed of the initial state (scene units), None where unknown."""
+        return None
+
+
 @dataclass(frozen=True)
-class RiemannTubeParams:
+class RiemannTubeParams(InitialParams):
     x_range: tuple
     interface: float
     particles: int
@@ -55,6 +85,21 @@ class RiemannTubeParams:
     left: FluidState
     right: FluidState
     kind: str = "riemann_tube"
+    dimension: ClassVar[int] = 1
+
+    def periodic_box(self) -> tuple:
+        """The periodic tube: the tube and its mirror image along x."""
+        if self.boundary != "periodic":
+            return OPEN_BOX
+        lo, hi = self.x_range
+        return (float(lo), 0.0, 0.0), (2.0 * (hi - lo), 0.0, 0.0)
+
+    def particle_count(self) -> tuple[int, str]:
+        factor = 2 if self.boundary == "periodic" else 1  # the periodic tube adds its mirror image
+        return factor * int(self.particles), "initial.particles"
+
+    def signal_speed(self, gamma: float) -> float:
+        return max(math.sqrt(gamma * s.pressure / s.density) + abs(s.velocity) for s in (self.left, self.right))
 
 
 @dataclass(frozen=True)
@@ -85,17 +130,21 @@ class RelaxParams:
 
 
 @dataclass(frozen=True)
-class PlanetsParams:
+class PlanetsParams(InitialParams):
     bodies: tuple[BodyParams, ...]
     separation: float | None
     impact_parameter: float
     relative_speed: float | None
     relax: RelaxParams
     kind: str = "planets"
+    has_bodies: ClassVar[bool] = True
+
+    def particle_count(self) -> tuple[int, str]:
+        return sum(int(b.particles) for b in self.bodies if b.source == "polytrope"), "initial.bodies[k].particles"
 
 
 @dataclass(frozen=True)
-class SedovBlastParams:
+class SedovBlastParams(InitialParams):
     particles: int
     box_size: float
     density: float
@@ -105,7 +154,7 @@ class SedovBlastParams:
 
 
 @dataclass(frozen=True)
-class SodBoxParams:
+class SodBoxParams(InitialParams):
     x_range: tuple
     interface: float
     cross_section: float
@@ -116,9 +165,15 @@ class SodBoxParams:
     right: FluidState
     kind: str = "sod_box"
 
+    def periodic_box(self) -> tuple:
+        """Periodic in x (the tube and its mirror image) and across (the cross section L in y, z)."""
+        lo, hi = self.x_range
+        across = float(self.cross_section)
+        return (float(lo), 0.0, 0.0), (2.0 * (hi - lo), across, across)
+
 
 @dataclass(frozen=True)
-class EvrardSphereParams:
+class EvrardSphereParams(InitialParams):
     particles: int
     mass: float
     radius: float
@@ -230,6 +285,14 @@ class VerificationParams:
     window: tuple
     shells: int
 
+    #: verification.exact -> the initial.kind values its exact solution applies to (checked when
+    #: a scene is read; verification_registry.py scores them)
+    APPLIES_TO: ClassVar[dict] = {
+        "riemann": ("riemann_tube", "sod_box"),
+        "sedov": ("sedov_blast",),
+        "spherical_collapse": ("evrard_sphere",),
+    }
+
 
 @dataclass(frozen=True)
 class RenderParams:
@@ -277,7 +340,7 @@ class Params:
 
     @property
     def dimension(self) -> int:
-        return 1 if self.initial.kind == "riemann_tube" else 3
+        return self.initial.dimension
 
 
 def _section_type(cls, name: str) -> type:

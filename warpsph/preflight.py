@@ -26,7 +26,6 @@ import shutil
 from pathlib import Path
 
 from .errors import SceneError
-from .initial.kinds import initial_kind
 from .params import Params
 
 #: Host and device memory one particle needs during a run, by dimension, about 1.3x the measured
@@ -83,7 +82,7 @@ def free_disk_bytes(folder: Path) -> int | None:
 
 def particle_count(params: Params) -> tuple[int, str]:
     """Particles a scene asks for (files counted as 0: their size bounds them) and the key."""
-    return initial_kind(params.initial).particle_count(params.initial)
+    return params.initial.particle_count()
 
 
 def output_count(params: Params) -> float:
@@ -96,7 +95,7 @@ def check_scene(params: Params, out_dir=None) -> None:
     """Refuse a scene whose particles, outputs or steps exceed what can be done (SceneError)."""
     n, key = particle_count(params)
     memory = available_memory_bytes()
-    per_particle = BYTES_PER_PARTICLE[initial_kind(params.initial).dimension]
+    per_particle = BYTES_PER_PARTICLE[params.dimension]
     need = n * per_particle
     if memory is not None and need > memory:
         raise SceneError(f"{key}: {n} particles need about {_gib(need)} of memory ({per_particle} bytes each); {_gib(memory)} is available")
@@ -128,7 +127,7 @@ def _check_static_steps(params: Params) -> None:
     smoothing = params.hydro.smoothing
     if smoothing.mode != "constant" or smoothing.length is None:
         return
-    c = initial_kind(params.initial).signal_speed(params)  # None where the scene alone does not give it
+    c = params.initial.signal_speed(params.gas.gamma)  # None where the scene alone does not give it
     if c:
         dt_max = STEP_STABILITY_LIMIT * smoothing.length / c
         steps = t_end / dt_max

@@ -21,7 +21,6 @@ from . import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
 from .io.checkpoint import check_next_output, latest_valid, make_checkpoint, restore_checkpoint
 from .initial import build_initial
-from .initial.kinds import dimension
 from .integrator_choice import make_integrator
 from .params import CheckpointParams, IntegratorParams, Params
 from .physics import ForceModel
@@ -62,7 +61,7 @@ class Simulation:
         # planets are relaxed (or read from the cache) on this run's device
         self.setup = build_initial(params, self.device)
         self.units = self.setup.units
-        self.dimension = dimension(params.initial)
+        self.dimension = params.dimension
         self.state = ParticleState(self.setup.particles, self.dimension, params.scene.precision, self.device)
         self.model = ForceModel(params, self.state, internal=self.setup.internal)
         self.integrator = make_integrator(self.model, params)

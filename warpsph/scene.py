@@ -19,8 +19,8 @@ from typing import Any
 
 from .errors import SceneError
 from .yaml_safe import dumps, load_file, loads, short
+from .params import INITIAL_PARAMS, VerificationParams
 from .scheme import support_radius_factor
-from .verification_registry import VERIFICATIONS
 
 REQUIRED = object()  # marker: the key has no default
 
@@ -544,7 +544,7 @@ def _check_scene(data: dict) -> None:
     if data["render"] is not None:
         _check_image_size("render.size", data["render"]["size"])
     if data["verification"] is not None:
-        applies = VERIFICATIONS[data["verification"]["exact"]].applies_to
+        applies = VerificationParams.APPLIES_TO[data["verification"]["exact"]]
         if init["kind"] not in applies:
             _fail("verification.exact", f"{data['verification']['exact']} applies to initial.kind {' or '.join(applies)} only, got {init['kind']}")
     if init["kind"] == "sod_box":
@@ -634,7 +634,7 @@ class Scene:
 
     @property
     def dimension(self) -> int:
-        return 1 if self.data["initial"]["kind"] == "riemann_tube" else 3
+        return INITIAL_PARAMS[self.data["initial"]["kind"]].dimension
 
     def with_overrides(self, overrides: dict[str, Any]) -> "Scene":
         """A new scene with dotted-key overrides applied and validated again."""

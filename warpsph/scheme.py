@@ -97,20 +97,6 @@ def support_radius_factor(kernel_name: str) -> float:
     return SMOOTHING_KERNELS[kernel_name][1]
 
 
-def periodic_box(initial) -> tuple[tuple, tuple]:
-    """(box_lo, period) of a run's initial conditions (``params.initial``), per axis (period 0 =
-    open): the periodic tube with its mirror image along x; the 3-D Sod box, that along x and the
-    cross section L in y and z (initial/sod_box.py); every other kind is open."""
-    open_box = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    if initial.kind not in ("riemann_tube", "sod_box"):
-        return open_box
-    if initial.kind == "riemann_tube" and initial.boundary != "periodic":
-        return open_box
-    lo, hi = initial.x_range
-    across = float(initial.cross_section) if initial.kind == "sod_box" else 0.0
-    return (float(lo), 0.0, 0.0), (2.0 * (hi - lo), across, across)
-
-
 @dataclass(frozen=True)
 class HydroScheme:
     """Discrete options of one scene's force evaluation (see the module docstring)."""
@@ -157,7 +143,7 @@ class HydroScheme:
         smoothing = hydro.smoothing
         adaptive = SmoothingMode.named(smoothing.mode) is SmoothingMode.ADAPTIVE
         if box is None:
-            box_lo, period = periodic_box(params.initial)
+            box_lo, period = params.initial.periodic_box()
         else:
             box_lo, period = tuple(map(float, box[0])), tuple(map(float, box[1]))
         integ = params.integrator

@@ -38,7 +38,6 @@ import statistics
 import time
 from pathlib import Path
 
-from .initial.kinds import initial_kind
 from .io.atomic import atomic_path, atomic_write_text
 from .params import Params
 from .verification_registry import verification_of
@@ -71,7 +70,7 @@ def default_metric(params: Params) -> str:
 
 
 def metric_columns(study) -> tuple:
-    if initial_kind(Params.from_scene(study.scene).initial).bodies:
+    if Params.from_scene(study.scene).initial.has_bodies:
         return ("energy_error", "relative_energy_change") + PLANET_METRICS
     return L1_METRICS + ("energy_error", "relative_energy_change") + SPHERICAL_METRICS
 
@@ -160,7 +159,7 @@ def diagnostic_metrics(rows: list[dict], params: Params) -> dict:
     e_grav0 = abs(first.get("gravitational_energy", 0.0))
     e_ref = e_grav0 if e_grav0 > 0 else abs(first["total_energy"])
     out = {"energy_error": max(abs(r["total_energy"] - first["total_energy"]) for r in rows) / e_ref if e_ref > 0 else None}
-    if initial_kind(params.initial).bodies and "r90_body0" in first:
+    if params.initial.has_bodies and "r90_body0" in first:
         r90 = first["r90_body0"]
         out["r90_drift"] = max(abs(r["r90_body0"] / r90 - 1.0) for r in rows)
         mass = first.get("total_mass") or total_mass(params)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .params import Params
+from .params import Params, VerificationParams
 from .verification import riemann_errors
 
 
@@ -44,14 +44,16 @@ def _collapse(params: Params, final: dict, t: float, records: list) -> dict:
     return collapse_energies(params, records)
 
 
+_APPLIES = VerificationParams.APPLIES_TO  # which kinds each applies to: the configuration's
+
 VERIFICATIONS: dict[str, Verification] = {
     v.exact: v
     for v in (
-        Verification("riemann", ("riemann_tube", "sod_box"), "final", "l1_errors", "l1_density", _riemann),
-        Verification("sedov", ("sedov_blast",), "final", "sedov", "shock_radius_error", _sedov),
+        Verification("riemann", _APPLIES["riemann"], "final", "l1_errors", "l1_density", _riemann),
+        Verification("sedov", _APPLIES["sedov"], "final", "sedov", "shock_radius_error", _sedov),
         Verification(
-            "spherical_collapse", ("evrard_sphere",), "outputs", "spherical_collapse", "collapse_energy_error",
-            _collapse,
+            "spherical_collapse", _APPLIES["spherical_collapse"], "outputs", "spherical_collapse",
+            "collapse_energy_error", _collapse,
         ),
     )
 }

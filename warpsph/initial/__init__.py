@@ -20,6 +20,6 @@ class Setup:
 
 def build_initial(params, device: str | None = None) -> Setup:
     """The initial particles of ``params.initial.kind`` (initial/kinds.py)."""
-    from .kinds import initial_kind
+    from .kinds import BUILDERS
 
-    return initial_kind(params.initial).build(params, device)
+    return BUILDERS[params.initial.kind](params, device)
