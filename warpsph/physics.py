@@ -44,6 +44,7 @@ from .params import Params
 from .scheme import HydroScheme
 from .terms import Term, TermSetup, wanted_terms
 from .state import ParticleState
+from .units import Units
 
 
 class SchemeKernels:
@@ -82,9 +83,10 @@ class ForceModel:
     #: 1000), and the force loop queries out to 2 h_max
     LEVELS_ABOVE = 500
 
-    def __init__(self, params: Params, state: ParticleState, internal: dict | None = None):
+    def __init__(self, params: Params, state: ParticleState, internal: dict | None = None, units: Units | None = None):
         """``params``: the run's typed parameters (params.Params); ``internal``: what the initial
-        conditions set in internal units (``G``, ``periodic_box``), overriding the scene's."""
+        conditions set in internal units (``G``, ``periodic_box``), overriding the scene's;
+        ``units``: the run's internal units in scene units (default: the scene's own)."""
         self.state = state
         self.device = state.device
         s = state.scalar
@@ -133,7 +135,8 @@ class ForceModel:
         )
         self.kernels = SchemeKernels(scheme, s)
         self._nb, self._nb_version, self._context_cache = None, None, {}
-        setup = TermSetup(params, scheme, state, fields, self.launcher, self.grid, dict(internal or {}))
+        setup = TermSetup(params, scheme, state, fields, self.launcher, self.grid, dict(internal or {}),
+                          units or Units())
         terms = [cls.build(setup) for cls in term_classes]
         for term in terms:
             for name, array in term.checkpoint_state().items():

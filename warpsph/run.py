@@ -64,7 +64,7 @@ class Simulation:
         self.units = self.setup.units
         self.dimension = dimension(params.initial)
         self.state = ParticleState(self.setup.particles, self.dimension, params.scene.precision, self.device)
-        self.model = ForceModel(params, self.state, internal=self.setup.internal)
+        self.model = ForceModel(params, self.state, internal=self.setup.internal, units=self.units)
         self.integrator = make_integrator(self.model, params)
         self.integrator.t_scale = self.t_end = params.time.t_end / self.units.time
 

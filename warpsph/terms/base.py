@@ -6,13 +6,17 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from ..units import Units
+
 
 @dataclass(frozen=True)
 class TermSetup:
     """What a term is built from, once: the run's parameters (params.Params) and scheme, the
     state, the field container (fields.Fields, the term's declared fields already allocated),
     the model's launcher (parallel.Launcher: row-local and split launches), its neighbour grid,
-    and ``internal``: what the initial conditions set in internal units (``G``, ...)."""
+    ``internal``: what the initial conditions set in internal units (``G``, ...), and ``units``:
+    the run's internal units in scene units (units.Units), for a term whose scene section is
+    written in scene units."""
 
     params: object
     scheme: object
@@ -21,6 +25,7 @@ class TermSetup:
     launcher: object
     grid: object
     internal: dict
+    units: Units
 
 
 class Term:
