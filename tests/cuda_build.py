@@ -198,13 +198,24 @@ def scene_modules(paths: list[Path], step: bool = False, variants: bool = True) 
 
 
 def file_modules(path: Path) -> list[Checked]:
-    """The Warp modules defined by one Python file (its own and its ``module="unique"`` kernels)."""
+    """The Warp modules defined by one Python file (its own and its ``module="unique"`` kernels).
+    A file of warpsph or render is imported by its dotted name (its relative imports resolve),
+    and only the modules of its own kernels are taken, not those of what it imports."""
     before = set(registered())
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[path.stem] = mod
-    spec.loader.exec_module(mod)
-    ours = [m for n, m in registered().items() if n not in before or n == path.stem]
+    resolved = path.resolve()
+    inside = resolved.is_relative_to(ROOT) and resolved.relative_to(ROOT).parts[0] in PACKAGES
+    if inside:
+        name = ".".join(resolved.relative_to(ROOT).with_suffix("").parts)
+        importlib.import_module(name)
+    else:
+        name = path.stem
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    ours = [m for n, m in registered().items() if n not in before or n == name]
+    if inside:
+        ours = [m for m in ours if any(getattr(k.func, "__module__", "") == name for k in m.kernels.values())]
     return [Checked(m, path.name) for m in ours if has_kernels(m)]
 
 

@@ -225,6 +225,16 @@ class GravityParams:
 
 
 @dataclass(frozen=True)
+class PointMassParams:
+    """An external point mass (terms/point_mass.py) [scene units]."""
+
+    mass: float
+    position: tuple  # (x, y, z)
+    softening: float  # Plummer epsilon; 0: Newtonian
+    G: float
+
+
+@dataclass(frozen=True)
 class VerificationParams:
     exact: str  # riemann | sedov | spherical_collapse
     window: tuple
@@ -254,6 +264,7 @@ class Params:
     output: OutputParams
     checkpoints: CheckpointParams
     gravity: GravityParams | None
+    point_mass: PointMassParams | None
     verification: VerificationParams | None
     render: RenderParams | None
     base_dir: Path = Path(".")

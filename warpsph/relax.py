@@ -106,7 +106,9 @@ def relax_body(
     """
     gamma = params.gas.gamma
     state = ParticleState(particles, 3, params.scene.precision, device)
-    model = ForceModel(params, state, internal={"G": 1.0, "length": length_unit})
+    # the body relaxes alone: an external point mass acts from the run's start (and the relaxed
+    # planet's cache key does not depend on it)
+    model = ForceModel(replace(params, point_mass=None), state, internal={"G": 1.0, "length": length_unit})
     s = state.scalar
     A = state.array(entropy)
     args_const = (s(gamma_poly - 1.0), s(1.0 / (gamma - 1.0)))

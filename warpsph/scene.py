@@ -308,6 +308,21 @@ SCHEMA = Section(
             optional=True,
             doc="self-gravity with cubic-spline softening (15)-(16); absent = no gravity",
         ),
+        "point_mass": Section(
+            {
+                "mass": Key("float", REQUIRED, "mass M of the point [scene units, kg for SI scenes]", gt=0.0),
+                "position": Key("list", [0.0, 0.0, 0.0], "its fixed position r0, three numbers [scene units]"),
+                "softening": Key(
+                    "float", 0.0,
+                    "Plummer softening epsilon [scene units]: phi = -G M / sqrt(|r - r0|^2 + epsilon^2) (SWIFT's "
+                    "point_mass_softened); 0: Newtonian (SWIFT's point_mass; a particle that reaches r0 stops the run)",
+                    ge=0.0,
+                ),
+                "G": Key("float", 6.674e-11, "gravitational constant [scene units]", gt=0.0),
+            },
+            optional=True,
+            doc="an external point mass fixed at r0, eqs. (17)-(18) (terms/point_mass.py); absent = none",
+        ),
         "verification": Section(
             {
                 "exact": Key(
@@ -556,6 +571,15 @@ def _check_scene(data: dict) -> None:
             _fail("initial.cross_section", f"the box length along x, 2 (x_hi - x_lo) = {2.0 * (hi - lo):g}, must be a whole multiple of it (the neighbour grid wraps with the box), got {init['cross_section']:g}")
         if data["gravity"] is not None:
             _fail("gravity", "self-gravity is not available in a periodic box (initial.kind sod_box)")
+    point_mass = data["point_mass"]
+    if point_mass is not None:
+        vec = point_mass["position"]
+        if len(vec) != 3:
+            _fail("point_mass.position", f"expected three numbers, got {short(vec)}")
+        plain = Key("float", 0.0, "")
+        point_mass["position"] = [_check_number(f"point_mass.position[{i}]", plain, v) for i, v in enumerate(vec)]
+        if init["kind"] in ("riemann_tube", "sod_box"):
+            _fail("point_mass", f"an external point mass is for open 3-D scenes, not for initial.kind {init['kind']}")
     if init["kind"] in ("sedov_blast", "evrard_sphere", "sod_box") and smoothing["mode"] != "adaptive":
         _fail("hydro.smoothing.mode", f"initial.kind {init['kind']} needs adaptive h (its density spans decades)")
     if init["kind"] == "evrard_sphere" and data["gravity"] is None:

@@ -26,8 +26,9 @@ Adding a term: one file here with its Term subclass, its entry in registry.TERMS
 ``Lazy("module:Class", section=...)`` to import it only when its scene section is present), and
 its scene section (scene.SCHEMA, params.py). physics.py needs no edit.
 
-The terms now: the viscosity switch (per-particle alpha_i), the periodic box (wrap), and
-self-gravity (warpsph.gravity.SelfGravity, lazy).
+The terms now: the viscosity switch (per-particle alpha_i), the periodic box (wrap),
+self-gravity (warpsph.gravity.SelfGravity, lazy) and an external point mass (point_mass.PointMass,
+lazy).
 """
 
 from .base import Term, TermSetup

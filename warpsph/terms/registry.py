@@ -28,11 +28,13 @@ class Lazy:
         return getattr(importlib.import_module(module), name)
 
 
-#: every term, in end-of-step order (the switch's alpha_i, the periodic wrap, self-gravity)
+#: every term, in end-of-step order (the switch's alpha_i, the periodic wrap, self-gravity, an
+#: external point mass)
 TERMS = (
     ViscositySwitch,
     PeriodicBox,
     Lazy("warpsph.gravity:SelfGravity", section="gravity"),
+    Lazy("warpsph.terms.point_mass:PointMass", section="point_mass"),
 )
 
 
