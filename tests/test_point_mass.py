@@ -19,6 +19,7 @@ from warpsph.physics import ForceModel
 from warpsph.run import Simulation
 from warpsph.scene import load_scene
 from warpsph.state import InitialParticles, ParticleState
+from warpsph.units import Units
 
 from conftest import ROOT, SCENES
 
@@ -125,6 +126,25 @@ def test_the_acceleration_is_the_analytic_one_and_minus_the_gradient_of_phi(gm, 
     # the energy is the mass-weighted sum of phi at the last evaluated positions
     evaluate(x)
     assert term.energy() == pytest.approx(MASS * np.sum(-gm / np.sqrt(s2)), rel=1e-13)
+
+
+@pytest.mark.parametrize("length, time", [(1.0, 1.0), (7.0e7, 1.9e3), (0.5, 4.0)])
+def test_the_section_is_converted_to_the_runs_internal_units(length, time):
+    """Scene units -> internal (planet scenes: SI -> G = 1 units): G M T^2 / L^3, r0 / L, eps / L,
+    so that the acceleration in internal units times L / T^2 is the scene's."""
+    gm, centre, eps = 3.0e5, np.array([2.0e3, -1.0e3, 5.0e2]), 40.0
+    params = Params.from_scene(load_scene(SCENES / "sedov.yaml", point_mass(gm, centre, eps)))
+    x = centre + np.array([[3.0e3, 1.0e2, -2.0e2], [0.0, 0.0, 10.0]])
+    init = InitialParticles(x / length, np.zeros((2, 3)), np.ones(2), np.ones(2), np.full(2, 1e-9), np.arange(2))
+    state = ParticleState(init, 3, "float64", "cpu")
+    model = ForceModel(params, state, units=Units(length=length, mass=11.0, time=time, system="SI"))
+    term = next(t for t in model.terms if t.name == "point_mass")
+    state.points.assign(x / length)
+    F = wp.zeros(state.F.shape, dtype=state.scalar, device=state.device)
+    term.accumulate(F)
+    d = x - centre
+    want = -gm * d / (np.sum(d * d, axis=1) + eps * eps)[:, None] ** 1.5
+    assert np.allclose(F.numpy()[:, 3:6] * length / time**2, want, rtol=1e-12, atol=0)
 
 
 def test_inactive_particles_keep_their_force_and_individual_steps_keep_two_orbits():
