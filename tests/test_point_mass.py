@@ -220,6 +220,8 @@ def test_the_point_mass_module_is_imported_only_with_its_section():
         ("sedov.yaml", ["point_mass.mass=1", "point_mass.position=3"], "point_mass.position"),
         ("sedov.yaml", ["point_mass.mass=1", "point_mass.radius=3"], "point_mass.radius"),
         ("sod.yaml", ["point_mass.mass=1"], "point_mass"),
+        ("sedov.yaml", ["point_mass.mass=1", "integrator.timesteps=individual", "integrator.hydro_kicks=pairwise"],
+         "integrator.hydro_kicks"),
         ("sod_3d.yaml", ["point_mass.mass=1"], "point_mass"),
     ],
 )

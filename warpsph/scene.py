@@ -580,6 +580,9 @@ def _check_scene(data: dict) -> None:
         point_mass["position"] = [_check_number(f"point_mass.position[{i}]", plain, v) for i, v in enumerate(vec)]
         if init["kind"] in ("riemann_tube", "sod_box"):
             _fail("point_mass", f"an external point mass is for open 3-D scenes, not for initial.kind {init['kind']}")
+        if data["integrator"]["hydro_kicks"] == "pairwise":
+            _fail("integrator.hydro_kicks",
+                  "pairwise kicks take F as the pairs' forces alone; with point_mass use hydro_kicks: particle")
     if init["kind"] in ("sedov_blast", "evrard_sphere", "sod_box") and smoothing["mode"] != "adaptive":
         _fail("hydro.smoothing.mode", f"initial.kind {init['kind']} needs adaptive h (its density spans decades)")
     if init["kind"] == "evrard_sphere" and data["gravity"] is None:
