@@ -216,7 +216,7 @@ def _main(argv=None) -> int:
     print(f"N={args.n}  h={res['h']:g}  t_end={args.t_end:g}  wall={res['wall_s']:.3f} s  "
           f"nfev={res['nfev']}  ({res['wall_s'] / res['nfev'] * 1e3:.3f} ms/RHS)")
     try:
-        from warpsph.exact.riemann import GasState, RiemannSolution, l1_errors
+        from warpsph.verify.exact.riemann import GasState, RiemannSolution, l1_errors
     except ImportError as exc:  # the exact solver is optional for the benchmark itself
         print(f"(exact Riemann solver unavailable: {exc})")
         return 0

@@ -20,7 +20,7 @@
    that size; the particles are shuffled, so the first ones are a random sample); the direct
    time above --sample particles is that launch scaled by N / sample.
 4. ``--break-even``: seconds per gravity evaluation, direct against tree at the defaults, for
-   the ``method: auto`` switch (warpsph.gravity.TREE_ABOVE).
+   the ``method: auto`` switch (warpsph.terms.self_gravity.TREE_ABOVE).
 5. ``--step``: one full step (hydro + gravity, leapfrog, the captured step graph) of
    scenes/collision.yaml with 2 x --step-particles particles, unrelaxed
    (initial.relax.dynamical_times = 0), gravity method --step-gravity (default tree), timed
@@ -53,10 +53,10 @@ def pair_rate(n: int, precision: str, device: str, repeat: int) -> tuple[float, 
     import warp as wp
 
     from warpsph.initial.polytrope import build_polytrope, place_particles
-    from warpsph.params import Params
-    from warpsph.physics import ForceModel
-    from warpsph.scene import Scene, resolve
-    from warpsph.state import InitialParticles, ParticleState
+    from warpsph.config.params import Params
+    from warpsph.model.force_model import ForceModel
+    from warpsph.config.scene import Scene, resolve
+    from warpsph.model.state import InitialParticles, ParticleState
 
     poly = build_polytrope(2.5, 1.0, 1.0, 1.0)
     x = place_particles(poly, n, 0)
@@ -88,7 +88,7 @@ def pair_rate(n: int, precision: str, device: str, repeat: int) -> tuple[float, 
 
 def collision_time(n: int, device: str, cache_dir: str, t_end: float | None) -> dict:
     from warpsph.run import run
-    from warpsph.scene import load_scene
+    from warpsph.config.scene import load_scene
 
     overrides = {
         "initial.bodies": [{"particles": n}, {"particles": n}],
@@ -121,10 +121,10 @@ def _planet_clump(n: int, seed: int = 0):
 
 
 def _gravity_model(x, m, h, device: str, precision: str = "float64", **gravity):
-    from warpsph.params import Params
-    from warpsph.physics import ForceModel
-    from warpsph.scene import Scene, resolve
-    from warpsph.state import InitialParticles, ParticleState
+    from warpsph.config.params import Params
+    from warpsph.model.force_model import ForceModel
+    from warpsph.config.scene import Scene, resolve
+    from warpsph.model.state import InitialParticles, ParticleState
 
     raw = {
         "scene": {"precision": precision, "device": device},
@@ -161,7 +161,7 @@ def _seconds(fn, device: str, repeat: int) -> float:
 def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
     import warp as wp
 
-    from warpsph.gravity import SelfGravity
+    from warpsph.terms.self_gravity import SelfGravity
     from warpsph.kernels import gravity as gk
 
     print("tree against direct sum (float64, planet-like clump, adaptive softening + correction; leaf 8, group 16)")
@@ -215,7 +215,7 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
 
 
 def break_even(sizes, device: str, repeat: int) -> None:
-    from warpsph.gravity import TREE_ABOVE, SelfGravity
+    from warpsph.terms.self_gravity import TREE_ABOVE, SelfGravity
 
     print(f"direct against tree, seconds per gravity evaluation (float64, defaults; auto switches at {TREE_ABOVE})")
     print("| N | direct s | tree s | direct / tree |")
@@ -235,8 +235,8 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
     import warp as wp
 
     import warpsph
-    from warpsph.integrators import StepGraphs
-    from warpsph.scene import load_scene, parse_override
+    from warpsph.integrate.integrators import StepGraphs
+    from warpsph.config.scene import load_scene, parse_override
 
     overrides = {
         "initial.bodies": [{"particles": n}, {"particles": n}],

@@ -101,7 +101,7 @@ def main() -> int:
     ap.add_argument("--baseline", help="another checkout of the project: its python -m render timed too")
     args = ap.parse_args()
 
-    from warpsph.parallel import available_threads
+    from warpsph.model.parallel import available_threads
 
     pos, m, h = two_planets(50_000)
     (grid,), = choose_field([(pos, m, h)], ("z",), (1920, 1080), follow=False).grids

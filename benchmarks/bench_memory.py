@@ -29,7 +29,7 @@ def main() -> int:
     args = p.parse_args()
     os.environ.setdefault("WARP_CACHE_PATH", str(ROOT / ".warp_cache"))
     import warpsph
-    from warpsph.preflight import BYTES_PER_PARTICLE
+    from warpsph.config.preflight import BYTES_PER_PARTICLE
     from warpsph.run import Simulation
 
     n = args.particles

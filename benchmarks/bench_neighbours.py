@@ -40,7 +40,7 @@ def main() -> int:
 
     wp.config.quiet = True
     import warpsph
-    from warpsph.scene import load_scene
+    from warpsph.config.scene import load_scene
 
     @wp.kernel
     def cell_keys(points: wp.array(dtype=wp.vec3d), inv: wp.float64, dx: int, dy: int, dz: int, keys: wp.array(dtype=wp.int32), values: wp.array(dtype=wp.int32)):

@@ -30,7 +30,7 @@ def main() -> int:
 
     wp.config.quiet = True
     import warpsph
-    from warpsph.parallel import Launcher, available_threads
+    from warpsph.model.parallel import Launcher, available_threads
 
     threads = available_threads()
     if threads < 2:

@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 import warpsph  # noqa: E402
 from benchmarks import baseline_numpy  # noqa: E402
-from warpsph.exact.riemann import GasState, RiemannSolution, l1_errors  # noqa: E402
+from warpsph.verify.exact.riemann import GasState, RiemannSolution, l1_errors  # noqa: E402
 
 SCENE = ROOT / "scenes" / "sod.yaml"
 LAB = RiemannSolution(GasState(1.0, 0.0, 1.0), GasState(0.25, 0.0, 0.1795), 1.4)

@@ -1,4 +1,4 @@
-"""Convergence of the 1-D Evrard reference (warpsph/exact/spherical_lagrangian.py) with the
+"""Convergence of the 1-D Evrard reference (warpsph/verify/exact/spherical_lagrangian.py) with the
 number of shells: E_kin, E_th, E_pot at t = 0.8, 1.2, 3, the peaks of E_kin and E_th and the
 minimum of E_pot, the total-energy drift, and for every quantity the difference to the next
 coarser run and the observed order p = log(d_coarse / d_fine) / log(ratio) (counts in a fixed ratio, e.g.
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from warpsph.exact.spherical_lagrangian import evrard_sphere
+from warpsph.verify.exact.spherical_lagrangian import evrard_sphere
 
 TIMES = (0.8, 1.2, 3.0)
 RECORD_EVERY = 0.01  # the energy curve's sampling, for the peaks

@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 import warp as wp  # noqa: E402
 
 import warpsph  # noqa: E402
-from warpsph.scene import parse_override  # noqa: E402
+from warpsph.config.scene import parse_override  # noqa: E402
 
 DEFAULT_SCENES = [
     ("scenes/sod.yaml", {}),

@@ -35,10 +35,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import warpsph  # noqa: E402
-from warpsph.integrators import Leapfrog  # noqa: E402
-from warpsph.params import Params  # noqa: E402
-from warpsph.physics import ForceModel  # noqa: E402
-from warpsph.state import InitialParticles, ParticleState  # noqa: E402
+from warpsph.integrate.integrators import Leapfrog  # noqa: E402
+from warpsph.config.params import Params  # noqa: E402
+from warpsph.model.force_model import ForceModel  # noqa: E402
+from warpsph.model.state import InitialParticles, ParticleState  # noqa: E402
 
 RESULTS = Path(__file__).with_name("results.json")
 SOD = ROOT / "scenes" / "sod.yaml"
@@ -98,7 +98,7 @@ def hydro3d_rate(n: int, steps: int, neighbours: float = 50.0, threads: int | No
 
 def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     from warpsph.kernels import gravity as gk
-    from warpsph.parallel import Launcher, available_threads
+    from warpsph.model.parallel import Launcher, available_threads
 
     _threads(threads)
     rng = np.random.default_rng(1)

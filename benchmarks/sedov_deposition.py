@@ -1,6 +1,6 @@
 """How far the kernel-weighted energy deposition of scenes/sedov.yaml moves the blast's kinetic
 energy away from the point explosion's, measured without SPH: the 1-D spherical Lagrangian solver
-(warpsph/exact/spherical_lagrangian.py) runs the same blast (E = 1, rho = 1, p = 1e-6,
+(warpsph/verify/exact/spherical_lagrangian.py) runs the same blast (E = 1, rho = 1, p = 1e-6,
 gamma = 5/3, t = 0.05) with the specific energy of each shell proportional to the cubic spline
 W(r, h0), h0 = eta x lattice spacing, as warpsph/initial/sedov_blast.py gives the particles.
 
@@ -16,10 +16,10 @@ import argparse
 
 import numpy as np
 
-from warpsph.exact.sedov import SedovSolution
-from warpsph.exact.spherical_lagrangian import uniform_sphere
+from warpsph.verify.exact.sedov import SedovSolution
+from warpsph.verify.exact.spherical_lagrangian import uniform_sphere
 from warpsph.initial.sedov_blast import cubic_spline_3d
-from warpsph.verification_spherical import exact_kinetic_energy
+from warpsph.verify.spherical_errors import exact_kinetic_energy
 
 GAMMA = 5.0 / 3.0
 T_END = 0.05

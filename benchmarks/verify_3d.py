@@ -11,9 +11,9 @@ import argparse
 import json
 
 import warpsph
-from warpsph.params import Params
-from warpsph.scene import Scene, resolve
-from warpsph.verification_registry import verification_of
+from warpsph.config.params import Params
+from warpsph.config.scene import Scene, resolve
+from warpsph.verify.registry import verification_of
 
 
 def main(folders: list[str], shells: int | None) -> None:

@@ -123,7 +123,7 @@ def projected_kernel_table(size: int = TABLE_SIZE) -> np.ndarray:
 
 # --- launching ----------------------------------------------------------------------------------
 def _threads(device: str, n: int) -> int:
-    from warpsph.parallel import available_threads
+    from warpsph.model.parallel import available_threads
 
     if not str(device).startswith("cpu") or n < SPLIT_ABOVE:
         return 1

@@ -2,7 +2,7 @@
 
 Precedence, key by key: built-in defaults < the ``render`` section of OUT/scene.yaml < flags.
 Only one of movie / stills asked for (true): the other is off; neither: both are made.
-The simulator's scene schema (warpsph/scene.py) has movie, stills, color_by, size, fps; the
+The simulator's scene schema (warpsph/config/scene.py) has movie, stills, color_by, size, fps; the
 other keys are accepted here for hand-written sections (``enabled`` is ignored).
 
 Scene section (all keys optional)::

@@ -354,7 +354,7 @@ def _read_snapshot_frame(path: Path, arrays) -> Frame:
 def _check_frame_size(path: Path) -> None:
     """A frame larger than the memory available cannot be read (VTK holds the whole file and
     its arrays): refused before reading."""
-    from warpsph.preflight import available_memory_bytes
+    from warpsph.config.preflight import available_memory_bytes
 
     size, limit = os.stat(path).st_size, available_memory_bytes()
     if limit is not None and size > limit:

@@ -24,7 +24,7 @@ PANELS = (  # (snapshot dataset, exact-solution key, quantity for the unit label
 
 
 def _state(section: dict, side: str):
-    from warpsph.exact.riemann import GasState
+    from warpsph.verify.exact.riemann import GasState
 
     s = section.get(side)
     if not isinstance(s, dict):
@@ -41,7 +41,7 @@ def exact_solution(scene: dict):
     if not isinstance(initial, dict) or initial.get("kind") != "riemann_tube":
         return None
     try:
-        from warpsph.exact.riemann import RiemannSolution
+        from warpsph.verify.exact.riemann import RiemannSolution
 
         gamma = float((scene.get("gas") or {})["gamma"])
         return RiemannSolution(

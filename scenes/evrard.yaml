@@ -3,7 +3,7 @@
 # its own gravity; it bounces near t = 1 and settles into a hot core with an outgoing shock.
 # Particles: a cubic lattice stretched radially (r -> r^(3/2)) so that M(<r) = r^2.
 # Verification: kinetic, thermal, potential and total energy at every output against the 1-D
-# spherically symmetric Lagrangian solution (warpsph/exact/spherical_lagrangian.py,
+# spherically symmetric Lagrangian solution (warpsph/verify/exact/spherical_lagrangian.py,
 # verification.shells shells), in summary.json under "spherical_collapse".
 #   python -m warpsph scenes/evrard.yaml --set initial.particles=5000
 # Global time steps; gravity by the Barnes-Hut tree (direct summation: gravity.method: direct).

@@ -3,9 +3,9 @@
 # p = 1e-6), gamma = 5/3, on a cubic lattice. At t = 0.05 the exact shock radius is
 # R_s = 1.15167 (E t^2 / rho)^(1/5) = 0.3475, a third of the box; its edges (free, cold) stay
 # far outside. Verification: shock radius (the kinetic-energy-weighted mean radius divided by
-# the exact solution's <r>_K / R_s, warpsph/verification_spherical.py), peak compression
+# the exact solution's <r>_K / R_s, warpsph/verify/spherical_errors.py), peak compression
 # (exact 4) and particle-mean L1 of rho, v_r, p over r < 1.2 R_s against the exact solution
-# (warpsph/exact/sedov.py), in summary.json under "sedov".
+# (warpsph/verify/exact/sedov.py), in summary.json under "sedov".
 #   python -m warpsph scenes/sedov.yaml --set initial.particles=10000
 # Global time steps: the hot centre sets everyone's dt.
 

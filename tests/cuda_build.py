@@ -118,7 +118,7 @@ def registered() -> dict:
 
 def is_study(path: Path) -> bool:
     """A study file names its scene file (``scene: ../sod.yaml``); a scene's ``scene`` is a section."""
-    from warpsph.yaml_safe import load_file
+    from warpsph.config.yaml_safe import load_file
 
     raw = load_file(path)
     return isinstance(raw, dict) and isinstance(raw.get("scene"), str)
@@ -127,7 +127,7 @@ def is_study(path: Path) -> bool:
 def study_points(path: Path):
     """(label, scene) for each point of a study file, as the study runs it."""
     import warpsph
-    from warpsph.study import load_study
+    from warpsph.studies.study import load_study
 
     study = load_study(path)
     extra = NO_RELAXATION if study.kind == "planets" else {}

@@ -3,10 +3,10 @@
 import numpy as np
 import warp as wp
 
-from warpsph.params import Params
-from warpsph.physics import ForceModel
-from warpsph.scene import load_scene
-from warpsph.state import InitialParticles, ParticleState
+from warpsph.config.params import Params
+from warpsph.model.force_model import ForceModel
+from warpsph.config.scene import load_scene
+from warpsph.model.state import InitialParticles, ParticleState
 
 from conftest import SCENES
 

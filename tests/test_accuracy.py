@@ -22,13 +22,13 @@ import pytest
 import warp as wp
 
 import warpsph
-from warpsph.params import Params
+from warpsph.config.params import Params
 from warpsph.errors import Interrupted, SceneError
-from warpsph.physics import ForceModel
+from warpsph.model.force_model import ForceModel
 from warpsph.run import Simulation
-from warpsph.scene import load_scene
-from warpsph.state import InitialParticles, ParticleState
-from warpsph.verification import exact_solution
+from warpsph.config.scene import load_scene
+from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.verify.riemann_errors import exact_solution
 
 from conftest import SCENES
 

@@ -9,7 +9,7 @@ import pytest
 import warp as wp
 
 import warpsph
-from warpsph.diagnostics import conserved
+from warpsph.verify.diagnostics import conserved
 from warpsph.run import Simulation
 
 from conftest import SCENES

@@ -13,7 +13,7 @@ import pytest
 
 from warpsph import cli
 from warpsph.io.checkpoint import read_checkpoint
-from warpsph.study import _parser as study_parser
+from warpsph.studies.study import _parser as study_parser
 
 from conftest import ROOT, SCENES
 

@@ -455,7 +455,7 @@ def test_checkpoint_pruning_removes_only_checkpoints(tmp_path):
 
 
 def test_stale_temporaries_only_in_a_marked_folder(tmp_path):
-    from warpsph.io.atomic import remove_stale_temporaries
+    from warpsph.io.run_folder import remove_stale_temporaries
 
     names = [".scene.yaml.abcdefgh.tmp", "frames/.frame_00000.vtp.abcdefgh.tmp", "a/.scene.yaml.abcdefgh.tmp"]
     plant(tmp_path, names)

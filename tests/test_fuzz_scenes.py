@@ -15,11 +15,11 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from warpsph import preflight  # noqa: E402
-from warpsph.params import Params  # noqa: E402
+from warpsph.config.params import Params  # noqa: E402
 from warpsph.errors import SceneError  # noqa: E402
 from warpsph.initial import build_initial  # noqa: E402
-from warpsph.scene import resolve  # noqa: E402
-from warpsph.yaml_safe import dumps, load_file, loads  # noqa: E402
+from warpsph.config.scene import resolve  # noqa: E402
+from warpsph.config.yaml_safe import dumps, load_file, loads  # noqa: E402
 
 from conftest import ROOT, SCENES  # noqa: E402
 

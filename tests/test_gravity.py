@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warpsph.params import Params
-from warpsph.physics import ForceModel
-from warpsph.scene import Scene, resolve
-from warpsph.state import InitialParticles, ParticleState
+from warpsph.config.params import Params
+from warpsph.model.force_model import ForceModel
+from warpsph.config.scene import Scene, resolve
+from warpsph.model.state import InitialParticles, ParticleState
 
 from conftest import ROOT
 
@@ -285,11 +285,11 @@ def test_gravity_code_only_for_scenes_with_gravity():
     """A shock tube never imports (so never compiles) the gravity module."""
     code = (
         "import sys, warp as wp; wp.config.quiet = True\n"
-        "from warpsph.scene import load_scene\n"
+        "from warpsph.config.scene import load_scene\n"
         "from warpsph.run import run\n"
         "scene = load_scene('scenes/sod.yaml', {'time.t_end': 0.002, 'time.output_interval': 0.002})\n"
         "run(scene)\n"
-        "assert 'warpsph.gravity' not in sys.modules and 'warpsph.kernels.gravity' not in sys.modules\n"
+        "assert 'warpsph.terms.self_gravity' not in sys.modules and 'warpsph.kernels.gravity' not in sys.modules\n"
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]

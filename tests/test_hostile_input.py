@@ -7,14 +7,15 @@ import time
 import numpy as np
 import pytest
 
-from warpsph import cli, preflight
-from warpsph.params import Params
+from warpsph import cli
+from warpsph.config import preflight
+from warpsph.config.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import load_body
-from warpsph.scene import load_scene, resolve
-from warpsph.study import load_study
-from warpsph.yaml_safe import MAX_FILE_BYTES, loads
+from warpsph.config.scene import load_scene, resolve
+from warpsph.studies.study import load_study
+from warpsph.config.yaml_safe import MAX_FILE_BYTES, loads
 
 from conftest import SCENES
 
@@ -183,7 +184,7 @@ def test_lane_emden_near_five_is_refused_quickly():
 
 
 def test_relaxation_refuses_more_steps_than_max_steps():
-    from warpsph.preflight import check_steps
+    from warpsph.config.preflight import check_steps
 
     with pytest.raises(SceneError, match=r"integrator.max_steps: relaxation .* more than integrator.max_steps 1000"):
         check_steps("relaxation (initial.relax.dynamical_times)", 5.0, 1e-9, 1000)

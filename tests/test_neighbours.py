@@ -114,7 +114,7 @@ def test_cell_ordered_copy_keeps_the_candidate_order():
     far-outside coordinates included."""
     import warp as wp
 
-    from warpsph.neighbours import NeighbourGrid
+    from warpsph.model.neighbours import NeighbourGrid
 
     rng = np.random.default_rng(11)
     x = rng.uniform(-3.0, 1.0, (3000, 3))

@@ -1,4 +1,4 @@
-"""Named option codes (warpsph.scheme) and the row kernels generated per option set
+"""Named option codes (warpsph.config.scheme) and the row kernels generated per option set
 (kernels/timebins.py): every choice a scene key allows has its code, and no code lacks a choice;
 the kernels are made once per option set and precision."""
 
@@ -8,16 +8,8 @@ import pytest
 import warp as wp
 
 from warpsph.kernels.timebins import BinOptions, timebin_kernels
-from warpsph.scene import SCHEMA
-from warpsph.scheme import (
-    ConductivitySignal,
-    GravitySteps,
-    HydroKicks,
-    SmoothingMode,
-    TimeSteps,
-    ViscosityForm,
-    ViscositySwitchKind,
-)
+from warpsph.config.scene import SCHEMA
+from warpsph.config.scheme import ConductivitySignal, GravitySteps, HydroKicks, SmoothingMode, TimeSteps, ViscosityForm, ViscositySwitchKind
 
 OPTION_KEYS = {
     "hydro.viscosity.form": ViscosityForm,

@@ -11,8 +11,8 @@ import warp as wp
 
 import warpsph
 from warpsph import parallel
-from warpsph.params import Params
-from warpsph.physics import ForceModel
+from warpsph.config.params import Params
+from warpsph.model.force_model import ForceModel
 
 from conftest import SCENES
 from helpers import evaluate, force_model

@@ -1,4 +1,4 @@
-"""The typed parameters (warpsph/params.py) have exactly the schema's keys, section by section,
+"""The typed parameters (warpsph/config/params.py) have exactly the schema's keys, section by section,
 and carry every resolved value of every shipped scene unchanged (lists as tuples)."""
 
 import dataclasses
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from warpsph.params import INITIAL_PARAMS, BodyParams, Params, _section_type
-from warpsph.scene import PLANET_BODY, SCHEMA, Section, Union, load_scene
+from warpsph.config.params import INITIAL_PARAMS, BodyParams, Params, _section_type
+from warpsph.config.scene import PLANET_BODY, SCHEMA, Section, Union, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = sorted((ROOT / "scenes").glob("*.yaml"))

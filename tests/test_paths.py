@@ -71,7 +71,7 @@ def test_a_folder_that_cannot_be_entered(tmp_path):
     import render.output  # noqa: F401 - imported before the child loses access to the interpreter's files
     import warpsph.io.lock  # noqa: F401
     import warpsph.io.outputs  # noqa: F401
-    import warpsph.preflight  # noqa: F401
+    import warpsph.config.preflight  # noqa: F401
 
     locked = tmp_path / "locked"
     (locked / "run").mkdir(parents=True)

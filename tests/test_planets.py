@@ -16,15 +16,15 @@ import pytest
 import warp as wp
 import yaml
 
-from warpsph.params import Params
+from warpsph.config.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import cache_dir, planets_setup
 from warpsph.initial.polytrope import build_polytrope, place_particles
-from warpsph.physics import ForceModel
+from warpsph.model.force_model import ForceModel
 from warpsph.run import run
-from warpsph.scene import load_scene, resolve
-from warpsph.state import InitialParticles, ParticleState
+from warpsph.config.scene import load_scene, resolve
+from warpsph.model.state import InitialParticles, ParticleState
 
 from conftest import SCENES
 
@@ -156,7 +156,7 @@ def test_relaxed_planet_stays_put_and_conserves(tmp_path):
 
 
 def test_relaxation_cache_is_reused_and_keyed(tmp_path, monkeypatch):
-    import warpsph.relax as relax
+    import warpsph.initial.relax as relax
 
     scene = planet_scene(tmp_path, bodies=[{"particles": 60}], relax_times=0.5)
     first = planets_setup(scene).particles
@@ -222,7 +222,7 @@ def test_lab_file_relaxation_keeps_each_adiabat(tmp_path):
 def test_snapshot_import_converts_units(tmp_path):
     """A snapshot written in other units (cgs-like /Units) is read back in SI."""
     from warpsph.io.snapshot import write_snapshot
-    from warpsph.units import Units
+    from warpsph.config.units import Units
 
     class Cgs(Units):
         def cgs_factors(self):
@@ -421,7 +421,7 @@ def test_cli_refuses_missing_planet_file_with_one_line_exit_2(tmp_path, capsys):
 
 
 def test_identical_bodies_relax_once_without_cache(tmp_path, monkeypatch):
-    import warpsph.relax as relax
+    import warpsph.initial.relax as relax
 
     calls = []
     original = relax.relax_body

@@ -13,13 +13,13 @@ import pytest
 import warp as wp
 
 from warpsph import cli
-from warpsph.integrator_choice import make_integrator
-from warpsph.params import Params
-from warpsph.physics import ForceModel
+from warpsph.integrate.choice import make_integrator
+from warpsph.config.params import Params
+from warpsph.model.force_model import ForceModel
 from warpsph.run import Simulation
-from warpsph.scene import load_scene
-from warpsph.state import InitialParticles, ParticleState
-from warpsph.units import Units
+from warpsph.config.scene import load_scene
+from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.config.units import Units
 
 from conftest import ROOT, SCENES
 
@@ -192,8 +192,8 @@ def test_the_terms_energy_is_in_the_runs_total_energy():
 def test_the_point_mass_module_is_imported_only_with_its_section():
     code = (
         "import sys\n"
-        "from warpsph.params import Params\nfrom warpsph.scene import load_scene\n"
-        "from warpsph.scheme import HydroScheme\nfrom warpsph.terms import wanted_terms\n"
+        "from warpsph.config.params import Params\nfrom warpsph.config.scene import load_scene\n"
+        "from warpsph.config.scheme import HydroScheme\nfrom warpsph.terms import wanted_terms\n"
         "p = Params.from_scene(load_scene('scenes/sedov.yaml'))\n"
         "assert wanted_terms(p, HydroScheme.from_params(p, 100, 3))[-1].__name__ != 'PointMass'\n"
         "assert 'warpsph.terms.point_mass' not in sys.modules\n"

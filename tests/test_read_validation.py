@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import warpsph
-from warpsph.params import Params
+from warpsph.config.params import Params
 from warpsph.cli import main as warpsph_main
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import MAX_FILE_BYTES, read_lab_planet

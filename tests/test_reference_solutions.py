@@ -1,6 +1,6 @@
 """The 3-D verification references against their own known answers: the Sedov-Taylor solution
-(warpsph.exact.sedov) against the published xi0, the jump conditions and mass conservation; the
-1-D spherical Lagrangian solver (warpsph.exact.spherical_lagrangian) against the pressureless
+(warpsph.verify.exact.sedov) against the published xi0, the jump conditions and mass conservation; the
+1-D spherical Lagrangian solver (warpsph.verify.exact.spherical_lagrangian) against the pressureless
 free fall, the Sedov solution (shock, jump, energy split), its energy conservation and its
 first-order convergence with the number of shells on Evrard's collapse."""
 
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from warpsph.exact.sedov import SedovSolution
-from warpsph.exact.spherical_lagrangian import evrard_sphere, uniform_sphere
-from warpsph.verification_spherical import exact_kinetic_energy
+from warpsph.verify.exact.sedov import SedovSolution
+from warpsph.verify.exact.spherical_lagrangian import evrard_sphere, uniform_sphere
+from warpsph.verify.spherical_errors import exact_kinetic_energy
 
 
 def _rounding(tabulated: str) -> float:

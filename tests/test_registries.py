@@ -1,5 +1,5 @@
 """The registries of initial-condition kinds (params.py's initial dataclasses, initial/kinds.py's builders), verifications
-(verification_registry.py) and output formats (io/outputs.py): each covers exactly the choices the
+(verify/registry.py) and output formats (io/outputs.py): each covers exactly the choices the
 schema allows, and what an entry says agrees with what the code does with that scene."""
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ from warpsph.initial.kinds import BUILDERS
 from warpsph.initial.smoothing import initial_smoothing_length
 from warpsph.io.outputs import OUTPUT_FORMATS
 from warpsph.io.run_folder import RUN_LAYOUT
-from warpsph.params import INITIAL_PARAMS, OPEN_BOX, OutputParams, Params, VerificationParams
-from warpsph.preflight import particle_count
-from warpsph.scene import SCHEMA, load_scene
-from warpsph.scheme import HydroScheme
-from warpsph.verification_registry import VERIFICATIONS, verification_of
+from warpsph.config.params import INITIAL_PARAMS, OPEN_BOX, OutputParams, Params, VerificationParams
+from warpsph.config.preflight import particle_count
+from warpsph.config.scene import SCHEMA, load_scene
+from warpsph.config.scheme import HydroScheme
+from warpsph.verify.registry import VERIFICATIONS, verification_of
 
 from conftest import SCENES
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from warpsph.params import Params
-from warpsph.relax_criterion import SettleCriterion
+from warpsph.config.params import Params
+from warpsph.initial.relax_criterion import SettleCriterion
 
 
 def feed(criterion, rows):
@@ -47,8 +47,8 @@ def test_floor_and_cap():
 def test_relaxation_stops_on_the_verdict_at_a_whole_dynamical_time(tmp_path):
     """relax_body asks the rule after every whole t_dyn and stops where it says."""
     from warpsph.initial import planets as P
-    from warpsph.relax import relax_body
-    from warpsph.scene import load_scene
+    from warpsph.initial.relax import relax_body
+    from warpsph.config.scene import load_scene
 
     from conftest import SCENES
 

@@ -370,7 +370,7 @@ def test_sod_figure_four_panels(tmp_path):
     assert labels == ["density", "pressure", "internal energy", "velocity"]
     assert "t = 0.200" in fig._suptitle.get_text()
     try:
-        import warpsph.exact.riemann  # noqa: F401
+        import warpsph.verify.exact.riemann  # noqa: F401
     except ImportError:
         n_lines = 1
     else:

@@ -1,4 +1,4 @@
-"""Tests of the exact Riemann solver (warpsph.exact.riemann) against Toro's tables and physics.
+"""Tests of the exact Riemann solver (warpsph.verify.exact.riemann) against Toro's tables and physics.
 
 Reference: E. F. Toro, Riemann Solvers and Numerical Methods for Fluid Dynamics, 3rd ed., ch. 4,
 Tables 4.1 (initial data) and 4.2 (exact star states). All problems use gamma = 1.4.
@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 import pytest
 
-from warpsph.exact.riemann import GasState, RiemannSolution, l1_errors
+from warpsph.verify.exact.riemann import GasState, RiemannSolution, l1_errors
 
 GAMMA = 1.4
 VACUUM = GasState(0.0, 0.0, 0.0)

@@ -1,4 +1,4 @@
-"""HydroScheme (warpsph.scheme) and the pair kernels generated for it (warpsph.kernels.pairs):
+"""HydroScheme (warpsph.config.scheme) and the pair kernels generated for it (warpsph.kernels.pairs):
 the scheme reads the resolved scene, is frozen, and its kernels are made once per scheme and
 precision; a scene needs two kernels (density, forces), three with a gradient pass."""
 
@@ -7,10 +7,10 @@ import dataclasses
 import pytest
 import warp as wp
 
-from warpsph.params import Params
-from warpsph.physics import SchemeKernels
-from warpsph.scene import load_scene
-from warpsph.scheme import HydroScheme
+from warpsph.config.params import Params
+from warpsph.model.force_model import SchemeKernels
+from warpsph.config.scene import load_scene
+from warpsph.config.scheme import HydroScheme
 
 from conftest import SCENES
 

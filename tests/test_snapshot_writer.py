@@ -8,7 +8,7 @@ import numpy as np
 import warpsph
 from warpsph.io import atomic
 from warpsph.io.snapshot import SnapshotWriter, read_snapshot, write_snapshot
-from warpsph.units import gravitational_units
+from warpsph.config.units import gravitational_units
 
 from conftest import SCENES
 

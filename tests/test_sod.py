@@ -1,11 +1,11 @@
-"""Sod's shock tube, both scenes, against the exact Riemann solution (warpsph.exact.riemann)."""
+"""Sod's shock tube, both scenes, against the exact Riemann solution (warpsph.verify.exact.riemann)."""
 
 import numpy as np
 import pytest
 
 import warpsph
-from warpsph.params import Params
-from warpsph.verification import exact_solution
+from warpsph.config.params import Params
+from warpsph.verify.riemann_errors import exact_solution
 
 from conftest import SCENES
 

@@ -15,7 +15,7 @@ import pytest
 
 from warpsph import cli
 from warpsph.initial.planets import cache_key_text, load_body
-from warpsph.params import Params
+from warpsph.config.params import Params
 from warpsph.run import run
 
 from conftest import SCENES
@@ -151,13 +151,13 @@ def test_softening_reaches_relaxation_and_run_in_internal_units(tmp_path, monkey
     from warpsph import gravity
 
     seen = []
-    original = gravity.SelfGravity.__init__
+    original = self_gravity.SelfGravity.__init__
 
     def record(self, *args, softening=None, **kwargs):
         seen.append(softening)
         original(self, *args, softening=softening, **kwargs)
 
-    monkeypatch.setattr(gravity.SelfGravity, "__init__", record)
+    monkeypatch.setattr(self_gravity.SelfGravity, "__init__", record)
     scene = planet_scene(tmp_path, relax_times=0.0, t_end=0.01 * T_DYN)
     run(scene.with_overrides({"gravity.softening": 2.0e6, "initial.relax.cache": False}))
     assert len(seen) >= 2 and all(s == pytest.approx(2.0e6 / R, rel=1e-15) for s in seen), seen

@@ -22,15 +22,15 @@ import pytest
 import warp as wp
 
 import warpsph
-from warpsph.params import Params
+from warpsph.config.params import Params
 from warpsph.errors import NumericalError, SceneError
-from warpsph.exact.riemann import l1_errors
-from warpsph.physics import ForceModel
+from warpsph.verify.exact.riemann import l1_errors
+from warpsph.model.force_model import ForceModel
 from warpsph.run import UnstableTimeStepWarning
-from warpsph.scene import load_scene
-from warpsph.state import InitialParticles, ParticleState
-from warpsph.study_report import diagnostic_metrics
-from warpsph.verification import exact_solution
+from warpsph.config.scene import load_scene
+from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.studies.report import diagnostic_metrics
+from warpsph.verify.riemann_errors import exact_solution
 
 from conftest import SCENES
 

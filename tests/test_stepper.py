@@ -1,4 +1,4 @@
-"""The time loop (warpsph.stepper.Stepper) on a stand-in integrator: targets are landed on
+"""The time loop (warpsph.integrate.stepper.Stepper) on a stand-in integrator: targets are landed on
 exactly, hooks are called where the module docstring says, a stop reason ends the loop where a
 resumed loop can continue, and failures name step and time. The real integrators run through it
 in every run and relaxation test (and tests/test_reference.py pins their results)."""
@@ -9,7 +9,7 @@ import pytest
 import warp as wp
 
 from warpsph.errors import NumericalError
-from warpsph.stepper import RefitEvery, Stepper
+from warpsph.integrate.stepper import RefitEvery, Stepper
 
 wp.init()  # the loop synchronises the (CPU) device after its steps
 

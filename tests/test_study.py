@@ -14,11 +14,11 @@ import pytest
 
 import warpsph
 from warpsph import cli
-from warpsph.params import Params
-from warpsph.arith import ExpressionError, evaluate, names
+from warpsph.config.params import Params
+from warpsph.studies.arith import ExpressionError, evaluate, names
 from warpsph.errors import SceneError
-from warpsph.study import load_study
-from warpsph.study_report import diagnostic_metrics, pareto_front
+from warpsph.studies.study import load_study
+from warpsph.studies.report import diagnostic_metrics, pareto_front
 
 from conftest import SCENES
 

@@ -10,7 +10,7 @@ import textwrap
 import pytest
 
 from warpsph import cli
-from warpsph.study import load_study, run_point
+from warpsph.studies.study import load_study, run_point
 
 from conftest import SCENES
 
@@ -54,7 +54,7 @@ def test_a_point_task_travels_to_a_remote_worker(tmp_path):
 
 
 def test_unreachable_scheduler_is_refused_and_nothing_written(tmp_path, capsys, monkeypatch):
-    import warpsph.study_dask as sd
+    import warpsph.studies.dask_points as sd
 
     monkeypatch.setattr(sd, "CONNECT_TIMEOUT_S", 1)
     path = tmp_path / "study.yaml"
@@ -79,7 +79,7 @@ def test_points_start_largest_first_on_one_worker():
     """run_tasks runs higher-priority points first (the study gives the particle count): on one
     single-threaded worker the start order is the priority order exactly, the first submitted
     point included (a worker takes tasks as they arrive)."""
-    from warpsph.study_dask import run_tasks
+    from warpsph.studies.dask_points import run_tasks
 
     STARTED.clear()
     points = [0, 1, 2, 3, 4, 5]

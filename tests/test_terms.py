@@ -1,4 +1,4 @@
-"""The field container (warpsph/fields.py) and the term registry (warpsph/terms/).
+"""The field container (warpsph/model/fields.py) and the term registry (warpsph/terms/).
 
 What a checkpoint stores must stay what it stored before the container existed (old checkpoints
 resume): the dataset names of every option set are compared with the rule of the code before it
@@ -15,13 +15,13 @@ import pytest
 import warp as wp
 
 from warpsph import terms
-from warpsph.fields import Field, Fields
-from warpsph.integrator_choice import make_integrator
-from warpsph.params import Params
-from warpsph.physics import ForceModel
-from warpsph.scene import load_scene
-from warpsph.scheme import GravitySteps, ViscositySwitchKind
-from warpsph.state import InitialParticles, ParticleState
+from warpsph.model.fields import Field, Fields
+from warpsph.integrate.choice import make_integrator
+from warpsph.config.params import Params
+from warpsph.model.force_model import ForceModel
+from warpsph.config.scene import load_scene
+from warpsph.config.scheme import GravitySteps, ViscositySwitchKind
+from warpsph.model.state import InitialParticles, ParticleState
 
 from conftest import ROOT, SCENES
 
@@ -176,17 +176,17 @@ def test_a_registered_term_needs_no_edit_of_the_force_model(monkeypatch, file):
 def test_the_lazy_entry_imports_gravity_only_with_a_gravity_section():
     code = (
         "import sys\n"
-        "from warpsph.params import Params\nfrom warpsph.scene import load_scene\n"
-        "from warpsph.scheme import HydroScheme\n"
+        "from warpsph.config.params import Params\nfrom warpsph.config.scene import load_scene\n"
+        "from warpsph.config.scheme import HydroScheme\n"
         "from warpsph.terms import wanted_terms\n"
         "for file, want in (('sod.yaml', []), ('sod_3d.yaml', ['ViscositySwitch', 'PeriodicBox'])):\n"
         "    p = Params.from_scene(load_scene(f'scenes/{file}'))\n"
         "    got = [c.__name__ for c in wanted_terms(p, HydroScheme.from_params(p, 100, p.dimension))]\n"
         "    assert got == want, got\n"
-        "assert 'warpsph.gravity' not in sys.modules and 'warpsph.kernels.gravity' not in sys.modules\n"
+        "assert 'warpsph.terms.self_gravity' not in sys.modules and 'warpsph.kernels.gravity' not in sys.modules\n"
         "p = Params.from_scene(load_scene('scenes/planet.yaml'))\n"
         "assert [c.__name__ for c in wanted_terms(p, HydroScheme.from_params(p, 100, 3))] == ['SelfGravity']\n"
-        "assert 'warpsph.gravity' in sys.modules\n"
+        "assert 'warpsph.terms.self_gravity' in sys.modules\n"
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]

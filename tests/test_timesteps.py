@@ -1,4 +1,4 @@
-"""Individual time steps (warpsph/timesteps.py): the one-bin limit is the global leapfrog bit for
+"""Individual time steps (warpsph/integrate/timesteps.py): the one-bin limit is the global leapfrog bit for
 bit, a resumed run equals an uninterrupted one, momentum and energy behave as the integrator's
 order says, and scenes the scheme cannot run are refused."""
 

@@ -21,13 +21,13 @@ import pytest
 import warp as wp
 
 from warpsph.errors import SceneError
-from warpsph.gravity import TREE_ABOVE, resolve_method
-from warpsph.integrators import Leapfrog
-from warpsph.params import Params
-from warpsph.physics import ForceModel
+from warpsph.terms.self_gravity import TREE_ABOVE, resolve_method
+from warpsph.integrate.integrators import Leapfrog
+from warpsph.config.params import Params
+from warpsph.model.force_model import ForceModel
 from warpsph.run import run
-from warpsph.scene import Scene, resolve
-from warpsph.state import InitialParticles, ParticleState
+from warpsph.config.scene import Scene, resolve
+from warpsph.model.state import InitialParticles, ParticleState
 
 from test_gravity import _planet_like, clustered, evaluate
 from test_planets import T_DYN, planet_scene

@@ -11,17 +11,17 @@ import warp as wp
 
 import warpsph
 from warpsph import preflight
-from warpsph.params import Params
+from warpsph.config.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.sod_box import sod_box_layout
 from warpsph.kernels import hydro
-from warpsph.neighbours import NeighbourGrid
-from warpsph.physics import ForceModel
-from warpsph.scene import load_scene
-from warpsph.scheme import HydroScheme
-from warpsph.state import InitialParticles, ParticleState
-from warpsph.study_report import spherical_metrics
-from warpsph.verification_spherical import kinetic_energy_split
+from warpsph.model.neighbours import NeighbourGrid
+from warpsph.model.force_model import ForceModel
+from warpsph.config.scene import load_scene
+from warpsph.config.scheme import HydroScheme
+from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.studies.report import spherical_metrics
+from warpsph.verify.spherical_errors import kinetic_energy_split
 
 from conftest import SCENES
 

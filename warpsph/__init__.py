@@ -22,10 +22,10 @@ from .errors import Interrupted, NumericalError, OutputError, SceneError  # noqa
 from .io.snapshot import read_snapshot  # noqa: E402
 from .results import load_results  # noqa: E402
 from .run import RunResult, Simulation, resume, run  # noqa: E402
-from .scene import Scene, load_scene  # noqa: E402
+from .config.scene import Scene, load_scene  # noqa: E402
+from .version import __version__  # noqa: E402
 
 __all__ = [
     "load_scene", "run", "resume", "load_results", "read_snapshot",
-    "Scene", "Simulation", "RunResult", "SceneError", "NumericalError", "OutputError", "Interrupted",
+    "Scene", "Simulation", "RunResult", "SceneError", "NumericalError", "OutputError", "Interrupted", "__version__",
 ]
-__version__ = "0.1.0"

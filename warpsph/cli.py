@@ -65,7 +65,7 @@ def _format_summary(summary: dict, out_dir) -> str:
 
 def _describe_keys() -> str:
     """Every scene key with its default and meaning (``python -m warpsph keys``)."""
-    from .scene import PLANET_BODY, SCHEMA, Key, Union
+    from warpsph.config.scene import PLANET_BODY, SCHEMA, Key, Union
 
     lines = []
 
@@ -95,8 +95,8 @@ def main(argv=None) -> int:
     if argv[:1] == ["keys"]:
         print(_describe_keys())
         return 0
-    if argv[:1] == ["study"]:  # python -m warpsph study STUDY.yaml (warpsph/study.py)
-        from .study import main as study_main
+    if argv[:1] == ["study"]:  # python -m warpsph study STUDY.yaml (warpsph/studies/study.py)
+        from warpsph.studies.study import main as study_main
 
         return study_main(argv[1:])
     parser = _parser()
@@ -105,8 +105,8 @@ def main(argv=None) -> int:
         parser.error("give a scene file, or --resume DIR (not both)")
     if args.resume and (args.out or args.overwrite):
         parser.error("--resume continues a run in its own folder: --out and --overwrite do not apply")
-    from .parallel import available_threads
-    from .scene import load_scene, parse_override
+    from warpsph.model.parallel import available_threads
+    from warpsph.config.scene import load_scene, parse_override
 
     try:
         available_threads()  # WARPSPH_THREADS, checked before anything runs
@@ -153,8 +153,8 @@ def main(argv=None) -> int:
 
 
 def _scene_of(out_dir):
-    from .scene import Scene, resolve
-    from .yaml_safe import load_file
+    from warpsph.config.scene import Scene, resolve
+    from warpsph.config.yaml_safe import load_file
 
     return Scene(resolve(load_file(Path(out_dir) / "scene.yaml", "resolved scene")))
 

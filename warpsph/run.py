@@ -17,17 +17,17 @@ from typing import Callable
 import numpy as np
 import warp as wp
 
-from . import diagnostics
+from warpsph.verify import diagnostics
 from .errors import Interrupted, NumericalError, OutputError, SceneError
 from .io.checkpoint import check_next_output, latest_valid, make_checkpoint, restore_checkpoint
 from .initial import build_initial
-from .integrator_choice import make_integrator
-from .params import CheckpointParams, IntegratorParams, Params
-from .physics import ForceModel
-from .scene import Scene
-from .state import ParticleState
-from .stepper import Stepper
-from .verification_registry import verify
+from warpsph.integrate.choice import make_integrator
+from warpsph.config.params import CheckpointParams, IntegratorParams, Params
+from warpsph.model.force_model import ForceModel
+from warpsph.config.scene import Scene
+from warpsph.model.state import ParticleState
+from warpsph.integrate.stepper import Stepper
+from warpsph.verify.registry import verify
 
 
 class UnstableTimeStepWarning(UserWarning):
@@ -119,7 +119,7 @@ def run(
 def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, held: list) -> RunResult:
     """The body of :func:`run`; the lock of a new output folder is appended to ``held``."""
     t_wall0 = clock.perf_counter()
-    from .preflight import check_scene, check_steps, check_time_bins
+    from warpsph.config.preflight import check_scene, check_steps, check_time_bins
 
     params = Params.from_scene(scene)
     check_scene(params, out_dir)  # memory, disk, outputs and steps, before any set-up
@@ -365,9 +365,9 @@ def resume(out_dir, device: str | None = None, progress: bool = False, should_st
     """Continue the run in ``out_dir`` from its newest valid checkpoint.
 
     The folder is locked first (a second resume of it is refused). ``overrides`` may change only
-    the keys of :data:`warpsph.resume_rules.RESUME_KEYS` (e.g. a later ``time.t_end``)."""
+    the keys of :data:`warpsph.config.resume_rules.RESUME_KEYS` (e.g. a later ``time.t_end``)."""
     from .io.lock import FolderLock
-    from .resume_rules import resumable_scene
+    from warpsph.config.resume_rules import resumable_scene
 
     out_dir = Path(out_dir)
     try:

@@ -1,6 +1,6 @@
 # Speed against accuracy for the single gas planet (scenes/planet.yaml: relaxed, then 20 000 s
 # = 11.7 t_dyn undamped). Accuracy: the conservation of energy (|E(t) - E(0)| / |E_grav(0)|, the
-# default metric), of angular momentum and the drift of r90 (see warpsph/study_report.py).
+# default metric), of angular momentum and the drift of r90 (see warpsph/studies/report.py).
 # Cost: stepping wall time; start-up holds the relaxation, which runs once per planet and is
 # cached (~/.cache/warpsph/relaxed), so it is not part of a run's cost.
 #   python -m warpsph study scenes/studies/planet.yaml              -> out/studies/planet/

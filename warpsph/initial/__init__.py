@@ -1,21 +1,9 @@
 """Initial conditions: the particles a scene starts from, built by its ``initial.kind``
-(the registry of kinds is initial/kinds.py)."""
+(what a kind is: its params dataclass, config/params.py; how it is built: initial/kinds.py)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-from ..state import InitialParticles
-from ..units import Units
-
-
-@dataclass
-class Setup:
-    """Initial particles in internal units, the unit system, and internal-unit constants."""
-
-    particles: InitialParticles
-    units: Units
-    internal: dict = field(default_factory=dict)
+from .setup import Setup
 
 
 def build_initial(params, device: str | None = None) -> Setup:
@@ -23,3 +11,6 @@ def build_initial(params, device: str | None = None) -> Setup:
     from .kinds import BUILDERS
 
     return BUILDERS[params.initial.kind](params, device)
+
+
+__all__ = ["Setup", "build_initial"]

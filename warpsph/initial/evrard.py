@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import EvrardSphereParams
-from ..state import InitialParticles
+from warpsph.config.params import EvrardSphereParams
+from warpsph.model.state import InitialParticles
 from .lattice import cubic_lattice
 from .smoothing import initial_smoothing_length
 

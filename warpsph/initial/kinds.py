@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from typing import Callable
 
-from ..params import Params
-from ..units import Units
-from . import Setup
+from warpsph.config.params import Params
+from warpsph.config.units import Units
+from .setup import Setup
 
 
 def _build_tube(params: Params, device) -> Setup:

@@ -11,7 +11,7 @@ Sources (``initial.bodies[k].source``):
 ``snapshot``   A warpsph (SWIFT-layout) HDF5 snapshot, e.g. a relaxed planet from the cache or a
                run's output; taken as it is (positions, velocities, masses, h, internal energy).
 
-Polytrope and lab-file bodies are relaxed first (warpsph.relax: damped, isentropic evolution for
+Polytrope and lab-file bodies are relaxed first (warpsph.initial.relax: damped, isentropic evolution for
 ``relax.dynamical_times`` t_dyn, then at rest). With ``relax.cache`` the relaxed body is written
 as an ordinary warpsph snapshot (SI units) to the cache folder, named by a hash of everything that
 determines it, and reused by later runs:
@@ -47,10 +47,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..params import BodyParams, Params, SmoothingParams
-from ..state import InitialParticles
-from ..units import Units, gravitational_units
-from . import Setup
+from warpsph.config.params import BodyParams, Params, SmoothingParams
+from warpsph.model.state import InitialParticles
+from warpsph.config.units import Units, gravitational_units
+from .setup import Setup
 from .smoothing import initial_smoothing_length
 
 #: Bump when the relaxation or placement changes, so that old cached planets are not reused.
@@ -466,8 +466,8 @@ def relaxed_body(params: Params, k: int, body: Body, device: str, memo: dict | N
             return _read_cached(path, params, k, body)
         except _BadCacheEntry as exc:
             _notice(f"ignoring the cached planet {path}: {exc}; relaxing body {k} again")
-    from ..relax import relax_body
-    from ..relax_criterion import SettleCriterion
+    from warpsph.initial.relax import relax_body
+    from warpsph.initial.relax_criterion import SettleCriterion
 
     particles = _to_internal(body, u, params.hydro.smoothing)
     entropy = _entropy_internal(body, u)

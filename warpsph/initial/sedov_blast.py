@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import SedovBlastParams
-from ..state import InitialParticles
+from warpsph.config.params import SedovBlastParams
+from warpsph.model.state import InitialParticles
 from .lattice import cubic_lattice, per_side
 from .smoothing import initial_smoothing_length
 

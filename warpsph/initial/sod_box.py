@@ -24,8 +24,8 @@ import math
 import numpy as np
 
 from ..errors import SceneError
-from ..params import SodBoxParams
-from ..state import InitialParticles
+from warpsph.config.params import SodBoxParams
+from warpsph.model.state import InitialParticles
 from .smoothing import initial_smoothing_length
 
 

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import RiemannTubeParams
-from ..scene import tube_counts
-from ..state import InitialParticles
+from warpsph.config.params import RiemannTubeParams
+from warpsph.config.scene import tube_counts
+from warpsph.model.state import InitialParticles
 
 
 def riemann_tube(init: RiemannTubeParams, gamma: float, smoothing_length: float | None) -> InitialParticles:

@@ -186,12 +186,3 @@ def atomic_hdf5(path: str | os.PathLike, defer: DeferredSync | None = None, **op
         raise
     atomic_write_bytes(path, hdf5_image(f), defer)
 
-
-def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
-    """Delete the temporary files an interrupted run left in its run folder ``folder``: only
-    warpsph's own temporary names (``.NAME.XXXXXXXX.tmp`` of a name warpsph writes there), regular
-    files, at the top and in warpsph's subfolders, in a folder marked as a run (io/run_folder.py);
-    returns what was removed."""
-    from .run_folder import RUN_LAYOUT, remove_outputs
-
-    return remove_outputs(folder, RUN_LAYOUT, temporaries_only=True)

@@ -28,10 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..preflight import MAX_OUTPUTS
-from ..state import COLUMNS as STATE_COLUMNS
-from ..state import ENERGY
-from ..yaml_safe import short
+from warpsph.config.preflight import MAX_OUTPUTS
+from warpsph.model.state import COLUMNS as STATE_COLUMNS
+from warpsph.model.state import ENERGY
+from warpsph.config.yaml_safe import short
 from .atomic import atomic_hdf5
 from .hdf5_checks import CheckedFile, check_number, check_values
 from .run_folder import numbered_files, remove_file

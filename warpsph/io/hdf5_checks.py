@@ -201,7 +201,7 @@ class CheckedFile:
     def read(self, dataset) -> np.ndarray:
         """The values of a dataset returned by :meth:`dataset`, once the bytes declared so far
         are known to fit in the available memory."""
-        from ..preflight import available_memory_bytes
+        from warpsph.config.preflight import available_memory_bytes
 
         limit = available_memory_bytes()
         if limit is not None and self.declared > limit:

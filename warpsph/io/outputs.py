@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OutputError
-from .atomic import DeferredSync, atomic_write_text, remove_stale_temporaries
+from .atomic import DeferredSync, atomic_write_text
+from .run_folder import remove_stale_temporaries
 from .lock import FolderLock
 from .run_folder import (
     RENDER_OUTPUTS, RUN_LAYOUT, numbered_files, read_marker, remove_file, remove_outputs, write_marker,

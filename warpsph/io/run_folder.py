@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import OutputError, SceneError
+from ..version import __version__
+from .atomic import atomic_write_text
 
 MARKER = ".warpsph-run"
 FORMAT = "warpsph-folder-1"
@@ -137,11 +139,7 @@ def read_marker(folder) -> str | None:
 
 def write_marker(folder, kind: str) -> None:
     """Mark ``folder`` as warpsph's folder of ``kind`` (atomically)."""
-    import warpsph
-
-    from .atomic import atomic_write_text
-
-    text = json.dumps({"format": FORMAT, "kind": kind, "warpsph": warpsph.__version__}, indent=1)
+    text = json.dumps({"format": FORMAT, "kind": kind, "warpsph": __version__}, indent=1)
     atomic_write_text(Path(folder) / MARKER, text + "\n")
 
 
@@ -408,3 +406,11 @@ def check_resume_folder(folder) -> None:
     if kind is not None and kind != "run":
         raise SceneError(f"{folder}: is a warpsph {kind} folder, not a run folder")
     check_no_links(folder, RUN_LAYOUT)
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files an interrupted run left in its run folder ``folder``: only
+    warpsph's own temporary names (``.NAME.XXXXXXXX.tmp`` of a name warpsph writes there), regular
+    files, at the top and in warpsph's subfolders, in a folder marked as a run; returns what was
+    removed."""
+    return remove_outputs(folder, RUN_LAYOUT, temporaries_only=True)

@@ -154,7 +154,7 @@ def _dataset(part, name, data, exponents, a_exponent, description, cgs, cache: d
 
 def _run_groups(scene_data: dict, dimension: int, gamma: float, periodic: bool, internal_cgs: dict, scene_cgs: dict) -> "Layout":
     """The groups that are the same in every snapshot of a run (Code ... Parameters), in order."""
-    from .. import __version__
+    from ..version import __version__
 
     f = Layout()
     code = f.create_group("Code")

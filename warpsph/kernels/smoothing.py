@@ -17,7 +17,7 @@ from typing import Any
 
 import warp as wp
 
-from ..scheme import SMOOTHING_KERNELS
+from warpsph.config.scheme import SMOOTHING_KERNELS
 
 
 @wp.func

@@ -1,4 +1,4 @@
-"""Which particle a thread of a split launch handles (see warpsph/parallel.py).
+"""Which particle a thread of a split launch handles (see warpsph/model/parallel.py).
 
 A pair-loop kernel launched as ``parts`` separate launches (one per host thread) takes the
 particles in blocks of SPLIT_BLOCK, dealt round-robin: part p handles blocks p, p + parts, ...

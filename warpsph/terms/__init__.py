@@ -16,7 +16,7 @@ A term is a :class:`Term` (terms/base.py) and says what it is and does at each p
     checkpoint_state()       dataset name -> device array a resume needs beyond its declared fields
     long_range               True: individual time steps may evaluate it once per block
 
-``registry.TERMS`` lists every term in end-of-step order; ``physics.ForceModel`` builds the wanted
+``registry.TERMS`` lists every term in end-of-step order; ``force_model.ForceModel`` builds the wanted
 ones, calls accumulate in that order after the hydro forces in ``rhs`` and end_of_step in
 ``end_of_step``; checkpoints (io/checkpoint.py) and diagnostics collect the fields and energy().
 Terms that act inside the pair loop (the viscosity form, artificial conductivity) are pair
@@ -24,10 +24,10 @@ functions instead, in kernels/pairs/ (docs/design.md: "How to add a term").
 
 Adding a term: one file here with its Term subclass, its entry in registry.TERMS (a class, or
 ``Lazy("module:Class", section=...)`` to import it only when its scene section is present), and
-its scene section (scene.SCHEMA, params.py). physics.py needs no edit.
+its scene section (scene.SCHEMA, params.py). model/force_model.py needs no edit.
 
 The terms now: the viscosity switch (per-particle alpha_i), the periodic box (wrap),
-self-gravity (warpsph.gravity.SelfGravity, lazy) and an external point mass (point_mass.PointMass,
+self-gravity (warpsph.terms.self_gravity.SelfGravity, lazy) and an external point mass (point_mass.PointMass,
 lazy).
 """
 

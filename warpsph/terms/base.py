@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
-from ..units import Units
+from warpsph.config.units import Units
 
 
 @dataclass(frozen=True)

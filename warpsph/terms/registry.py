@@ -33,7 +33,7 @@ class Lazy:
 TERMS = (
     ViscositySwitch,
     PeriodicBox,
-    Lazy("warpsph.gravity:SelfGravity", section="gravity"),
+    Lazy("warpsph.terms.self_gravity:SelfGravity", section="gravity"),
     Lazy("warpsph.terms.point_mass:PointMass", section="point_mass"),
 )
 

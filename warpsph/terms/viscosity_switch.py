@@ -3,9 +3,9 @@ Cullen & Dehnen 2010; kernels/hydro.morris_monaghan_update, cullen_dehnen_update
 
 from __future__ import annotations
 
-from ..fields import Field
+from warpsph.model.fields import Field
 from ..kernels import hydro
-from ..scheme import ViscositySwitchKind
+from warpsph.config.scheme import ViscositySwitchKind
 from .base import Term
 
 

@@ -1,4 +1,4 @@
-"""Pair kernels of the hydrodynamics, generated for one scheme (warpsph.scheme.HydroScheme).
+"""Pair kernels of the hydrodynamics, generated for one scheme (warpsph.config.scheme.HydroScheme).
 
 Files by term: density.py (summation density, the adaptive-h solve), forces.py (pressure force,
 de/dt, the switch's div v and v_signal), viscosity.py (Pi_ij), conductivity.py (Price 2008),

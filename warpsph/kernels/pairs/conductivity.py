@@ -15,7 +15,7 @@ from typing import Any
 
 import warp as wp
 
-from ...scheme import CONDUCTIVITY_SIGNALS
+from warpsph.config.scheme import CONDUCTIVITY_SIGNALS
 
 
 def conductivity_term(signal: int):

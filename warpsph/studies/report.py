@@ -38,9 +38,9 @@ import statistics
 import time
 from pathlib import Path
 
-from .io.atomic import atomic_path, atomic_write_text
-from .params import Params
-from .verification_registry import verification_of
+from warpsph.io.atomic import atomic_path, atomic_write_text
+from warpsph.config.params import Params
+from warpsph.verify.registry import verification_of
 
 L1_METRICS = ("l1_density", "l1_velocity", "l1_pressure", "l1_internal_energy")
 PLANET_METRICS = ("angular_momentum_error", "r90_drift")
@@ -177,7 +177,7 @@ def total_mass(params: Params) -> float:
         if body.source == "polytrope":
             total += body.mass
         else:
-            from .initial.planets import load_body
+            from warpsph.initial.planets import load_body
 
             total += load_body(params, k).mass
     return total

@@ -12,13 +12,13 @@ run's own force model (hydro + self-gravity, same smoothing, same precision and 
     set settles is therefore discarded instead of puffing the planet up.
 
 for ``relax.dynamical_times`` t_dyn = sqrt(R^3 / (G M)), or, given a stop rule
-(:class:`warpsph.relax_criterion.SettleCriterion`, asked after every whole t_dyn), until it says
+(:class:`warpsph.initial.relax_criterion.SettleCriterion`, asked after every whole t_dyn), until it says
 the planet has settled or its cap is reached. At the end the velocities are set to
 zero, the body is recentred on its centre of mass, the density is evaluated once more and
 e_i = A_i rho_i^(Gamma-1) / (gamma-1) is set from it, so the run starts from a consistent state.
 
 Time steps are leapfrog steps with the scene's Courant and force factors, taken by the run's own
-time loop (:class:`warpsph.stepper.Stepper`): the damping and the adiabat are its per-step hook
+time loop (:class:`warpsph.integrate.stepper.Stepper`): the damping and the adiabat are its per-step hook
 (one extra launch after each step), the neighbour grid is refitted every 0.1 t_dyn.
 """
 
@@ -31,13 +31,13 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from .integrators import Leapfrog
-from .kernels import instantiate
-from .params import Params
-from .physics import ForceModel
-from .preflight import check_steps
-from .state import InitialParticles, ParticleState
-from .stepper import RefitEvery, Stepper
+from warpsph.integrate.integrators import Leapfrog
+from warpsph.kernels import instantiate
+from warpsph.config.params import Params
+from warpsph.model.force_model import ForceModel
+from warpsph.config.preflight import check_steps
+from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.integrate.stepper import RefitEvery, Stepper
 
 
 @wp.kernel

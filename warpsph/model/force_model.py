@@ -34,17 +34,17 @@ import math
 import numpy as np
 import warp as wp
 
-from .fields import Fields, hydro_fields
-from .kernels import hydro, pairs
-from .kernels import reduce as reduce_kernels
-from .neighbours import NeighbourGrid
-from .parallel import Launcher, pair_candidates
-from .reduction import Reducer
-from .params import Params
-from .scheme import HydroScheme
-from .terms import Term, TermSetup, wanted_terms
-from .state import ParticleState
-from .units import Units
+from warpsph.model.fields import Fields, hydro_fields
+from warpsph.kernels import hydro, pairs
+from warpsph.kernels import reduce as reduce_kernels
+from warpsph.model.neighbours import NeighbourGrid
+from warpsph.model.parallel import Launcher, pair_candidates
+from warpsph.model.reduction import Reducer
+from warpsph.config.params import Params
+from warpsph.config.scheme import HydroScheme
+from warpsph.terms import Term, TermSetup, wanted_terms
+from warpsph.model.state import ParticleState
+from warpsph.config.units import Units
 
 
 class SchemeKernels:

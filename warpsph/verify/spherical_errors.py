@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact.sedov import SedovSolution
-from .exact.spherical_lagrangian import evrard_sphere
-from .params import Params
+from warpsph.verify.exact.sedov import SedovSolution
+from warpsph.verify.exact.spherical_lagrangian import evrard_sphere
+from warpsph.config.params import Params
 
 #: radial bins per shock radius for the binned Sedov profile (shock position and peak)
 SEDOV_BINS_PER_RADIUS = 100

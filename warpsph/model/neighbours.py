@@ -1,5 +1,5 @@
 """The neighbour query: a ``wp.HashGrid`` whose cell size is the support radius 2 h_max (or a
-typical h's, see physics.ForceModel.refit_grid), kept in two copies.
+typical h's, see force_model.ForceModel.refit_grid), kept in two copies.
 
 Memory order: the grid built over the particles' positions gives their cell order (Warp's
 ``hash_grid_point_id``); the positions (and, after the density pass, h) are then copied into
@@ -163,7 +163,7 @@ class NeighbourGrid:
     def build(self, points: wp.array) -> None:
         """Bucket the points (device vec3 array) into the grid, copy them into its cell order and
         bucket the copies into the sorted grid (see the module docstring)."""
-        from .kernels import hydro
+        from warpsph.kernels import hydro
 
         self.grid.build(points, self.cell_size)
         if not self.cell_ordered:
@@ -173,7 +173,7 @@ class NeighbourGrid:
 
     def sort_h(self, h: wp.array) -> None:
         """sorted_h = h in cell order (after the density pass has set h)."""
-        from .kernels import hydro
+        from warpsph.kernels import hydro
 
         if not self.cell_ordered:
             return

@@ -67,14 +67,14 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from .errors import NumericalError
-from .integrators import Integrator
-from .kernels import hydro
-from .kernels.pairs.limiter import limiter_context, limiter_kernel
-from .kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
-from .kernels.pairs.structs import fill
-from .kernels.timebins import BinOptions, block_fields, timebin_kernels
-from .scheme import GravitySteps
+from warpsph.errors import NumericalError
+from warpsph.integrate.integrators import Integrator
+from warpsph.kernels import hydro
+from warpsph.kernels.pairs.limiter import limiter_context, limiter_kernel
+from warpsph.kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
+from warpsph.kernels.pairs.structs import fill
+from warpsph.kernels.timebins import BinOptions, block_fields, timebin_kernels
+from warpsph.config.scheme import GravitySteps
 
 
 class IndividualLeapfrog(Integrator):

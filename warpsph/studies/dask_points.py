@@ -3,7 +3,7 @@
     python -m warpsph study STUDY.yaml                               # a LocalCluster, `workers` at once
     python -m warpsph study STUDY.yaml --scheduler tcp://HOST:8786   # a running Dask cluster
 
-Each point is one task, :func:`warpsph.study.run_point`: on its worker it runs the point's own
+Each point is one task, :func:`warpsph.studies.study.run_point`: on its worker it runs the point's own
 ``python -m warpsph SCENE --out DIR/points/NNN --set ...`` process (with the study's timeout) and
 returns the point's row; the rows are gathered here as they finish. So the study folder must be
 on a file system the workers share (any cluster's home or project space; trivially so for the
@@ -19,8 +19,8 @@ from __future__ import annotations
 import contextlib
 import logging
 
-from .errors import SceneError
-from .yaml_safe import cut, short
+from warpsph.errors import SceneError
+from warpsph.config.yaml_safe import cut, short
 
 CONNECT_TIMEOUT_S = 10
 

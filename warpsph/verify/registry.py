@@ -3,7 +3,7 @@
 An entry says which initial-condition kinds its exact solution applies to, when it scores (on
 the final particles at t_end, or on the diagnostics of every output), how (``score``), under
 which key summary.json holds its figures, and which figure a study reports as its accuracy by
-default (study_report.py). A new verification is its comparison function and one entry here.
+default (studies/report.py). A new verification is its comparison function and one entry here.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .params import Params, VerificationParams
-from .verification import riemann_errors
+from warpsph.config.params import Params, VerificationParams
+from warpsph.verify.riemann_errors import riemann_errors
 
 
 @dataclass(frozen=True)
@@ -33,13 +33,13 @@ def _riemann(params: Params, final: dict, t: float, records: list) -> dict:
 
 
 def _sedov(params: Params, final: dict, t: float, records: list) -> dict:
-    from .verification_spherical import sedov_errors  # when used: exact/sedov.py loads scipy
+    from warpsph.verify.spherical_errors import sedov_errors  # when used: exact/sedov.py loads scipy
 
     return sedov_errors(params, final, t)
 
 
 def _collapse(params: Params, final: dict, t: float, records: list) -> dict:
-    from .verification_spherical import collapse_energies  # when used, as _sedov's
+    from warpsph.verify.spherical_errors import collapse_energies  # when used, as _sedov's
 
     return collapse_energies(params, records)
 

@@ -13,9 +13,9 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
-from .errors import SceneError
-from .scene import Scene, resolve
-from .yaml_safe import loads, read_text, short
+from warpsph.errors import SceneError
+from warpsph.config.scene import Scene, resolve
+from warpsph.config.yaml_safe import loads, read_text, short
 
 #: Keys a resume may change (``--resume DIR --set time.t_end=...``).
 RESUME_KEYS = ("time.t_end", "checkpoints.interval", "checkpoints.wall_interval", "checkpoints.keep", "integrator.max_steps")

@@ -1,4 +1,4 @@
-"""A tiny, safe arithmetic language for derived study values (``warpsph.study``).
+"""A tiny, safe arithmetic language for derived study values (``warpsph.studies.study``).
 
     "0.01 * 400 / initial.particles"        "sqrt(params.h_factor) * 2"        "-(2 ** 3)"
 

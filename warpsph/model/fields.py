@@ -1,6 +1,6 @@
 """The optional per-particle fields of a run: declared per option, allocated once, in one container.
 
-Every scene has the arrays of :class:`warpsph.state.ParticleState` (Y, F, mass, h, density,
+Every scene has the arrays of :class:`warpsph.model.state.ParticleState` (Y, F, mass, h, density,
 pressure, ...): the kernels, integrators and outputs rely on them always being there, in a
 fixed layout, so they stay in the state. What only some options need (the switch's alpha_i, the
 velocity-gradient pass's Balsara factor and limiter, the neighbour reach, the adaptive-softening
@@ -100,7 +100,7 @@ class Fields:
 
 
 def hydro_fields(scheme) -> list[Field]:
-    """The fields the hydrodynamic passes of ``scheme`` read or write (physics.ForceModel).
+    """The fields the hydrodynamic passes of ``scheme`` read or write (force_model.ForceModel).
 
     div_v_old: div v of the previous step, the Cullen & Dehnen switch's and the gradient pass's.
     balsara / gradient_limiter: the gradient pass writes them (2-D/3-D); without it (1-D) they

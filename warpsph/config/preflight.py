@@ -25,8 +25,8 @@ import os
 import shutil
 from pathlib import Path
 
-from .errors import SceneError
-from .params import Params
+from warpsph.errors import SceneError
+from warpsph.config.params import Params
 
 #: Host and device memory one particle needs during a run, by dimension, about 1.3x the measured
 #: peaks (module docstring) [bytes].

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .kernels import reduce as rk
+from warpsph.kernels import reduce as rk
 
 #: Chunk length of the first reduction pass: long enough that the second pass is short, short
 #: enough that a GPU still gets n/chunk parallel threads. The row-local segments of a step are

@@ -26,14 +26,14 @@ A study file (YAML; ready-made ones in scenes/studies/):
     timeout_s: 3600                # per point: a point over it is stopped and recorded as timeout
     out: out/studies/lab_tube      # relative to the current folder (default out/studies/NAME)
 
-Derived values are arithmetic over dotted keys and params (warpsph.arith: + - * / ** and a few
+Derived values are arithmetic over dotted keys and params (warpsph.studies.arith: + - * / ** and a few
 functions; nothing is eval-ed). A key's value for a point is, in order: what the point sets, a
 derived rule, ``base``, the scene file, the scene default.
 
 Every point is validated as a scene before anything runs: a bad study gives one line naming the
 file and key, exit 2, and nothing is written. Each point then runs as its own
 ``python -m warpsph SCENE --out DIR/points/NNN --set ...`` process, one dask.distributed task per
-point (warpsph/study_dask.py: a LocalCluster, or the cluster of ``--scheduler``), so points run in
+point (warpsph/studies/dask_points.py: a LocalCluster, or the cluster of ``--scheduler``), so points run in
 parallel and a point that fails (a numerical failure, exit 3; a refused fixed dt, exit 2; a timeout) is recorded
 with its message while the study goes on. Outputs in the study folder (see study_report):
 points.csv, table.md, pareto.png, study.yaml (the expanded points), points/NNN/ (each point's
@@ -59,12 +59,12 @@ from pathlib import Path
 from typing import Any
 
 
-from . import arith
-from .argparsing import OneLineParser
-from .errors import OutputError, SceneError
-from .io.atomic import atomic_write_text
-from .preflight import check_study_size
-from .yaml_safe import dumps, load_file
+from warpsph.studies import arith
+from warpsph.argparsing import OneLineParser
+from warpsph.errors import OutputError, SceneError
+from warpsph.io.atomic import atomic_write_text
+from warpsph.config.preflight import check_study_size
+from warpsph.config.yaml_safe import dumps, load_file
 
 STUDY_KEYS = {
     "name": "short name (default: the file name)",
@@ -152,7 +152,7 @@ def _yaml_value(value) -> str:
 
 def load_study(path, out: str | None = None, workers: int | None = None) -> Study:
     """Read, validate and expand a study file. Raises SceneError (one line naming file and key)."""
-    from .scene import load_scene
+    from warpsph.config.scene import load_scene
 
     path = Path(path)
     where = str(path)
@@ -256,8 +256,8 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
         point_maps.append(("scene", {}))  # no sweep, no points: the scene as it is
 
     metric = raw.get("metric")
-    from .params import Params
-    from .study_report import METRICS, default_metric
+    from warpsph.config.params import Params
+    from warpsph.studies.report import METRICS, default_metric
 
     if metric is None:
         metric = default_metric(Params.from_scene(scene))
@@ -399,8 +399,8 @@ def _status_of(code: int) -> str:
 
 def run_point(study: Study, point: Point, point_dir: Path) -> dict:
     """Run one point in its own process; the row of points.csv (see study_report.point_row)."""
-    from .io.run_folder import read_marker
-    from .study_report import point_row
+    from warpsph.io.run_folder import read_marker
+    from warpsph.studies.report import point_row
 
     point_dir.mkdir(parents=True, exist_ok=True)
     try:
@@ -411,7 +411,7 @@ def run_point(study: Study, point: Point, point_dir: Path) -> dict:
     env = dict(os.environ)
     if "WARPSPH_THREADS" not in env:
         # points run side by side share the cores (parallel.py would give each all of them)
-        from .parallel import available_threads
+        from warpsph.model.parallel import available_threads
 
         env["WARPSPH_THREADS"] = str(max(1, available_threads() // study.workers))
     t0 = time.perf_counter()
@@ -441,7 +441,7 @@ def prepare_out(study: Study, overwrite: bool) -> None:
     ``overwrite``, and with it one not marked as a warpsph study; mark it, and on ``overwrite``
     remove only the study's own files (io/run_folder.py: the reports, and in points/NNN the
     study's files and, where a point folder is marked as a run, the run's files)."""
-    from .io import run_folder
+    from warpsph.io import run_folder
 
     out = study.out
     run_folder.check_new_folder(out, run_folder.STUDY_LAYOUT, overwrite, "study folder")
@@ -472,8 +472,8 @@ def expanded_yaml(study: Study, machine: dict | None = None, started: float | No
 def run_study(study: Study, overwrite: bool = False, log=None, scheduler: str | None = None) -> list[dict]:
     """Run every point as a task on dask.distributed (``scheduler``'s cluster, or a LocalCluster
     of ``study.workers`` workers; see study_dask) and write the study outputs; returns the rows."""
-    from .study_dask import run_tasks, study_client
-    from .study_report import write_reports
+    from warpsph.studies.dask_points import run_tasks, study_client
+    from warpsph.studies.report import write_reports
 
     log = log or (lambda text: print(text, file=sys.stderr, flush=True))
     n = len(study.points)
@@ -512,7 +512,7 @@ def run_study(study: Study, overwrite: bool = False, log=None, scheduler: str | 
 
 def rewrite_reports(study: Study) -> list[dict]:
     """points.csv, table.md and pareto.png again from each point's point.json (no runs)."""
-    from .study_report import not_run_row, write_reports
+    from warpsph.studies.report import not_run_row, write_reports
 
     rows = []
     for p in study.points:
@@ -550,7 +550,7 @@ def _particles(study: Study, point: Point) -> float:
 
 
 def _ordered(study: Study, rows: dict) -> list[dict]:
-    from .study_report import not_run_row
+    from warpsph.studies.report import not_run_row
 
     return [rows.get(p.index) or not_run_row(study, p) for p in study.points]
 
@@ -599,7 +599,7 @@ def main(argv) -> int:
         if args.workers is not None and args.workers < 1:
             raise SceneError(f"--workers: expected a whole number >= 1, got {args.workers}")
         if args.scheduler is not None:
-            from .study_dask import check_scheduler
+            from warpsph.studies.dask_points import check_scheduler
 
             check_scheduler(args.scheduler)
         study = load_study(args.study, out=args.out, workers=args.workers)

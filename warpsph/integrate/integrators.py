@@ -14,10 +14,10 @@ import os
 import numpy as np
 import warp as wp
 
-from .errors import NumericalError
-from .kernels import integrate as ik
-from .kernels import reduce as rk
-from .state import COLUMNS
+from warpsph.errors import NumericalError
+from warpsph.kernels import integrate as ik
+from warpsph.kernels import reduce as rk
+from warpsph.model.state import COLUMNS
 
 
 class Integrator:

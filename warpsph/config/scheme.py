@@ -1,7 +1,7 @@
 """The hydrodynamics scheme of a scene: every discrete choice of the force evaluation, frozen.
 
 :class:`HydroScheme` is built once from a run's typed parameters (``HydroScheme.from_params``)
-and is what the force model (physics.py) reads its options from; values come from the resolved
+and is what the force model (model/force_model.py) reads its options from; values come from the resolved
 scene, whose defaults the schema (scene.py) fills, so no default is repeated here. Continuous parameters
 (gamma, alpha, beta, eta, ...) are not part of the scheme: they are launch arguments. The box
 (period and box_lo, one value per axis; period 0 = open axis) is recorded here too; the kernels
@@ -133,7 +133,7 @@ class HydroScheme:
         ``dimension`` dimensions (the particles', which tests may choose apart from the scene's).
         ``box`` = (box_lo, period), two 3-tuples, replaces the initial conditions' periodic box
         (``periodic_box``). ``reach``, ``levels`` and ``levels_above`` are the force model's
-        neighbour-search policy (physics.ForceModel): with adaptive h the per-particle reach is
+        neighbour-search policy (force_model.ForceModel): with adaptive h the per-particle reach is
         used if ``reach`` (2-D/3-D: from ``levels_above`` particles on, with ``levels`` h-level
         grids); they change the cost, never the pairs summed."""
         hydro, visc = params.hydro, params.hydro.viscosity

@@ -31,7 +31,7 @@ from typing import Callable
 import numpy as np
 import warp as wp
 
-from .errors import NumericalError
+from warpsph.errors import NumericalError
 
 
 def refit_at_outputs(t: float, at_output: bool) -> bool:
@@ -57,7 +57,7 @@ class Stepper:
 
     ``fixed_dt`` (internal units) replaces the integrator's suggestion; ``max_steps`` bounds the
     step count (a NumericalError when reached); ``t``, ``step``, ``next_target`` start a resumed
-    loop where it stopped. ``units`` (warpsph.units.Units) scales times and energies in messages;
+    loop where it stopped. ``units`` (warpsph.config.units.Units) scales times and energies in messages;
     ``label`` names a step in them ("step", "relaxation step").
     """
 

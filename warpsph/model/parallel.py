@@ -32,9 +32,9 @@ from typing import NamedTuple
 
 import warp as wp
 
-from . import reduction
-from .gravity_method import resolve_method
-from .kernels.split import SPLIT_BLOCK
+from warpsph.model import reduction
+from warpsph.config.gravity_method import resolve_method
+from warpsph.kernels.split import SPLIT_BLOCK
 
 #: Split pair loops from this many particles on, for a 1-D tube's ~21 pair candidates per
 #: particle. A split phase costs about 60 us of hand-off on this project's CPU; a density pass

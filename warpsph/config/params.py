@@ -296,7 +296,7 @@ class VerificationParams:
     shells: int
 
     #: verification.exact -> the initial.kind values its exact solution applies to (checked when
-    #: a scene is read; verification_registry.py scores them)
+    #: a scene is read; verify/registry.py scores them)
     APPLIES_TO: ClassVar[dict] = {
         "riemann": ("riemann_tube", "sod_box"),
         "sedov": ("sedov_blast",),

@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import SceneError
-from .yaml_safe import dumps, load_file, loads, short
-from .params import INITIAL_PARAMS, VerificationParams
-from .scheme import support_radius_factor
+from warpsph.errors import SceneError
+from warpsph.config.yaml_safe import dumps, load_file, loads, short
+from warpsph.config.params import INITIAL_PARAMS, VerificationParams
+from warpsph.config.scheme import support_radius_factor
 
 REQUIRED = object()  # marker: the key has no default
 
@@ -132,7 +132,7 @@ SCHEMA = Section(
                                 "dynamical_times": Key("float", 5.0, "least damped relaxation length in t_dyn = sqrt(R^3/GM) (polytrope and lab_file sources; 0 = none); it goes on until settled (below), up to max_dynamical_times", ge=0.0),
                                 "max_dynamical_times": Key("float", 30.0, "cap on the relaxation length in t_dyn (>= dynamical_times; equal to it: a fixed length)", ge=0.0),
                                 "settled_kinetic_energy": Key("float", 3.0e-5, "settled when the kinetic energy is below this many G M^2/R ...", ge=0.0),
-                                "settled_r90_change": Key("float", 1.0e-3, "... and r90 changes by less than this fraction per t_dyn over the last two t_dyn (warpsph/relax_criterion.py)", ge=0.0),
+                                "settled_r90_change": Key("float", 1.0e-3, "... and r90 changes by less than this fraction per t_dyn over the last two t_dyn (warpsph/initial/relax_criterion.py)", ge=0.0),
                                 "damping_time": Key("float", 0.5, "velocities decay as exp(-t / (damping_time t_dyn)) while relaxing", gt=0.0),
                                 "cache": Key("bool", True, "save the relaxed planet as a snapshot and reuse it"),
                                 "cache_dir": Key("str", None, "folder of relaxed planets (relative to the scene file); default $WARPSPH_CACHE_DIR or ~/.cache/warpsph/relaxed", nullable=True),

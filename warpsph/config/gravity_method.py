@@ -1,6 +1,6 @@
 """Which self-gravity sum a run uses (``gravity.method``), decided without the gravity kernels.
 
-Kept apart from gravity.py so that the thread policy (parallel.pair_candidates) and the term
+Kept apart from terms/self_gravity.py so that the thread policy (parallel.pair_candidates) and the term
 registry can ask without importing (and compiling) the gravity modules.
 """
 

@@ -27,10 +27,10 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from .fields import Field
-from .gravity_method import TREE_ABOVE, resolve_method  # noqa: F401 (TREE_ABOVE: re-exported)
-from .kernels import gravity as gk
-from .terms.base import Term
+from warpsph.model.fields import Field
+from warpsph.config.gravity_method import TREE_ABOVE, resolve_method  # noqa: F401 (TREE_ABOVE: re-exported)
+from warpsph.kernels import gravity as gk
+from warpsph.terms.base import Term
 
 #: Chunk length of the bounding-box reduction (as in reduction.py).
 _CHUNK = 1024
@@ -51,7 +51,7 @@ class GravityTree:
         """``correction``: the walk adds the adaptive-softening correction (kernels/tree.py's
         kernels are generated with or without it); ``softening``: the fixed spline softening
         length h (internal units) of every pair, or None for h_i, h_j."""
-        from .kernels import tree
+        from warpsph.kernels import tree
 
         self.launcher = launcher
         self.fixed = softening is not None
@@ -118,7 +118,7 @@ class GravityTree:
 
     def use_correction(self, on: bool) -> None:
         """Walk with (or without) the adaptive-softening correction from now on."""
-        from .kernels import tree
+        from warpsph.kernels import tree
 
         self.tk = tree.tree_kernels(on, self.state.scalar, self.fixed)
 
@@ -176,12 +176,12 @@ class SelfGravity(Term):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the run's
         gravity parameters (params.GravityParams: method, opening_angle, leaf_size, group_size);
         ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).
-        ``zeta_from_density``: the density pass fills ``self.zeta`` (physics.ForceModel does, from
+        ``zeta_from_density``: the density pass fills ``self.zeta`` (force_model.ForceModel does, from
         the same pairs); otherwise accumulate() computes it with a pass over the hash grid. ``zeta``:
         the array it goes into (the run's field; default: one of its own). ``softening``:
         gravity.softening's Plummer-equivalent epsilon in internal units, or None (``adaptive``:
         the pairs are softened by h_i, h_j)."""
-        from .parallel import Launcher
+        from warpsph.model.parallel import Launcher
 
         self.launcher = launcher if launcher is not None else Launcher(state.device, state.count)
         self.state = state

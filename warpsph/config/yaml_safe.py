@@ -21,7 +21,7 @@ from pathlib import Path
 
 import yaml
 
-from .errors import SceneError
+from warpsph.errors import SceneError
 
 #: Largest scene or study file read [bytes]; the shipped ones are below 4 KiB.
 MAX_FILE_BYTES = 1 << 20

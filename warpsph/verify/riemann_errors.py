@@ -3,8 +3,8 @@ section ``verification``): particle means over the x window, so a 3-D box is sco
 
 from __future__ import annotations
 
-from .exact.riemann import GasState, RiemannSolution, l1_errors
-from .params import Params
+from warpsph.verify.exact.riemann import GasState, RiemannSolution, l1_errors
+from warpsph.config.params import Params
 
 
 def exact_solution(params: Params) -> RiemannSolution | None:
