@@ -48,7 +48,7 @@ import json, sys, time
 import warp as wp
 wp.config.quiet = True
 import warpsph
-from warpsph import parallel
+from warpsph.model import parallel
 from warpsph.run import Simulation
 
 scene_name, steps, warm = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])

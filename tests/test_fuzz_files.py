@@ -340,7 +340,7 @@ def apply_cache(f, kind, args, tmp) -> bool | None:
 def test_mutated_cache_entries_are_used_or_ignored_with_one_notice(
     mutation, cached_planet, tmp_path, monkeypatch, capsys
 ):
-    from warpsph import relax
+    from warpsph.initial import relax
     from warpsph.initial.planets import planets_setup
 
     scene, entry, pristine = cached_planet

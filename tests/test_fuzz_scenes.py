@@ -14,7 +14,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from warpsph import preflight  # noqa: E402
+from warpsph.config import preflight  # noqa: E402
 from warpsph.config.params import Params  # noqa: E402
 from warpsph.errors import SceneError  # noqa: E402
 from warpsph.initial import build_initial  # noqa: E402

@@ -10,7 +10,7 @@ import pytest
 import warp as wp
 
 import warpsph
-from warpsph import parallel
+from warpsph.model import parallel
 from warpsph.config.params import Params
 from warpsph.model.force_model import ForceModel
 
@@ -84,7 +84,7 @@ def test_level_grids_find_the_pairs_of_the_full_query():
 
 
 def _run(scene_file, threads, monkeypatch, overrides):
-    from warpsph import reduction
+    from warpsph.model import reduction
 
     monkeypatch.setattr(parallel, "SPLIT_ABOVE", 0)
     monkeypatch.setattr(ForceModel, "LEVELS_ABOVE", 0)  # the reach marks and level grids too
@@ -159,7 +159,7 @@ def test_cell_ordered_copies_change_no_bit(monkeypatch):
     """The cell-ordered copies (neighbours.NeighbourGrid, used from CELL_ORDER_ABOVE particles
     on) only change where the candidates are read from: a collision with them forced on is
     bitwise the run without them (adaptive h, level grids, tree gravity, two threads)."""
-    from warpsph import neighbours
+    from warpsph.model import neighbours
 
     overrides = {
         "initial.bodies": [{"particles": 300}, {"particles": 300}],

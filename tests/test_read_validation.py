@@ -551,7 +551,7 @@ def test_render_of_a_declared_2_40_row_snapshot_end_to_end(sod_run, tmp_path):
 def _relax_once(tmp_path, monkeypatch, mass=6e24):
     """A planets scene whose body is relaxed (0.2 t_dyn, 60 particles) into tmp_path/cache;
     returns the scene, its cache entry and a counter of later relaxations."""
-    from warpsph import relax
+    from warpsph.initial import relax
     from warpsph.initial.planets import planets_setup
 
     path = planet_scene(

@@ -148,7 +148,7 @@ def test_planet_energy_converges_at_second_order(tmp_path):
 
 def test_softening_reaches_relaxation_and_run_in_internal_units(tmp_path, monkeypatch):
     """Relaxation (the body's units) and the run (the first body's units) both get epsilon / R."""
-    from warpsph import gravity
+    from warpsph.terms import self_gravity
 
     seen = []
     original = self_gravity.SelfGravity.__init__

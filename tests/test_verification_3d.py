@@ -10,7 +10,7 @@ import pytest
 import warp as wp
 
 import warpsph
-from warpsph import preflight
+from warpsph.config import preflight
 from warpsph.config.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.sod_box import sod_box_layout
