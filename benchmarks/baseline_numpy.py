@@ -91,8 +91,9 @@ def _density(x: np.ndarray, mj: np.ndarray, h: float) -> np.ndarray:
     alpha_d = 1.0 / h
     for blk in _row_blocks(n):
         R = np.abs(x[blk, None] - x[None, :]) / h
-        w = np.where(R < 1.0, 2.0 / 3.0 - R * R + 0.5 * R ** 3,
-                     np.where(R < 2.0, (2.0 - np.minimum(R, 2.0)) ** 3 / 6.0, 0.0))
+        w = np.where(
+            R < 1.0, 2.0 / 3.0 - R * R + 0.5 * R**3, np.where(R < 2.0, (2.0 - np.minimum(R, 2.0)) ** 3 / 6.0, 0.0)
+        )
         rho[blk] = alpha_d * (w @ mj)
     return rho
 
@@ -121,36 +122,39 @@ def rhs_dense(x, v, e, m, h, gamma=GAMMA, alpha=1.0, beta=1.0, adiabatic_c=False
     rho = _density(x, mj, h)
     p = (gamma - 1.0) * rho * e
     c = np.sqrt((gamma * (gamma - 1.0) if adiabatic_c else (gamma - 1.0)) * np.maximum(e, 0.0))
-    P = p / rho ** 2
+    P = p / rho**2
 
     alpha_d = 1.0 / h
     eps2 = (0.1 * h) ** 2
     dvdt = np.empty(n)
     dedt = np.empty(n)
     for blk in _row_blocks(n):
-        dx = x[blk, None] - x[None, :]                      # x_ij
+        dx = x[blk, None] - x[None, :]  # x_ij
         r = np.abs(dx)
         R = r / h
         # grad_i W_ij, eq. (2); in 1-D dx / r = sign(dx), so the outer branch needs no 1/r.
         grad = alpha_d * np.where(
-            R < 1.0, (-2.0 + 1.5 * R) * dx / h ** 2,
-            np.where(R < 2.0, -0.5 * (2.0 - np.minimum(R, 2.0)) ** 2 * np.sign(dx) / h, 0.0))
-        dv = v[blk, None] - v[None, :]                      # v_ij
-        vx = dv * dx                                         # v_ij . x_ij
-        phi = h * vx / (r * r + eps2)                        # eq. (11)
-        cbar = 0.5 * (c[blk, None] + c[None, :])             # eq. (12)
+            R < 1.0,
+            (-2.0 + 1.5 * R) * dx / h**2,
+            np.where(R < 2.0, -0.5 * (2.0 - np.minimum(R, 2.0)) ** 2 * np.sign(dx) / h, 0.0),
+        )
+        dv = v[blk, None] - v[None, :]  # v_ij
+        vx = dv * dx  # v_ij . x_ij
+        phi = h * vx / (r * r + eps2)  # eq. (11)
+        cbar = 0.5 * (c[blk, None] + c[None, :])  # eq. (12)
         rhobar = 0.5 * (rho[blk, None] + rho[None, :])
         visc = np.where(vx < 0.0, (-alpha * cbar * phi + beta * phi * phi) / rhobar, 0.0)  # (10)
         del phi, cbar, rhobar, r, R
-        coef = (P[blk, None] + P[None, :] + visc) * grad     # (P_i + P_j + Pi_ij) grad_i W_ij
+        coef = (P[blk, None] + P[None, :] + visc) * grad  # (P_i + P_j + Pi_ij) grad_i W_ij
         del visc, grad
-        dvdt[blk] = -(coef @ mj)                             # eq. (9)
-        dedt[blk] = 0.5 * ((coef * dv) @ mj)                 # eq. (14)
+        dvdt[blk] = -(coef @ mj)  # eq. (9)
+        dedt[blk] = 0.5 * ((coef * dv) @ mj)  # eq. (14)
     return dvdt, dedt, rho, p
 
 
-def simulate(n: int = 400, h: float | None = None, t_end: float = 0.2,
-             rtol=1e-3, atol=1e-6, adiabatic_c: bool = False) -> dict:
+def simulate(
+    n: int = 400, h: float | None = None, t_end: float = 0.2, rtol=1e-3, atol=1e-6, adiabatic_c: bool = False
+) -> dict:
     """Integrate the lab tube with solve_ivp(RK45) on y = [x, v, e].
 
     ``h=None`` means h = 0.01 * 400 / n (h = 0.01 at the lab's n = 400, fixed neighbour count).
@@ -164,7 +168,7 @@ def simulate(n: int = 400, h: float | None = None, t_end: float = 0.2,
     mj = np.full(n, m)
 
     def fun(_t, y):
-        x, v, e = y[:n], y[n:2 * n], y[2 * n:]
+        x, v, e = y[:n], y[n : 2 * n], y[2 * n :]
         dvdt, dedt, _, _ = rhs_dense(x, v, e, mj, h, adiabatic_c=adiabatic_c)
         return np.concatenate([v, dvdt, dedt])
 
@@ -177,11 +181,10 @@ def simulate(n: int = 400, h: float | None = None, t_end: float = 0.2,
     if not sol.success:
         raise RuntimeError(f"solve_ivp failed: {sol.message}")
     y = sol.y[:, -1]
-    x, v, e = y[:n].copy(), y[n:2 * n].copy(), y[2 * n:].copy()
+    x, v, e = y[:n].copy(), y[n : 2 * n].copy(), y[2 * n :].copy()
     rho = _density(x, mj, h)
     p = (GAMMA - 1.0) * rho * e
-    return {"x": x, "v": v, "e": e, "rho": rho, "p": p,
-            "wall_s": wall, "nfev": int(sol.nfev), "h": h}
+    return {"x": x, "v": v, "e": e, "rho": rho, "p": p, "wall_s": wall, "nfev": int(sol.nfev), "h": h}
 
 
 def time_rhs(n: int, h: float | None = None, calls: int = 3) -> float:
@@ -201,10 +204,10 @@ def _main(argv=None) -> int:
     ap.add_argument("n", type=int, nargs="?", default=400, help="particle count (default 400)")
     ap.add_argument("--h", type=float, default=None, help="smoothing length (default 0.01*400/N)")
     ap.add_argument("--t-end", type=float, default=0.2)
-    ap.add_argument("--rhs-only", type=int, default=0, metavar="K",
-                    help="only time K RHS evaluations (no integration)")
-    ap.add_argument("--adiabatic-c", action="store_true",
-                    help="use c = sqrt(gamma (gamma-1) e) in the viscosity (default: lab's c)")
+    ap.add_argument("--rhs-only", type=int, default=0, metavar="K", help="only time K RHS evaluations (no integration)")
+    ap.add_argument(
+        "--adiabatic-c", action="store_true", help="use c = sqrt(gamma (gamma-1) e) in the viscosity (default: lab's c)"
+    )
     args = ap.parse_args(argv)
 
     if args.rhs_only:
@@ -213,8 +216,10 @@ def _main(argv=None) -> int:
         return 0
 
     res = simulate(args.n, h=args.h, t_end=args.t_end, adiabatic_c=args.adiabatic_c)
-    print(f"N={args.n}  h={res['h']:g}  t_end={args.t_end:g}  wall={res['wall_s']:.3f} s  "
-          f"nfev={res['nfev']}  ({res['wall_s'] / res['nfev'] * 1e3:.3f} ms/RHS)")
+    print(
+        f"N={args.n}  h={res['h']:g}  t_end={args.t_end:g}  wall={res['wall_s']:.3f} s  "
+        f"nfev={res['nfev']}  ({res['wall_s'] / res['nfev'] * 1e3:.3f} ms/RHS)"
+    )
     try:
         from warpsph.verify.exact.riemann import GasState, RiemannSolution, l1_errors
     except ImportError as exc:  # the exact solver is optional for the benchmark itself
@@ -223,10 +228,11 @@ def _main(argv=None) -> int:
     left = GasState(LEFT_STATE[0], 0.0, LEFT_STATE[1])
     right = GasState(RIGHT_STATE[0], 0.0, RIGHT_STATE[1])
     sol = RiemannSolution(left, right, GAMMA, x0=0.0)
-    errs = l1_errors(res["x"], res["rho"], res["v"], res["p"], res["e"], sol, args.t_end,
-                     window=(-0.4, 0.4))
-    print("L1 on |x|<0.4: " + "  ".join(
-        f"{k}={float(val):.5f}" if np.isscalar(val) else f"{k}={val}" for k, val in errs.items()))
+    errs = l1_errors(res["x"], res["rho"], res["v"], res["p"], res["e"], sol, args.t_end, window=(-0.4, 0.4))
+    print(
+        "L1 on |x|<0.4: "
+        + "  ".join(f"{k}={float(val):.5f}" if np.isscalar(val) else f"{k}={val}" for k, val in errs.items())
+    )
     return 0
 
 

@@ -38,14 +38,14 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     out = Path(args.out)
-    with tempfile.TemporaryDirectory() as tmp:   # the snapshots alone, as a run without VTK frames leaves them
+    with tempfile.TemporaryDirectory() as tmp:  # the snapshots alone, as a run without VTK frames leaves them
         snap_dir = Path(tmp) / "run"
         shutil.copytree(out, snap_dir, ignore=shutil.ignore_patterns("frames", "frames.pvd", "maps", "stills", "*.mp4"))
         times = {"vtk": [], "snapshots": []}
         for k in range(args.repeat):
             order = ("vtk", "snapshots") if k % 2 == 0 else ("snapshots", "vtk")
             for name in order:
-                run = RunOutput(out if name == "vtk" else snap_dir)   # afresh: the frame list is read too
+                run = RunOutput(out if name == "vtk" else snap_dir)  # afresh: the frame list is read too
                 start = time.perf_counter()
                 n = len(run.frames)
                 frames = read_all(run)
@@ -55,12 +55,16 @@ def main() -> None:
                 else:
                     snap_frames = frames
         worst = max(float(np.max(np.abs(a.points - b.points))) for a, b in zip(vtk_frames, snap_frames, strict=True))
-        same = all(np.array_equal(a.arrays[q], b.arrays[q]) for a, b in zip(vtk_frames, snap_frames, strict=True) for q in NEED)
+        same = all(
+            np.array_equal(a.arrays[q], b.arrays[q]) for a, b in zip(vtk_frames, snap_frames, strict=True) for q in NEED
+        )
     med = {k: float(np.median(v)) for k, v in times.items()}
     print(f"{out}: {n} frames of {len(vtk_frames[0])} particles, median of {args.repeat}")
     for k, v in med.items():
         print(f"  {k:10s} {v:7.3f} s  ({1e3 * v / n:6.2f} ms per frame)")
-    print(f"  snapshots / vtk = {med['snapshots'] / med['vtk']:.2f}; arrays equal: {same}; largest position difference {worst:.3g}")
+    print(
+        f"  snapshots / vtk = {med['snapshots'] / med['vtk']:.2f}; arrays equal: {same}; largest position difference {worst:.3g}"
+    )
 
 
 if __name__ == "__main__":

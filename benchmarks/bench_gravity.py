@@ -52,10 +52,10 @@ ROOT = Path(__file__).resolve().parents[1]
 def pair_rate(n: int, precision: str, device: str, repeat: int) -> tuple[float, float]:
     import warp as wp
 
-    from warpsph.initial.polytrope import build_polytrope, place_particles
     from warpsph.config.params import Params
-    from warpsph.model.force_model import ForceModel
     from warpsph.config.scene import Scene, resolve
+    from warpsph.initial.polytrope import build_polytrope, place_particles
+    from warpsph.model.force_model import ForceModel
     from warpsph.model.state import InitialParticles, ParticleState
 
     poly = build_polytrope(2.5, 1.0, 1.0, 1.0)
@@ -87,8 +87,8 @@ def pair_rate(n: int, precision: str, device: str, repeat: int) -> tuple[float, 
 
 
 def collision_time(n: int, device: str, cache_dir: str, t_end: float | None) -> dict:
-    from warpsph.run import run
     from warpsph.config.scene import load_scene
+    from warpsph.run import run
 
     overrides = {
         "initial.bodies": [{"particles": n}, {"particles": n}],
@@ -122,8 +122,8 @@ def _planet_clump(n: int, seed: int = 0):
 
 def _gravity_model(x, m, h, device: str, precision: str = "float64", **gravity):
     from warpsph.config.params import Params
-    from warpsph.model.force_model import ForceModel
     from warpsph.config.scene import Scene, resolve
+    from warpsph.model.force_model import ForceModel
     from warpsph.model.state import InitialParticles, ParticleState
 
     raw = {
@@ -161,11 +161,13 @@ def _seconds(fn, device: str, repeat: int) -> float:
 def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
     import warp as wp
 
-    from warpsph.terms.self_gravity import SelfGravity
     from warpsph.kernels import gravity as gk
+    from warpsph.terms.self_gravity import SelfGravity
 
     print("tree against direct sum (float64, planet-like clump, adaptive softening + correction; leaf 8, group 16)")
-    print("zeta (the correction's neighbour sum) comes from the density pass in a simulation and is not timed here; the direct row includes its hash-grid pass")
+    print(
+        "zeta (the correction's neighbour sum) comes from the density pass in a simulation and is not timed here; the direct row includes its hash-grid pass"
+    )
     print("| N | method | theta | median rel. error | 99 % | s / evaluation | build | walk |")
     print("|---|---|---|---|---|---|---|---|")
     for n in sizes:
@@ -179,24 +181,49 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
         F = wp.zeros_like(state.F)
 
         def zeta():
-            wp.launch(gk.gravity_zeta, dim=n, inputs=[0, 1, n, model.grid.id, state.points, state.mass, state.smoothing_length, state.density], outputs=[direct.zeta], device=device)
+            wp.launch(
+                gk.gravity_zeta,
+                dim=n,
+                inputs=[0, 1, n, model.grid.id, state.points, state.mass, state.smoothing_length, state.density],
+                outputs=[direct.zeta],
+                device=device,
+            )
 
         def reference():
             F.zero_()
             wp.launch(
-                gk.direct_gravity_kernel(True, state.scalar), dim=k,
-                inputs=[0, 1, k, state.points, state.mass, state.smoothing_length, state.omega, direct.zeta, direct.G,
-                        direct.softening, n, state.active],
-                outputs=[F, direct.potential], device=device,
+                gk.direct_gravity_kernel(True, state.scalar),
+                dim=k,
+                inputs=[
+                    0,
+                    1,
+                    k,
+                    state.points,
+                    state.mass,
+                    state.smoothing_length,
+                    state.omega,
+                    direct.zeta,
+                    direct.G,
+                    direct.softening,
+                    n,
+                    state.active,
+                ],
+                outputs=[F, direct.potential],
+                device=device,
             )
 
         # the direct method's evaluation: the zeta pass (hash grid) for all N, the sum for k of them
-        t_direct = _seconds(zeta, device, 1 if n > 20000 else repeat) + _seconds(reference, device, 1 if n > 20000 else repeat) * n / k
+        t_direct = (
+            _seconds(zeta, device, 1 if n > 20000 else repeat)
+            + _seconds(reference, device, 1 if n > 20000 else repeat) * n / k
+        )
         a_ref = F.numpy()[:k, 3:6].astype(np.float64)
         note = "" if k == n else f" (est. from {k})"
         print(f"| {n} | direct | – | 0 | 0 | {t_direct:.3g}{note} | | |", flush=True)
         for theta in thetas:
-            grav = SelfGravity(1.0, state, model.grid, True, replace(gravity_config, method="tree", opening_angle=theta))
+            grav = SelfGravity(
+                1.0, state, model.grid, True, replace(gravity_config, method="tree", opening_angle=theta)
+            )
             tree = grav.tree
             F.zero_()
             grav.accumulate(F)
@@ -235,8 +262,8 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
     import warp as wp
 
     import warpsph
-    from warpsph.integrate.integrators import StepGraphs
     from warpsph.config.scene import load_scene, parse_override
+    from warpsph.integrate.integrators import StepGraphs
 
     overrides = {
         "initial.bodies": [{"particles": n}, {"particles": n}],
@@ -261,7 +288,9 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
         f"scenes/collision.yaml, 2 x {n} particles, unrelaxed, float64, leapfrog; gravity method {grav.method}, "
         f"theta {grav.opening_angle:g}{extra}; set-up {setup:.1f} s"
     )
-    print("| particles | threads | s / step | force evaluation s | hydro s | gravity s | h iterations | step speed-up |")
+    print(
+        "| particles | threads | s / step | force evaluation s | hydro s | gravity s | h iterations | step speed-up |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     first = None
     for threads in threads_list:
@@ -279,7 +308,10 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
         t_rhs = _seconds(lambda: model.rhs(st.Y, st.F), device, 1)
         t_grav = _seconds(lambda: grav.accumulate(st.F), device, 1)
         first = first or per_step
-        print(f"| {2 * n} | {model.launcher.parts} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} | {t_grav:.3g} | {iterations:.2f} | {first / per_step:.2f} |", flush=True)
+        print(
+            f"| {2 * n} | {model.launcher.parts} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} | {t_grav:.3g} | {iterations:.2f} | {first / per_step:.2f} |",
+            flush=True,
+        )
 
 
 def main() -> int:
@@ -300,26 +332,49 @@ def main() -> int:
     p.add_argument("--step", action="store_true", help="part 5 only: one step of a large collision")
     p.add_argument("--step-particles", type=int, default=50000, help="particles per planet (part 5)")
     p.add_argument("--steps", type=int, default=2, help="timed steps (part 5)")
-    p.add_argument("--step-gravity", default="tree", choices=("direct", "tree", "auto"), help="gravity.method for part 5")
+    p.add_argument(
+        "--step-gravity", default="tree", choices=("direct", "tree", "auto"), help="gravity.method for part 5"
+    )
     p.add_argument("--step-threads", default="2,1", help="host thread counts timed side by side (part 5)")
-    p.add_argument("--step-set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="scene override for part 5 (repeatable)")
+    p.add_argument(
+        "--step-set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="scene override for part 5 (repeatable)",
+    )
     args = p.parse_args()
     os.environ.setdefault("WARP_CACHE_PATH", str(ROOT / ".warp_cache"))
     import warp as wp
 
     wp.config.quiet = True
     wp.init()
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; device {args.device}; warp {wp.__version__}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; device {args.device}; warp {wp.__version__}"
+    )
     print()
     if args.tree or args.break_even or args.step:
         if args.tree:
-            tree_table([int(v) for v in args.tree_sizes.split(",")], [float(v) for v in args.thetas.split(",")], args.sample, args.device, args.repeat)
+            tree_table(
+                [int(v) for v in args.tree_sizes.split(",")],
+                [float(v) for v in args.thetas.split(",")],
+                args.sample,
+                args.device,
+                args.repeat,
+            )
             print()
         if args.break_even:
             break_even([int(v) for v in args.break_even_sizes.split(",")], args.device, args.repeat)
             print()
         if args.step:
-            collision_step(args.step_particles, args.steps, args.device, args.step_gravity, [int(v) for v in args.step_threads.split(",")], args.step_set)
+            collision_step(
+                args.step_particles,
+                args.steps,
+                args.device,
+                args.step_gravity,
+                [int(v) for v in args.step_threads.split(",")],
+                args.step_set,
+            )
         return 0
     print("gravity direct sum (adaptive-softening correction on)")
     print(f"{'N':>7} {'precision':>9} {'s/launch':>10} {'pairs/s':>10}")
@@ -331,12 +386,17 @@ def main() -> int:
         return 0
     print()
     print("scenes/collision.yaml (float64), 2 x N particles; set-up includes relaxing the planet (5 t_dyn)")
-    print(f"{'N/planet':>8} {'t_end s':>8} {'total s':>8} {'setup s':>8} {'step s':>8} {'out s':>6} {'steps':>6} {'max|dE|/|Eg|':>12}")
+    print(
+        f"{'N/planet':>8} {'t_end s':>8} {'total s':>8} {'setup s':>8} {'step s':>8} {'out s':>6} {'steps':>6} {'max|dE|/|Eg|':>12}"
+    )
     with tempfile.TemporaryDirectory() as tmp_cache:
         cache = args.cache_dir or tmp_cache
         for n in (int(v) for v in args.collisions.split(",")):
             r = collision_time(n, args.device, cache, args.t_end)
-            print(f"{n:8d} {r['t_end']:8.0f} {r['total']:8.1f} {r['startup']:8.1f} {r['stepping']:8.1f} {r['output']:6.1f} {r['steps']:6d} {r['dE']:12.2e}", flush=True)
+            print(
+                f"{n:8d} {r['t_end']:8.0f} {r['total']:8.1f} {r['startup']:8.1f} {r['stepping']:8.1f} {r['output']:6.1f} {r['steps']:6d} {r['dE']:12.2e}",
+                flush=True,
+            )
     return 0
 
 

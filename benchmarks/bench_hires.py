@@ -34,16 +34,30 @@ def main() -> None:
     ap.add_argument("--particles", type=int, default=50000, help="particles per planet")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--unrelaxed", action="store_true", help="start from the bare polytropes (no relaxation, no cache)")
-    ap.add_argument("--relax-steps", type=int, default=0, help="also time this many global steps of one planet (its relaxation's cost)")
+    ap.add_argument(
+        "--relax-steps",
+        type=int,
+        default=0,
+        help="also time this many global steps of one planet (its relaxation's cost)",
+    )
     args = ap.parse_args()
     body = {"particles": args.particles}
     over = {"initial.bodies": [body, body], "scene.device": args.device, "output.snapshots": False}
     if args.unrelaxed:
-        over.update({"initial.relax.dynamical_times": 0.0, "initial.relax.max_dynamical_times": 0.0, "initial.relax.cache": False})
+        over.update(
+            {
+                "initial.relax.dynamical_times": 0.0,
+                "initial.relax.max_dynamical_times": 0.0,
+                "initial.relax.cache": False,
+            }
+        )
     scene = warpsph.load_scene(ROOT / "scenes" / "collision_hires.yaml", over)
     wall = time.perf_counter()
     sim = Simulation(scene)
-    print(f"set-up ({'bare polytropes' if args.unrelaxed else 'relaxed planets'}): {time.perf_counter() - wall:.1f} s", flush=True)
+    print(
+        f"set-up ({'bare polytropes' if args.unrelaxed else 'relaxed planets'}): {time.perf_counter() - wall:.1f} s",
+        flush=True,
+    )
     integ, t_unit = sim.integrator, sim.units.time
     integ.start()
     n = sim.state.count
@@ -60,15 +74,28 @@ def main() -> None:
         if b > 0:  # the first block loads (compiles) the generated kernels: not in the rate
             simulated += dt
             elapsed += w
-        print(f"| {b} | {dt * t_unit:.1f} | {integ.substeps - substeps} | {(integ.particle_evaluations - before) / n:.2f} | {w:.1f} |", flush=True)
+        print(
+            f"| {b} | {dt * t_unit:.1f} | {integ.substeps - substeps} | {(integ.particle_evaluations - before) / n:.2f} | {w:.1f} |",
+            flush=True,
+        )
     if elapsed > 0.0:
         rate = elapsed / (simulated * t_unit)  # wall s per simulated s
         t_end = scene["time"]["t_end"]
-        print(f"\nblocks 1..{args.blocks - 1}: {rate:.3g} wall s per simulated s; to t_end = {t_end:g} s: {rate * t_end / 3600:.1f} h "
-              f"({(integ.particle_evaluations - evaluations) / n:.1f} evaluations per particle so far)")
+        print(
+            f"\nblocks 1..{args.blocks - 1}: {rate:.3g} wall s per simulated s; to t_end = {t_end:g} s: {rate * t_end / 3600:.1f} h "
+            f"({(integ.particle_evaluations - evaluations) / n:.1f} evaluations per particle so far)"
+        )
     if args.relax_steps:
-        planet = warpsph.load_scene(ROOT / "scenes" / "planet.yaml", {"initial.bodies": [{"particles": args.particles}], "scene.device": args.device,
-                                                                       "initial.relax.dynamical_times": 0.0, "initial.relax.cache": False, "gravity.method": "tree"})
+        planet = warpsph.load_scene(
+            ROOT / "scenes" / "planet.yaml",
+            {
+                "initial.bodies": [{"particles": args.particles}],
+                "scene.device": args.device,
+                "initial.relax.dynamical_times": 0.0,
+                "initial.relax.cache": False,
+                "gravity.method": "tree",
+            },
+        )
         psim = Simulation(planet)
         pint = psim.integrator
         pint.start()
@@ -79,8 +106,10 @@ def main() -> None:
             pint.step(pint.dt_next)
         w = time.perf_counter() - wall
         t_dyn = 1.0  # internal time unit of a planet: sqrt(R^3 / (G M)), the relaxation's t_dyn
-        print(f"relaxation, one planet, global steps: {w / args.relax_steps:.2f} s per step, {span / args.relax_steps:.3g} t_dyn per step; "
-              f"5 t_dyn: {5 * t_dyn / (span / args.relax_steps) * w / args.relax_steps / 60:.0f} min")
+        print(
+            f"relaxation, one planet, global steps: {w / args.relax_steps:.2f} s per step, {span / args.relax_steps:.3g} t_dyn per step; "
+            f"5 t_dyn: {5 * t_dyn / (span / args.relax_steps) * w / args.relax_steps / 60:.0f} min"
+        )
 
 
 if __name__ == "__main__":

@@ -37,7 +37,13 @@ def main() -> None:
     ap.add_argument("--gravity", default=None, choices=("direct", "tree"), help="default: the scene's (direct)")
     args = ap.parse_args()
     body = {"particles": args.particles}
-    over = {"initial.bodies": [body, body], "integrator.timesteps": args.timesteps, "time.t_end": 1e9, "output.vtk": False, "output.snapshots": False}
+    over = {
+        "initial.bodies": [body, body],
+        "integrator.timesteps": args.timesteps,
+        "time.t_end": 1e9,
+        "output.vtk": False,
+        "output.snapshots": False,
+    }
     if args.gravity:
         over["gravity.method"] = args.gravity
     sim = Simulation(warpsph.load_scene(ROOT / "scenes" / "collision.yaml", over))
@@ -63,9 +69,13 @@ def main() -> None:
     wall = time.perf_counter() - wall
     wp.launch = launch
     n = sim.state.count
-    per_particle = (integ.particle_evaluations - evaluations) / n if hasattr(integ, "particle_evaluations") else args.blocks
+    per_particle = (
+        (integ.particle_evaluations - evaluations) / n if hasattr(integ, "particle_evaluations") else args.blocks
+    )
     total = sum(seconds.values())
-    print(f"2 x {args.particles}, {args.timesteps} steps, {args.blocks} blocks: {wall:.2f} s, {per_particle:.2f} force evaluations per particle; launches {total:.2f} s")
+    print(
+        f"2 x {args.particles}, {args.timesteps} steps, {args.blocks} blocks: {wall:.2f} s, {per_particle:.2f} force evaluations per particle; launches {total:.2f} s"
+    )
     print("| kernel | calls | s | share of the launches |")
     print("|---|---|---|---|")
     for name, s in seconds.most_common(12):

@@ -27,9 +27,11 @@ def layers(path: Path) -> dict:
     """name -> float32 array of every compressed dataset of a map file (root and panels)."""
     out = {}
     with h5py.File(path) as f:
+
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset) and obj.compression == "gzip":
                 out[name] = obj[()]
+
         f.visititems(visit)
     return out
 
@@ -58,7 +60,7 @@ def main() -> None:
     size = {}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.repeat):
-            for level in (LEVELS if r % 2 == 0 else LEVELS[::-1]):
+            for level in LEVELS if r % 2 == 0 else LEVELS[::-1]:
                 total, nbytes = 0.0, 0
                 for k, d in enumerate(data):
                     path = Path(tmp) / f"m{level}_{k}.hdf5"
@@ -69,12 +71,16 @@ def main() -> None:
                         assert all(np.array_equal(back[n], d[n], equal_nan=True) for n in d), path
                 cpu[level].append(total / len(data))
                 size[level] = nbytes
-    print(f"{args.out}: {len(data)} of {len(maps)} maps, {raw / len(data) / 1e6:.2f} MB of float32 each; "
-          f"median of {args.repeat}")
+    print(
+        f"{args.out}: {len(data)} of {len(maps)} maps, {raw / len(data) / 1e6:.2f} MB of float32 each; "
+        f"median of {args.repeat}"
+    )
     print("level  CPU s/file  MB/file  size/raw  size/level 1")
     for level in LEVELS:
-        print(f"{level:5d}  {np.median(cpu[level]):10.3f}  {size[level] / len(data) / 1e6:7.2f}  "
-              f"{size[level] / raw:8.3f}  {size[level] / size[1]:12.3f}")
+        print(
+            f"{level:5d}  {np.median(cpu[level]):10.3f}  {size[level] / len(data) / 1e6:7.2f}  "
+            f"{size[level] / raw:8.3f}  {size[level] / size[1]:12.3f}"
+        )
 
 
 if __name__ == "__main__":

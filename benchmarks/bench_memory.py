@@ -38,7 +38,12 @@ def main() -> int:
         overrides = {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n, "integrator.method": args.method}
         scene = warpsph.load_scene(ROOT / "scenes" / "sod.yaml", overrides)
     else:
-        overrides = {"initial.bodies": [{"particles": n}], "initial.relax.dynamical_times": 0, "initial.relax.cache": False, "gravity.method": args.method}
+        overrides = {
+            "initial.bodies": [{"particles": n}],
+            "initial.relax.dynamical_times": 0,
+            "initial.relax.cache": False,
+            "gravity.method": args.method,
+        }
         scene = warpsph.load_scene(ROOT / "scenes" / "planet.yaml", overrides)
     sim = Simulation(scene)
     sim.integrator.start()
@@ -46,8 +51,10 @@ def main() -> int:
         sim.integrator.step(sim.integrator.dt_next)
     sim.diagnostics_now(sim.host_particles())
     grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - base_kib) * 1024
-    print(f"{args.kind} ({args.method}), {n} particles: {grown / n:.0f} bytes per particle at peak "
-          f"(preflight estimate for {scene.dimension}-D: {BYTES_PER_PARTICLE[scene.dimension]})")
+    print(
+        f"{args.kind} ({args.method}), {n} particles: {grown / n:.0f} bytes per particle at peak "
+        f"(preflight estimate for {scene.dimension}-D: {BYTES_PER_PARTICLE[scene.dimension]})"
+    )
     return 0
 
 

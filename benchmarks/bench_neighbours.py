@@ -43,7 +43,15 @@ def main() -> int:
     from warpsph.config.scene import load_scene
 
     @wp.kernel
-    def cell_keys(points: wp.array(dtype=wp.vec3d), inv: wp.float64, dx: int, dy: int, dz: int, keys: wp.array(dtype=wp.int32), values: wp.array(dtype=wp.int32)):
+    def cell_keys(
+        points: wp.array(dtype=wp.vec3d),
+        inv: wp.float64,
+        dx: int,
+        dy: int,
+        dz: int,
+        keys: wp.array(dtype=wp.int32),
+        values: wp.array(dtype=wp.int32),
+    ):
         i = wp.tid()
         x = points[i]
         cx = int(wp.floor(x[0] * inv)) % dx
@@ -59,7 +67,9 @@ def main() -> int:
         values[i] = i
 
     @wp.kernel
-    def cell_ranges(keys: wp.array(dtype=wp.int32), n: int, start: wp.array(dtype=wp.int32), end: wp.array(dtype=wp.int32)):
+    def cell_ranges(
+        keys: wp.array(dtype=wp.int32), n: int, start: wp.array(dtype=wp.int32), end: wp.array(dtype=wp.int32)
+    ):
         k = wp.tid()
         c = keys[k]
         if k == 0 or keys[k - 1] != c:
@@ -69,9 +79,17 @@ def main() -> int:
 
     @wp.kernel
     def own_loops(
-        points: wp.array(dtype=wp.vec3d), sorted_points: wp.array(dtype=wp.vec3d), h: wp.array(dtype=wp.float64),
-        inv: wp.float64, dx: int, dy: int, dz: int, start: wp.array(dtype=wp.int32), end: wp.array(dtype=wp.int32),
-        inside: wp.array(dtype=int), candidates: wp.array(dtype=int),
+        points: wp.array(dtype=wp.vec3d),
+        sorted_points: wp.array(dtype=wp.vec3d),
+        h: wp.array(dtype=wp.float64),
+        inv: wp.float64,
+        dx: int,
+        dy: int,
+        dz: int,
+        start: wp.array(dtype=wp.int32),
+        end: wp.array(dtype=wp.int32),
+        inside: wp.array(dtype=int),
+        candidates: wp.array(dtype=int),
     ):
         i = wp.tid()
         xi = points[i]
@@ -107,7 +125,14 @@ def main() -> int:
         candidates[i] = seen
 
     @wp.kernel
-    def grid_query(grid: wp.uint64, points: wp.array(dtype=wp.vec3d), sorted_points: wp.array(dtype=wp.vec3d), h: wp.array(dtype=wp.float64), inside: wp.array(dtype=int), candidates: wp.array(dtype=int)):
+    def grid_query(
+        grid: wp.uint64,
+        points: wp.array(dtype=wp.vec3d),
+        sorted_points: wp.array(dtype=wp.vec3d),
+        h: wp.array(dtype=wp.float64),
+        inside: wp.array(dtype=int),
+        candidates: wp.array(dtype=int),
+    ):
         i = wp.tid()
         xi = points[i]
         r = wp.float64(2.0) * h[i]
@@ -125,7 +150,12 @@ def main() -> int:
         candidates[i] = seen
 
     n = args.particles
-    overrides = {"initial.bodies": [{"particles": n}, {"particles": n}], "initial.relax.dynamical_times": 0, "initial.relax.cache": False, "gravity.method": "tree"}
+    overrides = {
+        "initial.bodies": [{"particles": n}, {"particles": n}],
+        "initial.relax.dynamical_times": 0,
+        "initial.relax.cache": False,
+        "gravity.method": "tree",
+    }
     sim = warpsph.Simulation(load_scene(ROOT / "scenes" / "collision.yaml", overrides))
     model, st = sim.model, sim.state
     model.rhs(st.Y, st.F)
@@ -153,22 +183,52 @@ def main() -> int:
         wp.synchronize()
         return (time.perf_counter() - t0) / args.repeat
 
-    print(f"scenes/collision.yaml initial state, {N} particles, one thread, query 2 h_i; grid cell {grid.cell_size / np.median(st.smoothing_length.numpy()):.2f} median h")
+    print(
+        f"scenes/collision.yaml initial state, {N} particles, one thread, query 2 h_i; grid cell {grid.cell_size / np.median(st.smoothing_length.numpy()):.2f} median h"
+    )
     print("| enumeration | s / pass | candidates / particle | inside / particle | ns / candidate |")
     print("|---|---|---|---|---|")
     reference = None
-    rows = [("wp.HashGrid (the simulation's)", lambda: wp.launch(grid_query, dim=N, inputs=[grid.sorted_id, st.points, grid.sorted_points, st.smoothing_length, inside, candidates])),
-            ("own cell loops, same cells", lambda: wp.launch(own_loops, dim=N, inputs=[st.points, own_sorted, st.smoothing_length, inv, dx, dy, dz, start, end, inside, candidates]))]
+    rows = [
+        (
+            "wp.HashGrid (the simulation's)",
+            lambda: wp.launch(
+                grid_query,
+                dim=N,
+                inputs=[grid.sorted_id, st.points, grid.sorted_points, st.smoothing_length, inside, candidates],
+            ),
+        ),
+        (
+            "own cell loops, same cells",
+            lambda: wp.launch(
+                own_loops,
+                dim=N,
+                inputs=[st.points, own_sorted, st.smoothing_length, inv, dx, dy, dz, start, end, inside, candidates],
+            ),
+        ),
+    ]
     for factor in (0.75, 0.5):
         g = wp.HashGrid(*(int(np.ceil(d / factor)) for d in grid.dims), dtype=wp.float64)
         g.build(grid.sorted_points, grid.cell_size * factor)
-        rows.append((f"wp.HashGrid, cells x {factor}", lambda g=g: wp.launch(grid_query, dim=N, inputs=[wp.uint64(g.id), st.points, grid.sorted_points, st.smoothing_length, inside, candidates])))
+        rows.append(
+            (
+                f"wp.HashGrid, cells x {factor}",
+                lambda g=g: wp.launch(
+                    grid_query,
+                    dim=N,
+                    inputs=[wp.uint64(g.id), st.points, grid.sorted_points, st.smoothing_length, inside, candidates],
+                ),
+            )
+        )
     for name, launch in rows:
         t = seconds(launch)
         found, seen = inside.numpy().copy(), candidates.numpy()
         reference = found if reference is None else reference
         same = "" if np.array_equal(found, reference) else " (DIFFERENT PAIRS)"
-        print(f"| {name}{same} | {t:.3f} | {seen.mean():.0f} | {found.mean():.1f} | {t / seen.sum() * 1e9:.2f} |", flush=True)
+        print(
+            f"| {name}{same} | {t:.3f} | {seen.mean():.0f} | {found.mean():.1f} | {t / seen.sum() * 1e9:.2f} |",
+            flush=True,
+        )
     return 0
 
 

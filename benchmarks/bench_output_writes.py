@@ -62,12 +62,19 @@ def main() -> int:
     results = {label: [] for label in trees}
     for _ in range(args.repeats):
         for label, tree in trees.items():
-            proc = subprocess.run([sys.executable, "-c", CHILD, str(args.count)], cwd=tree, capture_output=True, text=True,
-                                  env={**os.environ, "PYTHONPATH": str(tree)})
+            proc = subprocess.run(
+                [sys.executable, "-c", CHILD, str(args.count)],
+                cwd=tree,
+                capture_output=True,
+                text=True,
+                env={**os.environ, "PYTHONPATH": str(tree)},
+            )
             if proc.returncode != 0:
                 raise SystemExit(proc.stderr[-2000:])
             results[label].append(json.loads(proc.stdout.strip().splitlines()[-1]))
-    print(f"(load average {os.getloadavg()[0]:.1f}; median ms of {args.count} writes per process, best of {args.repeats})\n")
+    print(
+        f"(load average {os.getloadavg()[0]:.1f}; median ms of {args.count} writes per process, best of {args.repeats})\n"
+    )
     kinds = list(results["this"][0])
     print("| write | " + " | ".join(trees) + (" | before / this |" if "before" in trees else " |"))
     print("|---|" + "---|" * (len(trees) + ("before" in trees)))

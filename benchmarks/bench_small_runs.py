@@ -54,7 +54,11 @@ def timed(cmd: list[str], env: dict | None = None, tree: Path = ROOT) -> tuple[f
     after = os.times()
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
-    return wall, (after.children_user - before.children_user) + (after.children_system - before.children_system), proc.stdout
+    return (
+        wall,
+        (after.children_user - before.children_user) + (after.children_system - before.children_system),
+        proc.stdout,
+    )
 
 
 def load() -> str:
@@ -68,11 +72,15 @@ def part_tube(repeats: int, workdir: Path, trees: dict) -> dict:
     runs.update({"dense numpy + scipy RK45": [], "import warpsph": [], "import warp": []})
     summaries = {label: [] for label in trees}
     for label, tree in trees.items():  # kernels compiled and cached before the timed runs
-        timed([PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(workdir / f"warm_{label}"), "--quiet"], tree=tree)
+        timed(
+            [PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(workdir / f"warm_{label}"), "--quiet"], tree=tree
+        )
     for k in range(repeats):
         for label, tree in trees.items():
             out = workdir / f"sod_{label}_{k}"
-            runs[f"warpsph ({label})"].append(timed([PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(out), "--quiet"], tree=tree)[:2])
+            runs[f"warpsph ({label})"].append(
+                timed([PYTHON, "-m", "warpsph", "scenes/sod.yaml", "--out", str(out), "--quiet"], tree=tree)[:2]
+            )
             summaries[label].append(json.loads((out / "summary.json").read_text()))
         runs["dense numpy + scipy RK45"].append(timed([PYTHON, "benchmarks/baseline_numpy.py", "400"])[:2])
         runs["import warpsph"].append(timed([PYTHON, "-c", "import warpsph"])[:2])
@@ -87,8 +95,10 @@ def part_tube(repeats: int, workdir: Path, trees: dict) -> dict:
     for label, runs_of_tree in summaries.items():
         best = min(runs_of_tree, key=lambda s: s["wall_time_s"]["total"])
         w = best["wall_time_s"]
-        print(f"warpsph ({label}), its own split (best run): start-up {w['startup']:.3f} s, stepping {w['stepping']:.3f} s, "
-              f"output {w['output']:.3f} s, run total {w['total']:.3f} s")
+        print(
+            f"warpsph ({label}), its own split (best run): start-up {w['startup']:.3f} s, stepping {w['stepping']:.3f} s, "
+            f"output {w['output']:.3f} s, run total {w['total']:.3f} s"
+        )
     print()
     return summaries
 
@@ -100,7 +110,9 @@ def part_outputs(summaries: dict) -> None:
     for label, runs_of_tree in summaries.items():
         n_out = round(runs_of_tree[0]["t_end"] / 0.005) + 1
         per = [s["wall_time_s"]["output"] / n_out * 1e3 for s in runs_of_tree]
-        print(f"| warpsph ({label}) | {n_out} | {min(per) * n_out / 1e3:.3f} | {min(per):.2f} | {', '.join(f'{p:.1f}' for p in per)} |")
+        print(
+            f"| warpsph ({label}) | {n_out} | {min(per) * n_out / 1e3:.3f} | {min(per):.2f} | {', '.join(f'{p:.1f}' for p in per)} |"
+        )
     print()
 
 
@@ -118,7 +130,13 @@ def part_threads(repeats: int, t_end: float, trees: dict) -> None:
         for label, tree in trees.items():
             for threads, extra in (("1", {"WARPSPH_THREADS": "1"}), ("default", {})):
                 env = {k: v for k, v in os.environ.items() if k != "WARPSPH_THREADS"}
-                proc = subprocess.run([PYTHON, "-c", code], cwd=tree, env={**env, "PYTHONPATH": str(tree), **extra}, capture_output=True, text=True)
+                proc = subprocess.run(
+                    [PYTHON, "-c", code],
+                    cwd=tree,
+                    env={**env, "PYTHONPATH": str(tree), **extra},
+                    capture_output=True,
+                    text=True,
+                )
                 if proc.returncode != 0:
                     raise SystemExit(proc.stderr[-2000:])
                 summary = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -132,23 +150,31 @@ def part_threads(repeats: int, t_end: float, trees: dict) -> None:
             best = min(s for s, _ in stepping[(label, threads)])
             name = "1 (WARPSPH_THREADS=1)" if threads == "1" else f"default ({os.cpu_count()} cores)"
             runs = ", ".join(f"{s:.2f}" for s, _ in stepping[(label, threads)])
-            print(f"| warpsph ({label}) | {name} | {best:.3f} | {best / steps * 1e3:.3f} | {one / best:.2f}x | {runs} |")
+            print(
+                f"| warpsph ({label}) | {name} | {best:.3f} | {best / steps * 1e3:.3f} | {one / best:.2f}x | {runs} |"
+            )
     print()
 
 
 def part_collision(workdir: Path, trees: dict) -> None:
     print("## scenes/collision.yaml (2 x 300 particles, direct gravity, movie): whole process\n")
     print(f"({load()})\n")
-    print("| code | process wall s | CPU s | start-up s | stepping s | steps | ms per step | output s | after the run (plot, movie) s | movie |")
+    print(
+        "| code | process wall s | CPU s | start-up s | stepping s | steps | ms per step | output s | after the run (plot, movie) s | movie |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for label, tree in trees.items():
         out = workdir / f"collision_{label}"
-        wall, cpu, _ = timed([PYTHON, "-m", "warpsph", "scenes/collision.yaml", "--out", str(out), "--quiet"], tree=tree)
+        wall, cpu, _ = timed(
+            [PYTHON, "-m", "warpsph", "scenes/collision.yaml", "--out", str(out), "--quiet"], tree=tree
+        )
         s = json.loads((out / "summary.json").read_text())
         w = s["wall_time_s"]
         movie = (out / "movie.mp4").is_file() and len(list((out / "stills").glob("*.png")))
-        print(f"| warpsph ({label}) | {wall:.1f} | {cpu:.1f} | {w['startup']:.2f} | {w['stepping']:.2f} | {s['steps']} | "
-              f"{w['stepping'] / s['steps'] * 1e3:.2f} | {w['output']:.2f} | {wall - w['total']:.1f} | {'yes' if movie else 'no'} |")
+        print(
+            f"| warpsph ({label}) | {wall:.1f} | {cpu:.1f} | {w['startup']:.2f} | {w['stepping']:.2f} | {s['steps']} | "
+            f"{w['stepping'] / s['steps'] * 1e3:.2f} | {w['output']:.2f} | {wall - w['total']:.1f} | {'yes' if movie else 'no'} |"
+        )
         sys.stdout.flush()
     print()
 

@@ -107,7 +107,12 @@ def gravity() -> None:
     from warpsph.run import Simulation
 
     @wp.kernel
-    def far_pairs_only(points: wp.array(dtype=wp.vec3d), mass: wp.array(dtype=wp.float64), n: int, potential: wp.array(dtype=wp.float64)):
+    def far_pairs_only(
+        points: wp.array(dtype=wp.vec3d),
+        mass: wp.array(dtype=wp.float64),
+        n: int,
+        potential: wp.array(dtype=wp.float64),
+    ):
         i = wp.tid()
         xi = points[i]
         acc = wp.vec3d(0.0, 0.0, 0.0)
@@ -144,10 +149,14 @@ def gravity() -> None:
     near, pairs = int((r < 2.0 * np.maximum(h[:, None], h[None])).sum() - n), n * (n - 1)
     far_pair = far / pairs
     near_extra = (full - far_pair * pairs) / near
-    print(f"direct gravity, {n} particles, one thread (CPU time, best of 30): {full * 1e3:.2f} ms per evaluation, "
-          f"{pairs:,} pairs of which {near:,} ({near / pairs:.0%}) near")
-    print(f"  every pair as a far one: {far * 1e3:.2f} ms = {far_pair * 1e9:.1f} ns per pair; "
-          f"a near pair costs {near_extra * 1e9:.0f} ns more (the near test included)")
+    print(
+        f"direct gravity, {n} particles, one thread (CPU time, best of 30): {full * 1e3:.2f} ms per evaluation, "
+        f"{pairs:,} pairs of which {near:,} ({near / pairs:.0%}) near"
+    )
+    print(
+        f"  every pair as a far one: {far * 1e3:.2f} ms = {far_pair * 1e9:.1f} ns per pair; "
+        f"a near pair costs {near_extra * 1e9:.0f} ns more (the near test included)"
+    )
 
 
 OUTPUTS = r"""
@@ -183,7 +192,11 @@ print(json.dumps(times))
 def outputs(tree: Path, repeats: int) -> dict:
     """CPU ms of the lab tube's outputs (best of ``repeats`` runs): the first, the median of the
     rest, the mean over all (writer), and the host copy + diagnostics per output."""
-    env = {**os.environ, "PYTHONPATH": str(tree), "WARP_CACHE_PATH": os.environ.get("WARP_CACHE_PATH", str(ROOT / ".warp_cache"))}
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(tree),
+        "WARP_CACHE_PATH": os.environ.get("WARP_CACHE_PATH", str(ROOT / ".warp_cache")),
+    }
     runs = []
     for _ in range(repeats):
         proc = subprocess.run([sys.executable, "-c", OUTPUTS], cwd=tree, env=env, capture_output=True, text=True)
@@ -194,14 +207,24 @@ def outputs(tree: Path, repeats: int) -> dict:
     write = sorted(best["write"][1:])
     prep = best["host copy + diagnostics"]
     return {
-        "count": len(best["write"]), "first": best["write"][0] * 1e3, "rest": write[len(write) // 2] * 1e3,
-        "mean": sum(best["write"]) / len(best["write"]) * 1e3, "prep": sum(prep) / len(best["write"]) * 1e3,
+        "count": len(best["write"]),
+        "first": best["write"][0] * 1e3,
+        "rest": write[len(write) // 2] * 1e3,
+        "mean": sum(best["write"]) / len(best["write"]) * 1e3,
+        "prep": sum(prep) / len(best["write"]) * 1e3,
     }
 
 
 def measure(tree: Path, scene: str, steps: int, warm: int) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(tree), "WARPSPH_THREADS": "2", "WARP_CACHE_PATH": os.environ.get("WARP_CACHE_PATH", str(ROOT / ".warp_cache"))}
-    proc = subprocess.run([sys.executable, "-c", CHILD, scene, str(steps), str(warm)], cwd=tree, env=env, capture_output=True, text=True)
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(tree),
+        "WARPSPH_THREADS": "2",
+        "WARP_CACHE_PATH": os.environ.get("WARP_CACHE_PATH", str(ROOT / ".warp_cache")),
+    }
+    proc = subprocess.run(
+        [sys.executable, "-c", CHILD, scene, str(steps), str(warm)], cwd=tree, env=env, capture_output=True, text=True
+    )
     if proc.returncode != 0:
         raise SystemExit(proc.stderr[-2000:])
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -213,7 +236,9 @@ def main() -> int:
     p.add_argument("--before", type=Path, help="also measure the source tree at this path")
     p.add_argument("--steps", type=int, default=60)
     p.add_argument("--repeats", type=int, default=2, help="best of this many runs per tree")
-    p.add_argument("--handoff", type=float, default=60.0, help="us per split segment on an idle machine (bench_threads.py)")
+    p.add_argument(
+        "--handoff", type=float, default=60.0, help="us per split segment on an idle machine (bench_threads.py)"
+    )
     p.add_argument("--gravity", action="store_true", help="only the direct gravity sum's cost per pair")
     p.add_argument("--outputs", action="store_true", help="only the CPU time of the lab tube's outputs")
     args = p.parse_args()
@@ -222,17 +247,27 @@ def main() -> int:
         return 0
     if args.outputs:
         trees = {"now": ROOT} if args.before is None else {"before": args.before.resolve(), "now": ROOT}
-        print(f"(load average {os.getloadavg()[0]:.1f}; lab tube, scenes/sod.yaml: CPU ms per output, best of {args.repeats} runs)\n")
-        print("| code | outputs | first | each later one (median) | mean over the run | + host copy and diagnostics | per output in all |")
+        print(
+            f"(load average {os.getloadavg()[0]:.1f}; lab tube, scenes/sod.yaml: CPU ms per output, best of {args.repeats} runs)\n"
+        )
+        print(
+            "| code | outputs | first | each later one (median) | mean over the run | + host copy and diagnostics | per output in all |"
+        )
         print("|---|---|---|---|---|---|---|")
         for label, tree in trees.items():
             o = outputs(tree, args.repeats)
-            print(f"| {label} | {o['count']} | {o['first']:.1f} | {o['rest']:.2f} | {o['mean']:.2f} | {o['prep']:.2f} | {o['mean'] + o['prep']:.2f} |")
+            print(
+                f"| {label} | {o['count']} | {o['first']:.1f} | {o['rest']:.2f} | {o['mean']:.2f} | {o['prep']:.2f} | {o['mean'] + o['prep']:.2f} |"
+            )
         return 0
     trees = {"now": ROOT} if args.before is None else {"before": args.before.resolve(), "now": ROOT}
     scenes = [args.only] if args.only else ["tube", "collision"]
-    print(f"(load average {os.getloadavg()[0]:.1f}; CPU ms per step, best of {args.repeats} runs of {args.steps} steps)\n")
-    print("| scene | code | one thread | serial | split, sum of parts | split segments | two threads, critical path | serial share | speed-up bound |")
+    print(
+        f"(load average {os.getloadavg()[0]:.1f}; CPU ms per step, best of {args.repeats} runs of {args.steps} steps)\n"
+    )
+    print(
+        "| scene | code | one thread | serial | split, sum of parts | split segments | two threads, critical path | serial share | speed-up bound |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for scene in scenes:
         warm = 20 if scene == "collision" else 5

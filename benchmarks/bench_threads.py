@@ -45,7 +45,9 @@ def main() -> int:
     print("| N | density pass, 1 thread | split over all | gain |")
     print("|---|---|---|---|")
     for n in (400, 2048, 20000):
-        scene = warpsph.load_scene(ROOT / "scenes" / "sod.yaml", {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n})
+        scene = warpsph.load_scene(
+            ROOT / "scenes" / "sod.yaml", {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n}
+        )
         sim = warpsph.Simulation(scene)
         model, st = sim.model, sim.state
         model.rhs(st.Y, st.F)
@@ -55,7 +57,10 @@ def main() -> int:
             split = Launcher("cpu", n, threads=parts)
 
             def launches(split=split):
-                split.split("density", lambda part, k, dim: wp.launch(model.kernels.density, dim=dim, inputs=[part, k, n, nb, dens]))
+                split.split(
+                    "density",
+                    lambda part, k, dim: wp.launch(model.kernels.density, dim=dim, inputs=[part, k, n, nb, dens]),
+                )
 
             launches()
             launches()
@@ -68,7 +73,10 @@ def main() -> int:
                 program.replay()
             wp.synchronize()
             times[parts] = (time.perf_counter() - t0) / reps
-        print(f"| {n} | {times[1] * 1e6:.0f} us | {times[threads] * 1e6:.0f} us | {times[1] / times[threads]:.2f}x |", flush=True)
+        print(
+            f"| {n} | {times[1] * 1e6:.0f} us | {times[threads] * 1e6:.0f} us | {times[1] / times[threads]:.2f}x |",
+            flush=True,
+        )
     return 0
 
 

@@ -45,9 +45,15 @@ L_UNIT = 1.7507e27 * 7.0e7 * 5.78e4  # kg m^2 / s
 
 
 #: --modes: name -> (integrator.timesteps, integrator.gravity_steps)
-MODES = {"global": ("global", None), "individual": ("individual", "block"), "individual-particle-gravity": ("individual", "particle"),
-         "individual-gravity-factor-0.5": ("individual", "block"), "individual-gravity-factor-1.0": ("individual", "block"),
-         "individual-pairwise": ("individual", "block"), "individual-pairwise-split": ("individual", "split")}
+MODES = {
+    "global": ("global", None),
+    "individual": ("individual", "block"),
+    "individual-particle-gravity": ("individual", "particle"),
+    "individual-gravity-factor-0.5": ("individual", "block"),
+    "individual-gravity-factor-1.0": ("individual", "block"),
+    "individual-pairwise": ("individual", "block"),
+    "individual-pairwise-split": ("individual", "split"),
+}
 
 
 def scene(particles: int, t_end: float, mode: str, bins: int, courant: float | None = None):
@@ -59,7 +65,15 @@ def scene(particles: int, t_end: float, mode: str, bins: int, courant: float | N
     if name.startswith("individual-gravity-factor-"):
         extra["integrator.gravity_factor"] = float(name.rsplit("-", 1)[1])
     # the scene's Courant and force factors (0.3, 0.25), or both scaled by courant / 0.3
-    factors = {} if courant is None else {"integrator.courant": courant, "integrator.force_factor": courant * 0.25 / 0.3, "integrator.gravity_factor": courant * 0.25 / 0.3}
+    factors = (
+        {}
+        if courant is None
+        else {
+            "integrator.courant": courant,
+            "integrator.force_factor": courant * 0.25 / 0.3,
+            "integrator.gravity_factor": courant * 0.25 / 0.3,
+        }
+    )
     return warpsph.load_scene(
         ROOT / "scenes" / "collision.yaml",
         {
@@ -82,7 +96,16 @@ def bin_occupancy(particles: int, bins: int) -> None:
 
     from warpsph.run import Simulation
 
-    sim = Simulation(warpsph.load_scene(ROOT / "scenes" / "planet.yaml", {"initial.bodies": [{"particles": particles}], "integrator.timesteps": "individual", "integrator.time_bins": bins}))
+    sim = Simulation(
+        warpsph.load_scene(
+            ROOT / "scenes" / "planet.yaml",
+            {
+                "initial.bodies": [{"particles": particles}],
+                "integrator.timesteps": "individual",
+                "integrator.time_bins": bins,
+            },
+        )
+    )
     integ = sim.integrator
     integ.start()
     limits = sim.state.dt_limit.numpy()
@@ -90,20 +113,31 @@ def bin_occupancy(particles: int, bins: int) -> None:
     print(f"step limits (internal time), min / 1% / 10% / 50% / 90% / max: {' / '.join(f'{v:.3g}' for v in q)}")
     block = integ.dt_next
     integ.step(block)
-    print(f"block {block:.3g} = {block / limits.min():.0f} x the smallest limit; particles per bin 0, 1, ...: {np.bincount(integ.time_bin.numpy()).tolist()}")
-    print(f"force evaluations per particle in the block: individual {integ.particle_evaluations / particles - 1:.2f}, global {block / limits.min():.0f}")
+    print(
+        f"block {block:.3g} = {block / limits.min():.0f} x the smallest limit; particles per bin 0, 1, ...: {np.bincount(integ.time_bin.numpy()).tolist()}"
+    )
+    print(
+        f"force evaluations per particle in the block: individual {integ.particle_evaluations / particles - 1:.2f}, global {block / limits.min():.0f}"
+    )
 
 
 def sedov(particles: int, bins: int) -> None:
     print(f"Sedov blast, {particles} particles, viscosity switch off, time_bins {bins}")
-    print("| timesteps | limiter | force evaluations / particle | abs(dE)/E | shock radius error | E_kin / exact | stepping s |")
+    print(
+        "| timesteps | limiter | force evaluations / particle | abs(dE)/E | shock radius error | E_kin / exact | stepping s |"
+    )
     print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for mode, limiter in (("global", True), ("individual", True), ("individual", False)):
             sc = warpsph.load_scene(
                 ROOT / "scenes" / "sedov.yaml",
-                {"initial.particles": particles, "hydro.viscosity.switch": "none", "integrator.timesteps": mode,
-                 "integrator.time_bins": bins, "integrator.limiter": limiter},
+                {
+                    "initial.particles": particles,
+                    "hydro.viscosity.switch": "none",
+                    "integrator.timesteps": mode,
+                    "integrator.time_bins": bins,
+                    "integrator.limiter": limiter,
+                },
             )
             out = Path(tmp) / f"{mode}_{limiter}"
             warpsph.run(sc, out_dir=out)
@@ -122,12 +156,29 @@ def main() -> None:
     ap.add_argument("--particles", type=int, default=3000, help="particles per body")
     ap.add_argument("--t-end", type=float, default=3000.0, help="simulated seconds (3000: first contact)")
     ap.add_argument("--time-bins", type=int, default=12)
-    ap.add_argument("--courant", type=float, default=None, help="Courant factor, the force factor scaled with it (default: the scene's 0.3 and 0.25)")
-    ap.add_argument("--keep", type=Path, default=None, help="keep both runs' output folders under this folder (global/, individual/)")
-    ap.add_argument("--sedov", action="store_true", help="the Sedov blast: global, individual with and without the limiter")
+    ap.add_argument(
+        "--courant",
+        type=float,
+        default=None,
+        help="Courant factor, the force factor scaled with it (default: the scene's 0.3 and 0.25)",
+    )
+    ap.add_argument(
+        "--keep",
+        type=Path,
+        default=None,
+        help="keep both runs' output folders under this folder (global/, individual/)",
+    )
+    ap.add_argument(
+        "--sedov", action="store_true", help="the Sedov blast: global, individual with and without the limiter"
+    )
     ap.add_argument("--bins", action="store_true", help="step limits and bin occupancy of one body after one block")
-    ap.add_argument("--modes", nargs="+", choices=tuple(MODES), default=["global", "individual"],
-                    help="runs to make (individual: gravity once per block; individual-particle-gravity: gravity for the active particles at every substep)")
+    ap.add_argument(
+        "--modes",
+        nargs="+",
+        choices=tuple(MODES),
+        default=["global", "individual"],
+        help="runs to make (individual: gravity once per block; individual-particle-gravity: gravity for the active particles at every substep)",
+    )
     args = ap.parse_args()
     if args.bins:
         bin_occupancy(args.particles, args.time_bins)
@@ -137,7 +188,9 @@ def main() -> None:
         return
     from warpsph.initial.planets import planets_setup
 
-    planets_setup(scene(args.particles, args.t_end, "global", args.time_bins, args.courant))  # relaxed (or read) once, before either run
+    planets_setup(
+        scene(args.particles, args.t_end, "global", args.time_bins, args.courant)
+    )  # relaxed (or read) once, before either run
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         base = args.keep if args.keep is not None else Path(tmp)
@@ -151,24 +204,33 @@ def main() -> None:
             E = np.array([r["total_energy"] for r in d])
             L = np.array([[r[f"angular_momentum_{a}"] for a in "xyz"] for r in d])
             rows[mode] = dict(
-                blocks=s["steps"], substeps=s.get("substeps", s["steps"]), evals=per_particle / args.t_end,
+                blocks=s["steps"],
+                substeps=s.get("substeps", s["steps"]),
+                evals=per_particle / args.t_end,
                 # the largest errors at any output (through the impact, not only at the end)
                 dE=float(np.max(np.abs(E - E[0]))) / abs(d[0]["gravitational_energy"]),
                 dL=float(np.max(np.linalg.norm(L - L[0], axis=1))) / L_UNIT,
-                stepping=s["wall_time_s"]["stepping"], total=wall,
+                stepping=s["wall_time_s"]["stepping"],
+                total=wall,
             )
             rows[mode]["gravity_evals"] = s.get("gravity_evaluations_per_particle", per_particle) / args.t_end
             print(f"{mode}: {rows[mode]}", flush=True)
     print(f"\n2 x {args.particles} collision to t = {args.t_end:g} s, time_bins {args.time_bins}")
-    print("| timesteps | steps (blocks) | substeps | force evaluations / particle / s | gravity evaluations / particle / s | max abs(dE)/abs(E_grav) | max abs(dL) / (M R v_esc) | stepping s | run s |")
+    print(
+        "| timesteps | steps (blocks) | substeps | force evaluations / particle / s | gravity evaluations / particle / s | max abs(dE)/abs(E_grav) | max abs(dL) / (M R v_esc) | stepping s | run s |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for mode, r in rows.items():
-        print(f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['gravity_evals']:.4g} | {r['dE']:.2e} | {r['dL']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |")
+        print(
+            f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['gravity_evals']:.4g} | {r['dE']:.2e} | {r['dL']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |"
+        )
     if "global" in rows:
         g = rows["global"]
         for mode, i in rows.items():
             if mode != "global":
-                print(f"\nglobal / {mode}: force evaluations {g['evals'] / i['evals']:.2f}x, stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x")
+                print(
+                    f"\nglobal / {mode}: force evaluations {g['evals'] / i['evals']:.2f}x, stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x"
+                )
 
 
 if __name__ == "__main__":

@@ -81,12 +81,16 @@ def part1(sizes, baseline_max: int) -> None:
                 nfev = 164 * (n / 400) ** 0.87
             base = {"wall": per_call * nfev, "nfev": int(nfev), "l1": float("nan")}
             base_note = " est."
-        print(f"| {n} | dense numpy + scipy RK45{base_note} | {base['wall']:.3g} | {base['nfev']} evals | {base['l1']:.4g} | 1 |")
+        print(
+            f"| {n} | dense numpy + scipy RK45{base_note} | {base['wall']:.3g} | {base['nfev']} evals | {base['l1']:.4g} | 1 |"
+        )
         for label, extra in SETTINGS.items():
             run_warpsph(n, extra)  # warm-up: compiles/loads kernels
             s = run_warpsph(n, extra, repeats=3 if n <= 1600 else 1)
             wall = s["wall_time_s"]["total"]
-            print(f"| {n} | {label} | {wall:.3g} (stepping {s['wall_time_s']['stepping']:.3g}) | {s['steps']} / {s['rhs_evaluations']} | {s['l1_errors']['density']:.4g} | {base['wall'] / wall:.1f}x |")
+            print(
+                f"| {n} | {label} | {wall:.3g} (stepping {s['wall_time_s']['stepping']:.3g}) | {s['steps']} / {s['rhs_evaluations']} | {s['l1_errors']['density']:.4g} | {base['wall'] / wall:.1f}x |"
+            )
         sys.stdout.flush()
 
 
@@ -95,7 +99,12 @@ def part2(sizes, steps: int) -> None:
     print("| N | stepping s | particle-steps/s | cost per particle-step (ns) |")
     print("|---|---|---|---|")
     for n in sizes:
-        extra = {"integrator.method": "leapfrog", "integrator.max_steps": steps + 1, "time.t_end": 1.0, "time.output_interval": 1.0}
+        extra = {
+            "integrator.method": "leapfrog",
+            "integrator.max_steps": steps + 1,
+            "time.t_end": 1.0,
+            "time.output_interval": 1.0,
+        }
         scene = warpsph.load_scene(SCENE, {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n, **extra})
         sim = warpsph.Simulation(scene)
         integ = sim.integrator

@@ -39,7 +39,9 @@ warp.synchronize()
 
 def _loads(scene: Path, cache: str) -> list[tuple[str, float, str]]:
     env = dict(os.environ, WARP_CACHE_PATH=cache, PYTHONPATH=str(ROOT), WARPSPH_VERBOSE_WARP="1")
-    out = subprocess.run([sys.executable, "-c", STEP_ONCE, str(scene)], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", STEP_ONCE, str(scene)], env=env, capture_output=True, text=True, check=True
+    )
     return [(m.group(1), float(m.group(2)) / 1000.0, m.group(3)) for m in LOAD.finditer(out.stdout + out.stderr)]
 
 

@@ -60,7 +60,9 @@ def measure(shells: int, options: dict) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("shells", type=int, nargs="+")
-    parser.add_argument("--set", action="append", default=[], metavar="OPTION=VALUE", help="a SphericalLagrangian option (float)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="OPTION=VALUE", help="a SphericalLagrangian option (float)"
+    )
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args()
     options = {key: float(value) for key, value in (item.split("=", 1) for item in args.set)}

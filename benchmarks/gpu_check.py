@@ -28,7 +28,15 @@ from warpsph.config.scene import parse_override  # noqa: E402
 DEFAULT_SCENES = [
     ("scenes/sod.yaml", {}),
     ("scenes/sod_classic.yaml", {}),
-    ("scenes/sod.yaml", {"initial.particles": 100_000, "hydro.smoothing.length": 0.01 * 400 / 100_000, "time.t_end": 0.01, "time.output_interval": 0.01}),
+    (
+        "scenes/sod.yaml",
+        {
+            "initial.particles": 100_000,
+            "hydro.smoothing.length": 0.01 * 400 / 100_000,
+            "time.t_end": 0.01,
+            "time.output_interval": 0.01,
+        },
+    ),
     ("scenes/planet.yaml", {}),
     ("scenes/collision.yaml", {}),
 ]
@@ -68,12 +76,17 @@ def main() -> int:
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
     if not any(d.is_cuda for d in wp.get_devices()):
-        print("gpu_check: no CUDA device on this machine (Warp sees: "
-              + ", ".join(d.alias for d in wp.get_devices()) + "); nothing to compare")
+        print(
+            "gpu_check: no CUDA device on this machine (Warp sees: "
+            + ", ".join(d.alias for d in wp.get_devices())
+            + "); nothing to compare"
+        )
         return 0
-    todo = [(args.scene, dict(parse_override(s) for s in args.overrides))] if args.scene else [
-        (p, o) for p, o in DEFAULT_SCENES if (ROOT / p).exists()
-    ]
+    todo = (
+        [(args.scene, dict(parse_override(s) for s in args.overrides))]
+        if args.scene
+        else [(p, o) for p, o in DEFAULT_SCENES if (ROOT / p).exists()]
+    )
     rows = []
     for path, overrides in todo:
         try:
@@ -85,7 +98,11 @@ def main() -> int:
         print("| " + " | ".join(keys) + " |")
         print("|" + "---|" * len(keys))
         for r in rows:
-            print("| " + " | ".join(f"{r.get(k, ''):.3g}" if isinstance(r.get(k), float) else str(r.get(k, "")) for k in keys) + " |")
+            print(
+                "| "
+                + " | ".join(f"{r.get(k, ''):.3g}" if isinstance(r.get(k), float) else str(r.get(k, "")) for k in keys)
+                + " |"
+            )
     return 0
 
 

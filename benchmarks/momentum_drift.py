@@ -33,13 +33,30 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--blocks", type=int, default=40)
     ap.add_argument("--second-body", type=int, default=300, help="particles of body 1 (body 0 has 300)")
-    ap.add_argument("--gravity-steps", choices=("block", "split", "particle"), default="block", help="integrator.gravity_steps (docs/timesteps.md)")
-    ap.add_argument("--hydro-kicks", choices=("particle", "pairwise"), default="particle", help="integrator.hydro_kicks (docs/timesteps.md)")
+    ap.add_argument(
+        "--gravity-steps",
+        choices=("block", "split", "particle"),
+        default="block",
+        help="integrator.gravity_steps (docs/timesteps.md)",
+    )
+    ap.add_argument(
+        "--hydro-kicks",
+        choices=("particle", "pairwise"),
+        default="particle",
+        help="integrator.hydro_kicks (docs/timesteps.md)",
+    )
     args = ap.parse_args()
     scene = warpsph.load_scene(
         ROOT / "scenes" / "collision.yaml",
-        {"integrator.timesteps": "individual", "integrator.gravity_steps": args.gravity_steps, "integrator.hydro_kicks": args.hydro_kicks, "initial.bodies": [{"particles": 300}, {"particles": args.second_body}],
-         "time.t_end": 1e9, "output.vtk": False, "output.snapshots": False},
+        {
+            "integrator.timesteps": "individual",
+            "integrator.gravity_steps": args.gravity_steps,
+            "integrator.hydro_kicks": args.hydro_kicks,
+            "initial.bodies": [{"particles": 300}, {"particles": args.second_body}],
+            "time.t_end": 1e9,
+            "output.vtk": False,
+            "output.snapshots": False,
+        },
     )
     sim = Simulation(scene)
     integ, st = sim.integrator, sim.state
@@ -59,7 +76,10 @@ def main() -> None:
         t += dt
         if block % 5 == 0:
             P, L, _ = momenta()
-            print(f"| {block} | {t * sim.units.time:.0f} | {np.bincount(integ.time_bin.numpy()).tolist()} | {np.abs(P - P0).max() / p_scale:.2e} | {np.abs(L - L0).max() / np.abs(L0).max():.2e} |", flush=True)
+            print(
+                f"| {block} | {t * sim.units.time:.0f} | {np.bincount(integ.time_bin.numpy()).tolist()} | {np.abs(P - P0).max() / p_scale:.2e} | {np.abs(L - L0).max() / np.abs(L0).max():.2e} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -51,7 +51,7 @@ def figures(out: Path) -> dict:
     bodies = _body_track(snap, G)
     if bodies is not None:
         out_fig.update(bodies)
-    summary = (out / "summary.json")
+    summary = out / "summary.json"
     if summary.is_file():
         import json
 

@@ -88,9 +88,11 @@ def main(argv=None) -> int:
     gl = probe.render_window.ReportCapabilities()
     probe.close()
     renderer = next((ln.split(":", 1)[1].strip() for ln in gl.splitlines() if "renderer string" in ln), "?")
-    print(f"render fps at {size[0]}x{size[1]}  ({renderer}; {os.cpu_count()} CPUs; {platform.machine()}; "
-          f"pyvista {pv.__version__}; {'with' if args.encode else 'without'} MP4 encoding; "
-          f"{args.frames} frames after a warm-up)")
+    print(
+        f"render fps at {size[0]}x{size[1]}  ({renderer}; {os.cpu_count()} CPUs; {platform.machine()}; "
+        f"pyvista {pv.__version__}; {'with' if args.encode else 'without'} MP4 encoding; "
+        f"{args.frames} frames after a warm-up)"
+    )
     print(f"{'particles':>10} " + " ".join(f"{m + ' fps':>12}" for m in modes))
     for n in sizes:
         row = [bench(n, m, args.frames, size, args.encode) for m in modes]

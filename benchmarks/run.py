@@ -35,8 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import warpsph  # noqa: E402
-from warpsph.integrate.integrators import Leapfrog  # noqa: E402
 from warpsph.config.params import Params  # noqa: E402
+from warpsph.integrate.integrators import Leapfrog  # noqa: E402
 from warpsph.model.force_model import ForceModel  # noqa: E402
 from warpsph.model.state import InitialParticles, ParticleState  # noqa: E402
 
@@ -66,7 +66,9 @@ def _threads(threads: int | None) -> None:
 
 def tube_rate(n: int, steps: int, threads: int | None = None) -> float:
     _threads(threads)
-    scene = warpsph.load_scene(SOD, {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n, "integrator.method": "leapfrog"})
+    scene = warpsph.load_scene(
+        SOD, {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n, "integrator.method": "leapfrog"}
+    )
     sim = warpsph.Simulation(scene)
     return n * steps / _time_steps(sim.integrator, steps)
 
@@ -113,7 +115,10 @@ def gravity_rate(n: int, repeats: int, threads: int | None = None) -> float:
     launcher = Launcher("cpu", n, threads=available_threads())
 
     def launch():
-        launcher.split("gravity", lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, *args], outputs=[F, pot]))
+        launcher.split(
+            "gravity",
+            lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, *args], outputs=[F, pot]),
+        )
 
     launch()
     wp.synchronize()
@@ -152,7 +157,8 @@ def measure(quick: bool) -> dict:
     rows["scene sod.yaml wall s"] = scene_time(SOD, {})
     rows["scene sod_classic.yaml wall s"] = scene_time(ROOT / "scenes" / "sod_classic.yaml", {})
     rows["scene planet.yaml (150 particles, 2 t_dyn) wall s"] = scene_time(
-        ROOT / "scenes" / "planet.yaml", {"initial.bodies": [{"particles": 150}], "time.t_end": 3500.0, "time.output_interval": 3500.0}
+        ROOT / "scenes" / "planet.yaml",
+        {"initial.bodies": [{"particles": 150}], "time.t_end": 3500.0, "time.output_interval": 3500.0},
     )
     return rows
 
@@ -171,7 +177,17 @@ def main() -> int:
         ratio = "" if old is None else f"{value / old:.2f}"
         print(f"| {name} | {value:.4g} | {'' if old is None else f'{old:.4g}'} | {ratio} |")
     if args.save:
-        RESULTS.write_text(json.dumps({"date": time.strftime("%Y-%m-%d"), "machine": platform.processor() or platform.machine(), "rows": rows}, indent=2) + "\n")
+        RESULTS.write_text(
+            json.dumps(
+                {
+                    "date": time.strftime("%Y-%m-%d"),
+                    "machine": platform.processor() or platform.machine(),
+                    "rows": rows,
+                },
+                indent=2,
+            )
+            + "\n"
+        )
         print(f"saved {RESULTS}")
     return 0
 

@@ -16,9 +16,9 @@ import argparse
 
 import numpy as np
 
+from warpsph.initial.sedov_blast import cubic_spline_3d
 from warpsph.verify.exact.sedov import SedovSolution
 from warpsph.verify.exact.spherical_lagrangian import uniform_sphere
-from warpsph.initial.sedov_blast import cubic_spline_3d
 from warpsph.verify.spherical_errors import exact_kinetic_energy
 
 GAMMA = 5.0 / 3.0
@@ -31,7 +31,9 @@ OUTER_RADIUS = 0.6  # the blast reaches 0.347 by T_END
 def blast(shells: int, specific_energy_shape: np.ndarray) -> dict:
     """Run the 1-D blast whose specific energy has the given shape per shell (sum dm e = 1)."""
     cold = uniform_sphere(shells, OUTER_RADIUS, density=1.0)
-    energy = AMBIENT_PRESSURE / ((GAMMA - 1.0) * 1.0) + specific_energy_shape / np.sum(cold.shell_masses * specific_energy_shape)
+    energy = AMBIENT_PRESSURE / ((GAMMA - 1.0) * 1.0) + specific_energy_shape / np.sum(
+        cold.shell_masses * specific_energy_shape
+    )
     return uniform_sphere(shells, OUTER_RADIUS, density=1.0, energy=energy).run(T_END).energies()
 
 
@@ -45,11 +47,15 @@ def main() -> None:
     centres = (0.5 * (radii[1:] ** 3 + radii[:-1] ** 3)) ** (1.0 / 3.0)
     point = np.where(np.arange(args.shells) < 3, 1.0, 0.0)
     e = blast(args.shells, point)
-    print(f"exact: E_kin {kinetic_exact:.4f}; point deposition on {args.shells} shells: E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%})")
+    print(
+        f"exact: E_kin {kinetic_exact:.4f}; point deposition on {args.shells} shells: E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%})"
+    )
     for n in args.per_side:
         h0 = ETA / n
         e = blast(args.shells, cubic_spline_3d(centres, h0))
-        print(f"{n}^3 lattice (h0 = {h0:.4f}, deposition radius 2 h0 = {2 * h0:.3f}): E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%}), E_th {e['thermal']:.4f}")
+        print(
+            f"{n}^3 lattice (h0 = {h0:.4f}, deposition radius 2 h0 = {2 * h0:.3f}): E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%}), E_th {e['thermal']:.4f}"
+        )
 
 
 if __name__ == "__main__":

@@ -46,7 +46,9 @@ ROWS = {
 def _measure(checkout: Path, expression: str) -> float:
     code = f"import sys; sys.path.insert(0, {str(checkout / 'benchmarks')!r}); from run import *; print(repr(float({expression})))"
     env = dict(os.environ, PYTHONPATH=str(checkout), WARP_CACHE_PATH=str(checkout / ".warp_cache"))
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True, cwd=checkout)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True, cwd=checkout
+    )
     return float(out.stdout.strip().splitlines()[-1])
 
 

@@ -33,6 +33,8 @@ def main(folders: list[str], shells: int | None) -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folders", nargs="+", help="output folders of finished runs")
-    parser.add_argument("--shells", type=int, help="Evrard: shells of the 1-D reference (default: the run's verification.shells)")
+    parser.add_argument(
+        "--shells", type=int, help="Evrard: shells of the 1-D reference (default: the run's verification.shells)"
+    )
     args = parser.parse_args()
     main(args.folders, args.shells)

@@ -2,7 +2,7 @@
 
 import sys
 
-if __name__ == "__main__":   # not when a worker process (render/map_files.py) imports this module
+if __name__ == "__main__":  # not when a worker process (render/map_files.py) imports this module
     from warpsph.console import guard_standard_streams
 
     guard_standard_streams()  # a closed or full console must not fail the rendering (warpsph/console.py)

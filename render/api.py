@@ -24,8 +24,8 @@ from render.output import Frame, RunOutput
 from render.targets import check_targets
 from render.units import TimeFormatter
 
-MAX_SCAN_FRAMES = 100          # frames read to fix the colour range and extent (evenly spaced)
-CACHE_PARTICLE_FRAMES = 5_000_000   # keep frames in memory between scan and render below this
+MAX_SCAN_FRAMES = 100  # frames read to fix the colour range and extent (evenly spaced)
+CACHE_PARTICLE_FRAMES = 5_000_000  # keep frames in memory between scan and render below this
 FIT_REGION = (0.03, 0.82, 0.04, 0.90)  # image part the particles are framed in (bar right, time top)
 
 
@@ -37,7 +37,7 @@ class RenderResult:
     stills: list[Path] = field(default_factory=list)
     maps: list[Path] = field(default_factory=list)
     profiles: Path | None = None
-    figure: object | None = None          # the matplotlib Figure of a 1-D run
+    figure: object | None = None  # the matplotlib Figure of a 1-D run
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -53,9 +53,9 @@ def build_options(out_dir, scene_section=None, **changes) -> RenderOptions:
     scene_changes = from_scene(scene_section, Path(out_dir))
     asked = {k for k in ("movie", "make_movie", "stills", "still_frames") if changes.get(k) is not None}
     if asked and changes.get("maps") is None:
-        changes = {**changes, "maps": False}   # a movie or stills asked for by name: no map files unless named too
+        changes = {**changes, "maps": False}  # a movie or stills asked for by name: no map files unless named too
     elif changes.get("maps") and not asked:
-        changes = {**changes, "make_movie": False, "stills": False}   # only the maps asked for
+        changes = {**changes, "make_movie": False, "stills": False}  # only the maps asked for
     opts = RenderOptions().updated(**scene_changes).updated(**changes)
     if opts.style == "auto":
         named = {k for k, v in {**scene_changes, **changes}.items() if v is not None}
@@ -74,7 +74,9 @@ def render_run(out_dir, options: RenderOptions | None = None, **changes) -> Rend
         from render.profiles import profiles_figure
 
         path, fig = profiles_figure(run, overwrite=options.overwrite)
-        notes = ["1-D run: made the profile figure (no movie or stills)"] if (options.make_movie or options.stills) else []
+        notes = (
+            ["1-D run: made the profile figure (no movie or stills)"] if (options.make_movie or options.stills) else []
+        )
         return RenderResult(profiles=path, figure=fig, notes=notes)
     if options.style == "auto":
         options = options.updated(style="maps")
@@ -175,7 +177,7 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     frames = run.require_frames()
     indices = list(range(0, len(frames), opts.every))
     if indices[-1] != len(frames) - 1:
-        indices.append(len(frames) - 1)      # always end on the last frame
+        indices.append(len(frames) - 1)  # always end on the last frame
     want_movie, want_stills = _wanted(opts)
     if not (want_movie or want_stills):
         raise RenderError("nothing to render: both the movie and the stills are switched off")
@@ -192,8 +194,10 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     quantity = opts.color_by
     log = (quantity in LOG_QUANTITIES) if opts.log is None else opts.log
     source = _FrameSource(run, indices, quantity)
-    scan = indices if len(indices) <= MAX_SCAN_FRAMES else sorted(
-        {indices[int(round(k))] for k in np.linspace(0, len(indices) - 1, MAX_SCAN_FRAMES)}
+    scan = (
+        indices
+        if len(indices) <= MAX_SCAN_FRAMES
+        else sorted({indices[int(round(k))] for k in np.linspace(0, len(indices) - 1, MAX_SCAN_FRAMES)})
     )
     acc = RangeAccumulator(quantity, log)
     boxes = []
@@ -224,8 +228,15 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
     from .progress import frame_bar
 
     renderer = FrameRenderer(
-        opts.size, camera, scale, bar_title, mode=opts.mode, sphere_scale=opts.sphere_scale,
-        point_size=opts.point_size, background=opts.background, anti_aliasing=opts.anti_aliasing,
+        opts.size,
+        camera,
+        scale,
+        bar_title,
+        mode=opts.mode,
+        sphere_scale=opts.sphere_scale,
+        point_size=opts.point_size,
+        background=opts.background,
+        anti_aliasing=opts.anti_aliasing,
     )
     try:
         movie = MovieWriter(movie_path, opts.fps, opts.size, fmt) if want_movie else None
@@ -244,6 +255,8 @@ def render_3d(run: RunOutput, opts: RenderOptions) -> RenderResult:
         renderer.close()
     if movie is not None:
         result.movie, result.movie_format, result.movie_frames = movie_path, fmt, movie.count
-    result.notes.append(f"mode {renderer.mode_used}, colour {quantity} {scale.clim[0]:.3g}..{scale.clim[1]:.3g}"
-                        f"{' (log)' if scale.log else ''}")
+    result.notes.append(
+        f"mode {renderer.mode_used}, colour {quantity} {scale.clim[0]:.3g}..{scale.clim[1]:.3g}"
+        f"{' (log)' if scale.log else ''}"
+    )
     return result

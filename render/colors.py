@@ -11,8 +11,8 @@ from render.errors import RenderError
 COLOR_BY_CHOICES = ("density", "internal_energy", "pressure", "body")
 LOG_QUANTITIES = {"density", "internal_energy", "pressure"}
 
-DEFAULT_CMAP = "plasma"                       # its dark end (deep blue) still shows on black
-BODY_COLORS = ["#3d8bfd", "#ff8c1a"]           # body 0 blue, body 1 orange
+DEFAULT_CMAP = "plasma"  # its dark end (deep blue) still shows on black
+BODY_COLORS = ["#3d8bfd", "#ff8c1a"]  # body 0 blue, body 1 orange
 
 
 @dataclass
@@ -23,7 +23,7 @@ class ColorScale:
     log: bool
     clim: tuple[float, float]
     cmap: str | list[str] = DEFAULT_CMAP
-    categories: dict[int, str] = field(default_factory=dict)   # value -> label (body)
+    categories: dict[int, str] = field(default_factory=dict)  # value -> label (body)
 
     def prepare(self, values: np.ndarray) -> np.ndarray:
         """Values ready for the mapper: float, finite, and > 0 on a log scale."""
@@ -34,13 +34,11 @@ class ColorScale:
             v = np.clip(v, lo, hi)
         return v
 
-
     def rgb(self, values: np.ndarray) -> np.ndarray:
         """(N, 3) uint8 colours of ``values``, from the same table and scale as the colour bar
         (matplotlib's map with 256 entries, as pyvista's bar; categories: one colour each)."""
-        from matplotlib.colors import ListedColormap
-
         import matplotlib
+        from matplotlib.colors import ListedColormap
 
         v = self.prepare(values)
         lo, hi = self.clim
@@ -83,7 +81,7 @@ class RangeAccumulator:
             raise RenderError(f"--color-by {self.quantity}: no {what} values in the frames")
         lo, hi = self.lo, self.hi
         if self.log:
-            if hi <= lo * (1 + 1e-9):          # a uniform field: show a decade around it
+            if hi <= lo * (1 + 1e-9):  # a uniform field: show a decade around it
                 lo, hi = lo / 3.0, hi * 3.0
         elif hi <= lo:
             pad = 0.5 * abs(lo) if lo != 0 else 0.5
@@ -91,7 +89,9 @@ class RangeAccumulator:
         return float(lo), float(hi)
 
 
-def make_scale(quantity: str, clim: tuple[float, float] | None, cmap: str | None, log: bool | None, acc=None) -> ColorScale:
+def make_scale(
+    quantity: str, clim: tuple[float, float] | None, cmap: str | None, log: bool | None, acc=None
+) -> ColorScale:
     """Build the scale for ``quantity``; ``clim`` overrides the accumulated range."""
     if quantity not in COLOR_BY_CHOICES:
         raise RenderError(f"--color-by must be one of {', '.join(COLOR_BY_CHOICES)}, got {quantity!r}")

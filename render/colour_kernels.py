@@ -14,9 +14,8 @@ f_b = Sigma_b / Sigma clipped to 0..1 and the last body's f = 1 - the others' (c
 
 import warp as wp
 
-
-BLOCK = 16          # map rows per thread: the output is the transpose, so a thread walks 16 rows
-                    # side by side and writes 16 neighbouring pixels of each output row
+BLOCK = 16  # map rows per thread: the output is the transpose, so a thread walks 16 rows
+# side by side and writes 16 neighbouring pixels of each output row
 
 
 @wp.kernel
@@ -38,9 +37,9 @@ def colour_maps(
     while k < maps.shape[2]:
         i = i0
         while i < i1:
-            s = float(maps[0, i, k])           # float32: ample for 256 levels and 8-bit blends
+            s = float(maps[0, i, k])  # float32: ample for 256 levels and 8-bit blends
             level = float(0.0)
-            if s > 0.0:                         # False for NaN too
+            if s > 0.0:  # False for NaN too
                 level = wp.clamp((wp.log10(s) - lo) * scale, 0.0, 1.0)
             c = wp.clamp(int(level * 255.0 + 0.5), 0, 255)
             r = tables[0, c, 0]

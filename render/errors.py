@@ -36,4 +36,6 @@ def writing(path):
     except FileExistsError as exc:  # making its folder, where a file of that name is
         raise RenderOutputError(f"cannot write {path}: {exc.filename} is a file, not a folder") from None
     except OSError as exc:
-        raise RenderOutputError(f"cannot write {path}: {exc.strerror or str(exc).splitlines()[0] or type(exc).__name__}") from None
+        raise RenderOutputError(
+            f"cannot write {path}: {exc.strerror or str(exc).splitlines()[0] or type(exc).__name__}"
+        ) from None

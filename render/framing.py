@@ -16,9 +16,9 @@ from render.errors import RenderError
 
 # Unit vectors from the focal point towards the camera, and the screen's up direction.
 VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
-    "top": ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0)),          # looking down -z: the x-y plane
-    "front": ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),       # looking along +y: the x-z plane
-    "side": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),         # looking along -x: the y-z plane
+    "top": ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0)),  # looking down -z: the x-y plane
+    "front": ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),  # looking along +y: the x-z plane
+    "side": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),  # looking along -x: the y-z plane
     "oblique": ((0.0, -math.cos(math.radians(35)), math.sin(math.radians(35))), (0.0, 0.0, 1.0)),
 }
 VIEW_CHOICES = ("auto", *VIEWS)
@@ -95,7 +95,7 @@ def fit_camera(
     if view == "auto":
         view = "top" if is_flat(box) else "oblique"
     to_camera, up = VIEWS[view]
-    back = _normalize(to_camera)                 # focal point -> camera
+    back = _normalize(to_camera)  # focal point -> camera
     fwd = -back
     right = _normalize(np.cross(fwd, up))
     upv = np.cross(right, fwd)

@@ -57,8 +57,9 @@ def write_map(path: Path, time: float, panels: list, units, frame: str, slice_at
     with writing(path), atomic_hdf5(path) as f:
         for k, (grid, sigma, layers) in enumerate(panels):
             group = f if k == 0 else f.create_group(f"projection_{grid.axis}")
-            _write_panel(group, grid, sigma, layers, units, time, frame,
-                         "surface_density" if slice_at is None else "density")
+            _write_panel(
+                group, grid, sigma, layers, units, time, frame, "surface_density" if slice_at is None else "density"
+            )
             if slice_at is not None:
                 group.attrs["slice_at"] = float(slice_at)
 

@@ -65,21 +65,21 @@ def project_particles(
     h = smoothing_length[j]
     if not (h > wp.float64(0.0)):
         return
-    px = (p[axis_x] - x0) / dx - wp.float64(0.5)   # position in pixel-centre units
+    px = (p[axis_x] - x0) / dx - wp.float64(0.5)  # position in pixel-centre units
     py = (p[axis_y] - y0) / dy - wp.float64(0.5)
-    rx = wp.float64(2.0) * h / dx                    # support radius in pixels
+    rx = wp.float64(2.0) * h / dx  # support radius in pixels
     ry = wp.float64(2.0) * h / dy
     half = wp.float64(0.5)
     if px + rx < -half or py + ry < -half:
         return
     if px - rx > wp.float64(nx) - half or py - ry > wp.float64(ny) - half:
         return
-    if not (px == px and py == py):                  # NaN position
+    if not (px == px and py == py):  # NaN position
         return
     inv_h2 = wp.float64(1.0) / (h * h)
-    to_table = inv_h2 * wp.float64(table.shape[0] - 1) * wp.float64(0.25)   # r^2 -> table position
+    to_table = inv_h2 * wp.float64(table.shape[0] - 1) * wp.float64(0.25)  # r^2 -> table position
     support2 = wp.float64(4.0) * h * h
-    norm = inv_h2                                    # W_2 = F(q) / h^2
+    norm = inv_h2  # W_2 = F(q) / h^2
     if wp.max(rx, ry) < renormalise_below:
         # sum of F over every pixel centre the support holds, inside the field or not
         total = wp.float64(0.0)
@@ -87,7 +87,7 @@ def project_particles(
         i_end = int(wp.floor(px + rx))
         while i <= i_end:
             ex = (wp.float64(i) - px) * dx
-            chord = wp.sqrt(wp.max(support2 - ex * ex, wp.float64(0.0))) / dy   # half-width of the row
+            chord = wp.sqrt(wp.max(support2 - ex * ex, wp.float64(0.0))) / dy  # half-width of the row
             k = int(wp.ceil(py - chord))
             k_end = int(wp.floor(py + chord))
             while k <= k_end:
@@ -106,8 +106,8 @@ def project_particles(
                     wp.atomic_add(out, q, ci, cj, weights[j, q] / (dx * dy))
             return
     w0 = weights[j, 0] * norm
-    ey_step = dy * dy * to_table           # table position of pixel (i, k): ex^2 to_table + e^2 ey_step
-    last = table.shape[0] - 2              # the last interval's first entry
+    ey_step = dy * dy * to_table  # table position of pixel (i, k): ex^2 to_table + e^2 ey_step
+    last = table.shape[0] - 2  # the last interval's first entry
     # while loops with integer counters: Warp's range() loops cost about twice as much per pixel
     # on the CPU. Along a row the table position is updated by its differences, u(e + 1) - u(e)
     # = (2 e + 1) ey_step, rounding error ~1e-13 of the table's span.
@@ -124,7 +124,7 @@ def project_particles(
         ddu = wp.float64(2.0) * ey_step
         if nq == 1:
             while k <= k_end:
-                c = wp.min(int(u), last)   # u >= 0 up to round-off: int() is floor
+                c = wp.min(int(u), last)  # u >= 0 up to round-off: int() is floor
                 f = table[c] + (table[c + 1] - table[c]) * (u - wp.float64(c))
                 wp.atomic_add(out, 0, i, k, w0 * f)
                 u = u + du
@@ -160,7 +160,7 @@ def add_coarse_level(
         return
     inv = wp.float64(1.0) / wp.float64(factor)
     cx = (wp.float64(i) + wp.float64(0.5)) * inv + wp.float64(0.5)
-    ci = int(cx)                       # cx > 0: int() is floor
+    ci = int(cx)  # cx > 0: int() is floor
     tx = cx - wp.float64(ci)
     for q in range(out.shape[0]):
         k = int(0)
@@ -201,7 +201,7 @@ def slice_particles(
         return
     px = (p[axis_x] - x0) / dx - wp.float64(0.5)
     py = (p[axis_y] - y0) / dy - wp.float64(0.5)
-    reach = wp.sqrt(wp.float64(4.0) * h * h - dz * dz)   # radius of the support's cut by the plane
+    reach = wp.sqrt(wp.float64(4.0) * h * h - dz * dz)  # radius of the support's cut by the plane
     rx = reach / dx
     ry = reach / dy
     half = wp.float64(0.5)

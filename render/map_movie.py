@@ -34,11 +34,11 @@ from render.maps import COARSEN_ABOVE, MapGrid, project, slice_density
 from render.output import Frame, RunOutput
 from render.units import TimeFormatter
 
-PANEL_AXES = {"xy": "z", "xz": "y", "yz": "x"}          # panel name -> projection axis
+PANEL_AXES = {"xy": "z", "xz": "y", "yz": "x"}  # panel name -> projection axis
 PANEL_LABELS = {"xy": "face-on (x-y)", "xz": "edge-on (x-z)", "yz": "side (y-z)"}
 MOMENT_LABELS = {"contact": "first contact", "max_separation": "maximum separation", "end": "end"}
-RANGE_FRAMES = 40                    # frames mapped to fix the colour range (evenly spaced)
-CACHE_PARTICLES = 5_000_000          # keep frames in memory between the passes below this
+RANGE_FRAMES = 40  # frames mapped to fix the colour range (evenly spaced)
+CACHE_PARTICLES = 5_000_000  # keep frames in memory between the passes below this
 
 
 def _frame_arrays(frame: Frame, path, need: list[str]) -> None:
@@ -69,8 +69,11 @@ class MapMovie:
         self.panels = opts.panels
         self.color_by = opts.color_by
         self.quantity = None if self.color_by in ("density", "body") else self.color_by
-        self.need = ["mass", "smoothing_length"] + (["body"] if self.color_by == "body" else []) + (
-            [self.quantity] if self.quantity else [])
+        self.need = (
+            ["mass", "smoothing_length"]
+            + (["body"] if self.color_by == "body" else [])
+            + ([self.quantity] if self.quantity else [])
+        )
         self.cache: dict[int, Frame] | None = {}
 
     # --- frames -----------------------------------------------------------------------------------
@@ -92,16 +95,23 @@ class MapMovie:
         of every body but the last, then Sigma times the mean colour quantity."""
         m = f.arrays["mass"]
         cols = [m]
-        if self.color_by == "body":   # the last body's share is what the others leave
+        if self.color_by == "body":  # the last body's share is what the others leave
             body = f.arrays["body"].astype(np.int64)
             cols += [m * (body == b) for b in range(n_bodies - 1)]
         if self.quantity:
             cols.append(m * f.arrays[self.quantity])
         if self.opts.map == "slice":
-            return slice_density(f.points, m, f.arrays["smoothing_length"], grid, self.opts.slice_at,
-                                 self.opts.device, columns=cols)
-        return project(f.points, f.arrays["smoothing_length"], cols, grid, self.opts.device,
-                       None if self.opts.exact_maps else COARSEN_ABOVE)
+            return slice_density(
+                f.points, m, f.arrays["smoothing_length"], grid, self.opts.slice_at, self.opts.device, columns=cols
+            )
+        return project(
+            f.points,
+            f.arrays["smoothing_length"],
+            cols,
+            grid,
+            self.opts.device,
+            None if self.opts.exact_maps else COARSEN_ABOVE,
+        )
 
     def layers(self, out: np.ndarray, n_bodies: int) -> dict:
         """The map file's layers of maps ``out``: each body's mass fraction, the mean quantity."""
@@ -154,18 +164,22 @@ class MapMovie:
         return out
 
     def render(self, want_movie: bool, want_stills: bool, movie_path, fmt) -> None:
-        from .progress import frame_bar
-
         from render.map_scene import MapFrameDrawer, layout
         from render.movie import MovieWriter, partial_path, save_png
         from render.targets import check_targets
+
+        from .progress import frame_bar
 
         opts, run, res = self.opts, self.run, self.result
         self.moments = {}
         still_names = self.still_indices() if want_stills else {}
         still_at = {i: run.dir / "stills" / name for i, name in still_names.items()}
-        check_targets(run.dir, self.targets(want_movie, want_stills, movie_path, still_at), opts.overwrite,
-                      [partial_path(movie_path)] if want_movie else [])
+        check_targets(
+            run.dir,
+            self.targets(want_movie, want_stills, movie_path, still_at),
+            opts.overwrite,
+            [partial_path(movie_path)] if want_movie else [],
+        )
 
         # Pass 1: read every frame; the field of view and the colour range for the whole movie.
         n_bodies = 0
@@ -174,20 +188,28 @@ class MapMovie:
             if self.color_by == "body":
                 n_bodies = max(n_bodies, int(f.arrays["body"].max()) + 1)
         pw, ph, _ = layout(opts.size, len(self.panels))
-        field = choose_field(((self.frame(i).points, self.frame(i).arrays["mass"], self.frame(i).arrays["smoothing_length"])
-                              for i in self.indices), tuple(PANEL_AXES[p] for p in self.panels), (pw, ph),
-                             follow=opts.camera_motion == "follow")
+        field = choose_field(
+            (
+                (self.frame(i).points, self.frame(i).arrays["mass"], self.frame(i).arrays["smoothing_length"])
+                for i in self.indices
+            ),
+            tuple(PANEL_AXES[p] for p in self.panels),
+            (pw, ph),
+            follow=opts.camera_motion == "follow",
+        )
         grids = dict(zip(self.indices, field.grids, strict=True))
         widest = field.largest[0]
-        res.notes.append(f"{opts.camera_motion} camera, widest view {widest.x_edges[-1] - widest.x_edges[0]:.3g} x "
-                         f"{widest.y_edges[-1] - widest.y_edges[0]:.3g} {run.units.length}; "
-                         f"at least {100 * field.min_mass_in_view:.2f} % of the particles' mass in view in every frame")
+        res.notes.append(
+            f"{opts.camera_motion} camera, widest view {widest.x_edges[-1] - widest.x_edges[0]:.3g} x "
+            f"{widest.y_edges[-1] - widest.y_edges[0]:.3g} {run.units.length}; "
+            f"at least {100 * field.min_mass_in_view:.2f} % of the particles' mass in view in every frame"
+        )
         sig = SigmaRange()
         qacc = RangeAccumulator(self.quantity, True) if self.quantity else None
         scan = sorted({self.indices[int(round(k))] for k in np.linspace(0, len(self.indices) - 1, RANGE_FRAMES)})
         for i in scan:
             f = self.frame(i)
-            g = grids[i][0]               # the range needs no full resolution: half in each axis
+            g = grids[i][0]  # the range needs no full resolution: half in each axis
             coarse = MapGrid(g.x_edges[::2], g.y_edges[::2], g.axis)
             sig.add(self.maps(f, coarse, n_bodies)[0])
             if qacc is not None:
@@ -199,15 +221,27 @@ class MapMovie:
         main_unit = units.unit_of("density" if opts.map == "slice" else "surface_density")
         main_name = "density in the slice" if opts.map == "slice" else "surface density"
         if self.color_by == "body":
-            bars, title, bar_clim = [(f"body {b}", body_ramp(b)) for b in range(n_bodies)], f"{main_name}\n[{main_unit}]", clim
+            bars, title, bar_clim = (
+                [(f"body {b}", body_ramp(b)) for b in range(n_bodies)],
+                f"{main_name}\n[{main_unit}]",
+                clim,
+            )
         elif self.color_by == "density":
             table = cmap_table(opts.cmap or DENSITY_CMAP)
             bars, title, bar_clim = [("", table)], f"{main_name}\n[{main_unit}]", clim
         else:
             table = cmap_table(opts.cmap or MEAN_CMAP)
-            bars, title, bar_clim = [("", table)], "mass-weighted\n" + units.label(self.quantity).replace(" [", "\n["), qclim
-        drawer = MapFrameDrawer(opts.size, len(self.panels), bars, bar_clim, title, [PANEL_LABELS[p] for p in self.panels])
-        timefmt = TimeFormatter(units.time, max(abs(run.frames[self.indices[0]][0]), abs(run.frames[self.indices[-1]][0])))
+            bars, title, bar_clim = (
+                [("", table)],
+                "mass-weighted\n" + units.label(self.quantity).replace(" [", "\n["),
+                qclim,
+            )
+        drawer = MapFrameDrawer(
+            opts.size, len(self.panels), bars, bar_clim, title, [PANEL_LABELS[p] for p in self.panels]
+        )
+        timefmt = TimeFormatter(
+            units.time, max(abs(run.frames[self.indices[0]][0]), abs(run.frames[self.indices[-1]][0]))
+        )
         res.notes.append(f"colour {self.color_by}, {main_name} {clim[0]:.3g}..{clim[1]:.3g} {main_unit} (log)")
 
         # Pass 2: maps, colours, drawing.
@@ -223,15 +257,26 @@ class MapMovie:
                     images, panels = [], []
                     for grid in grids[i]:
                         out = self.maps(f, grid, n_bodies)
-                        if writer is not None:   # float32 as stored: half the bytes to hand to the writer
-                            panels.append((grid, out[0].astype(np.float32),
-                                           {k: v.astype(np.float32) for k, v in self.layers(out, n_bodies).items()}))
-                        if opts.map == "surface_density":   # the map's integral: the mass in view
+                        if writer is not None:  # float32 as stored: half the bytes to hand to the writer
+                            panels.append(
+                                (
+                                    grid,
+                                    out[0].astype(np.float32),
+                                    {k: v.astype(np.float32) for k, v in self.layers(out, n_bodies).items()},
+                                )
+                            )
+                        if opts.map == "surface_density":  # the map's integral: the mass in view
                             in_view = min(in_view, float(out[0].sum() * np.prod(grid.pixel) / f.arrays["mass"].sum()))
                         images.append(self.colour(out, clim, qclim, bars))
                     if writer is not None:
-                        writer.submit(map_path(run.dir, i), f.time, panels, units, run.frames[i][1].name,
-                                      opts.slice_at if opts.map == "slice" else None)
+                        writer.submit(
+                            map_path(run.dir, i),
+                            f.time,
+                            panels,
+                            units,
+                            run.frames[i][1].name,
+                            opts.slice_at if opts.map == "slice" else None,
+                        )
                     if movie is None and i not in still_at:
                         continue
                     label = timefmt(f.time)
@@ -245,7 +290,7 @@ class MapMovie:
                         save_png(still_at[i], img)
                         res.stills.append(still_at[i])
                 if writer is not None:
-                    writer.close()         # every map written before the movie is renamed into place
+                    writer.close()  # every map written before the movie is renamed into place
             bar.close()
         finally:
             drawer.close()
@@ -262,8 +307,13 @@ class MapMovie:
         """(ny, nx, 3) uint8 colours of a frame's maps ``out`` (see maps), row 0 at the bottom:
         the maps' transpose, the layout of the drawer's textures."""
         if self.quantity is None:
-            return colour_image(out[: len(bars) if self.color_by == "body" else 1], clim, [t for _, t in bars],
-                                self.color_by == "body", self.opts.device)
+            return colour_image(
+                out[: len(bars) if self.color_by == "body" else 1],
+                clim,
+                [t for _, t in bars],
+                self.color_by == "body",
+                self.opts.device,
+            )
         # a mean: its own colour map, faded out where there is little mass
         main = out[0]
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -16,15 +16,15 @@ import numpy as np
 from render.errors import RenderError
 from render.maps import IMAGE_AXES, MapGrid
 
-MASS_IN_VIEW = 0.99          # the field keeps at least this mass fraction of every frame
-FIELD_MARGIN = 1.05          # extra room around the box that holds it
+MASS_IN_VIEW = 0.99  # the field keeps at least this mass fraction of every frame
+FIELD_MARGIN = 1.05  # extra room around the box that holds it
 # Body colours as ramps from black (faint) through the body's hue to a light tint (dense) that
 # keeps the hue, so the two cores stay distinguishable.
 BODY_RAMPS = (
-    ("#000000", "#0a2160", "#2f74e0", "#7fb6ff", "#c9e4ff"),    # body 0: blue
-    ("#000000", "#5a1c02", "#d9620b", "#ffa64d", "#ffe2bf"),    # body 1: orange
-    ("#000000", "#0d4a1c", "#2fae4f", "#9be8a8", "#f0fff2"),    # body 2: green
-    ("#000000", "#4a0d4a", "#ae2fae", "#e89be8", "#fff0ff"),    # body 3: magenta
+    ("#000000", "#0a2160", "#2f74e0", "#7fb6ff", "#c9e4ff"),  # body 0: blue
+    ("#000000", "#5a1c02", "#d9620b", "#ffa64d", "#ffe2bf"),  # body 1: orange
+    ("#000000", "#0d4a1c", "#2fae4f", "#9be8a8", "#f0fff2"),  # body 2: green
+    ("#000000", "#4a0d4a", "#ae2fae", "#e89be8", "#fff0ff"),  # body 3: magenta
 )
 DENSITY_CMAP = "inferno"
 MEAN_CMAP = "viridis"
@@ -51,19 +51,19 @@ class Field:
     """The view of every frame: per frame, one MapGrid per panel, all with the same metres per pixel."""
 
     grids: list[tuple[MapGrid, ...]]
-    min_mass_in_view: float          # the smallest mass fraction inside a panel over the frames
+    min_mass_in_view: float  # the smallest mass fraction inside a panel over the frames
 
     @property
     def largest(self) -> tuple[MapGrid, ...]:
         return max(self.grids, key=lambda g: g[0].pixel[0])
 
 
-FOLLOW_FRAMES = 12                   # the follow camera's smoothing half-window, in frames
+FOLLOW_FRAMES = 12  # the follow camera's smoothing half-window, in frames
 
 
 def _window(values: np.ndarray, k: int, how) -> np.ndarray:
     n = len(values)
-    return np.array([how(values[max(0, i - k): i + k + 1]) for i in range(n)])
+    return np.array([how(values[max(0, i - k) : i + k + 1]) for i in range(n)])
 
 
 def choose_field(frames, projections: tuple[str, ...], panel_pixels: tuple[int, int], follow: bool = True) -> Field:
@@ -94,7 +94,7 @@ def choose_field(frames, projections: tuple[str, ...], panel_pixels: tuple[int, 
         kept.append((points, masses))
     if not kept:
         raise RenderError("no frames to map")
-    lows, highs = np.array(lows), np.array(highs)            # (frames, panels, 2)
+    lows, highs = np.array(lows), np.array(highs)  # (frames, panels, 2)
     if not (np.all(np.isfinite(lows)) and np.all(np.isfinite(highs))):
         raise RenderError("no finite particle positions in the frames")
     # one first axis for all panels
@@ -105,17 +105,25 @@ def choose_field(frames, projections: tuple[str, ...], panel_pixels: tuple[int, 
         highs[:] = highs.max(axis=0)
     centre = 0.5 * (lows + highs)
     if follow:
-        centre = np.stack([_window(centre[:, p, a], FOLLOW_FRAMES, np.mean) for p in range(len(projections))
-                           for a in range(2)], axis=1).reshape(centre.shape)
+        centre = np.stack(
+            [_window(centre[:, p, a], FOLLOW_FRAMES, np.mean) for p in range(len(projections)) for a in range(2)],
+            axis=1,
+        ).reshape(centre.shape)
     npx = np.array(panel_pixels, dtype=np.float64)
-    half_need = np.maximum(highs - centre, centre - lows)     # what each frame needs around its centre
-    need = FIELD_MARGIN * np.max(2.0 * half_need / npx, axis=(1, 2))   # metres per pixel
+    half_need = np.maximum(highs - centre, centre - lows)  # what each frame needs around its centre
+    need = FIELD_MARGIN * np.max(2.0 * half_need / npx, axis=(1, 2))  # metres per pixel
     if follow:
         need = np.exp(_window(np.log(_window(need, FOLLOW_FRAMES, np.max)), FOLLOW_FRAMES, np.mean))
-    grids = [tuple(MapGrid.square_pixels(centre[k, c], need[k] * npx[0], *panel_pixels, axis=p)
-                   for c, p in enumerate(projections)) for k in range(len(kept))]
-    fraction = min(float(np.sum(m[g.contains(pts)]) / np.sum(m)) for (pts, m), gs in zip(kept, grids, strict=True)
-                   for g in gs)
+    grids = [
+        tuple(
+            MapGrid.square_pixels(centre[k, c], need[k] * npx[0], *panel_pixels, axis=p)
+            for c, p in enumerate(projections)
+        )
+        for k in range(len(kept))
+    ]
+    fraction = min(
+        float(np.sum(m[g.contains(pts)]) / np.sum(m)) for (pts, m), gs in zip(kept, grids, strict=True) for g in gs
+    )
     return Field(grids, fraction)
 
 
@@ -160,8 +168,9 @@ def colour_density(level: np.ndarray, table: np.ndarray) -> np.ndarray:
     return (_lookup(table, level) * 255.0 + 0.5).astype(np.uint8)
 
 
-def colour_image(maps: np.ndarray, clim: tuple[float, float], tables: list[np.ndarray], bodies: bool,
-                 device: str = "cpu") -> np.ndarray:
+def colour_image(
+    maps: np.ndarray, clim: tuple[float, float], tables: list[np.ndarray], bodies: bool, device: str = "cpu"
+) -> np.ndarray:
     """(ny, nx, 3) uint8, row 0 at the bottom (the texture layout of render/map_scene.py), of a
     frame's projected maps (render.maps.project: Sigma, then Sigma_b for all bodies but the
     last): log Sigma over ``clim`` in ``tables[0]`` (256 x 3, 0..1), or with ``bodies`` each
@@ -169,19 +178,28 @@ def colour_image(maps: np.ndarray, clim: tuple[float, float], tables: list[np.nd
     import warp as wp
 
     from render.colour_kernels import BLOCK, colour_maps
-
     from render.maps import side_by_side, split_rows
 
     maps = np.ascontiguousarray(maps, dtype=np.float64)
     lo, hi = clim
     out = wp.empty((maps.shape[2], maps.shape[1], 3), dtype=wp.uint8, device=device)
     tab = wp.array(np.stack([np.asarray(t, dtype=np.float32) for t in tables]), dtype=wp.float32, device=device)
-    args = [wp.array(maps, dtype=wp.float64, device=device, copy=False), math.log10(lo),
-            1.0 / (math.log10(hi) - math.log10(lo)), len(tables) if bodies else 0, tab]
-    side_by_side([lambda a=a, b=b: (wp.launch(colour_maps, dim=-(-(b - a) // BLOCK), inputs=[*args, a, b, out],
-                                              device=device),
-                                    wp.synchronize_device(device))
-                  for a, b in split_rows(maps.shape[1], maps.shape[2], device)])
+    args = [
+        wp.array(maps, dtype=wp.float64, device=device, copy=False),
+        math.log10(lo),
+        1.0 / (math.log10(hi) - math.log10(lo)),
+        len(tables) if bodies else 0,
+        tab,
+    ]
+    side_by_side(
+        [
+            lambda a=a, b=b: (
+                wp.launch(colour_maps, dim=-(-(b - a) // BLOCK), inputs=[*args, a, b, out], device=device),
+                wp.synchronize_device(device),
+            )
+            for a, b in split_rows(maps.shape[1], maps.shape[2], device)
+        ]
+    )
     return out.numpy()
 
 
@@ -192,7 +210,7 @@ class SigmaRange:
 
     LOW_MASS = 0.002
     DECADES = 6.0
-    BINS = np.linspace(-30.0, 40.0, 3501)      # log10 Sigma, 0.02 dex
+    BINS = np.linspace(-30.0, 40.0, 3501)  # log10 Sigma, 0.02 dex
 
     def __init__(self):
         self.hist = np.zeros(self.BINS.size - 1)
@@ -259,11 +277,11 @@ def collision_moments(rows: list[dict]) -> dict[str, float]:
     d = np.linalg.norm(c1 - c0, axis=1)
     out = {"end": float(t[-1])}
     rising = np.nonzero(np.diff(d) > 0)[0]
-    if rising.size == 0:           # still approaching at the end
+    if rising.size == 0:  # still approaching at the end
         return out
     first_min = int(rising[0])
     out["contact"] = float(t[first_min])
     after = first_min + int(np.argmax(d[first_min:]))
-    if after < len(d) - 1:         # a real maximum, not the end of an escape
+    if after < len(d) - 1:  # a real maximum, not the end of an escape
         out["max_separation"] = float(t[after])
     return out

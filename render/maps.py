@@ -20,19 +20,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-IMAGE_AXES = {"z": (0, 1, 2), "y": (0, 2, 1), "x": (1, 2, 0)}   # (image x, image y, line of sight)
+IMAGE_AXES = {"z": (0, 1, 2), "y": (0, 2, 1), "x": (1, 2, 0)}  # (image x, image y, line of sight)
 AXIS_NAMES = "xyz"
-TABLE_SIZE = 8192           # intervals of q^2 on [0, 4]; linear interpolation error < 1e-7 of F(0)
-RENORMALISE_BELOW = 16.0    # pixels: explicit normalisation for supports (2h) narrower than this;
-                            # above it the pixel sum of W_2 equals 1/h^2 to better than 1e-6
-COARSEN_ABOVE = 32.0        # pixels: a support radius 2h wider than this is evaluated on a coarser
-                            # level (project); interpolation error < 2.8 / 16^2 = 1.1 % of such a
-                            # particle's central value, none for the particles below it
-MAX_LEVEL = 30              # the coarsest level (pixels 2^30 times as large); a particle wider still
-                            # is evaluated there over more than COARSEN_ABOVE of its pixels
-SPLIT_ABOVE = 4096          # particles: below this one launch is quicker than handing off to threads
-ROW_PIXELS_PER_PARTICLE = 64   # per-pixel passes (interpolation, colours) are split over threads as
-                               # if 64 pixels were one particle: from 512 x 512 pixels on
+TABLE_SIZE = 8192  # intervals of q^2 on [0, 4]; linear interpolation error < 1e-7 of F(0)
+RENORMALISE_BELOW = 16.0  # pixels: explicit normalisation for supports (2h) narrower than this;
+# above it the pixel sum of W_2 equals 1/h^2 to better than 1e-6
+COARSEN_ABOVE = 32.0  # pixels: a support radius 2h wider than this is evaluated on a coarser
+# level (project); interpolation error < 2.8 / 16^2 = 1.1 % of such a
+# particle's central value, none for the particles below it
+MAX_LEVEL = 30  # the coarsest level (pixels 2^30 times as large); a particle wider still
+# is evaluated there over more than COARSEN_ABOVE of its pixels
+SPLIT_ABOVE = 4096  # particles: below this one launch is quicker than handing off to threads
+ROW_PIXELS_PER_PARTICLE = 64  # per-pixel passes (interpolation, colours) are split over threads as
+# if 64 pixels were one particle: from 512 x 512 pixels on
 
 
 @dataclass(frozen=True)
@@ -85,8 +85,12 @@ class MapGrid:
         """Mask of the points whose projection lies inside the field."""
         a, b, _ = self.axes
         p = np.asarray(points)
-        return ((p[:, a] >= self.x_edges[0]) & (p[:, a] < self.x_edges[-1])
-                & (p[:, b] >= self.y_edges[0]) & (p[:, b] < self.y_edges[-1]))
+        return (
+            (p[:, a] >= self.x_edges[0])
+            & (p[:, a] < self.x_edges[-1])
+            & (p[:, b] >= self.y_edges[0])
+            & (p[:, b] < self.y_edges[-1])
+        )
 
     def pixel_centres(self) -> tuple[np.ndarray, np.ndarray]:
         return 0.5 * (self.x_edges[1:] + self.x_edges[:-1]), 0.5 * (self.y_edges[1:] + self.y_edges[:-1])
@@ -171,7 +175,7 @@ def _scatter_into(kernel, first: int, n: int, shape: tuple, args_before_first: l
         wp.synchronize_device(device)
 
     side_by_side([lambda p=p: launch(p) for p in range(parts)])
-    if parts > 1:                     # CPU arrays: numpy views of the same memory
+    if parts > 1:  # CPU arrays: numpy views of the same memory
         total = outs[0].numpy()
         for o in outs[1:]:
             total += o.numpy()
@@ -196,7 +200,9 @@ def _particles(points, h, device):
 def _weights(columns, n, device):
     import warp as wp
 
-    w = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(c, dtype=np.float64), (n,)) for c in columns], axis=1))
+    w = np.ascontiguousarray(
+        np.stack([np.broadcast_to(np.asarray(c, dtype=np.float64), (n,)) for c in columns], axis=1)
+    )
     return wp.array(w, dtype=wp.float64, device=device)
 
 
@@ -213,8 +219,9 @@ def map_levels(h, grid: MapGrid, coarsen_above: float | None = COARSEN_ABOVE) ->
     return np.clip(need, 0, MAX_LEVEL).astype(np.int64)
 
 
-def project(points, h, columns, grid: MapGrid, device: str = "cpu",
-            coarsen_above: float | None = COARSEN_ABOVE) -> np.ndarray:
+def project(
+    points, h, columns, grid: MapGrid, device: str = "cpu", coarsen_above: float | None = COARSEN_ABOVE
+) -> np.ndarray:
     """sum_j c_j W_2(|R - R_j|, h_j) for each column c of ``columns``: (len(columns), nx, ny).
 
     Particles whose support radius 2h spans more than ``coarsen_above`` pixels are evaluated on a
@@ -237,7 +244,7 @@ def project(points, h, columns, grid: MapGrid, device: str = "cpu",
     if n == 0:
         return np.zeros((nq, *grid.shape))
     level = map_levels(hh, grid, coarsen_above)
-    order = np.argsort(level, kind="stable")         # particles grouped by level
+    order = np.argsort(level, kind="stable")  # particles grouped by level
     counts = np.bincount(level, minlength=1)
     cols = [np.broadcast_to(np.asarray(c, dtype=np.float64), (n,))[order] for c in columns]
     pos, hd, _ = _particles(pts[order], hh[order], device)
@@ -257,39 +264,66 @@ def project(points, h, columns, grid: MapGrid, device: str = "cpu",
         count = int(counts[lev])
         if count == 0:
             continue
-        f = 2**lev                     # a margin of one coarse pixel on every side
-        coarse = deposit(first, count, float(grid.x_edges[0]) - f * dx, float(grid.y_edges[0]) - f * dy, f,
-                         (-(-nx // f) + 2, -(-ny // f) + 2))
+        f = 2**lev  # a margin of one coarse pixel on every side
+        coarse = deposit(
+            first,
+            count,
+            float(grid.x_edges[0]) - f * dx,
+            float(grid.y_edges[0]) - f * dy,
+            f,
+            (-(-nx // f) + 2, -(-ny // f) + 2),
+        )
         first += count
-        side_by_side([lambda a=a, b=b: (wp.launch(add_coarse_level, dim=b - a, inputs=[coarse, f, a, out], device=device),
-                                        wp.synchronize_device(device))
-                      for a, b in split_rows(nx, ny, device)])
+        side_by_side(
+            [
+                lambda a=a, b=b: (
+                    wp.launch(add_coarse_level, dim=b - a, inputs=[coarse, f, a, out], device=device),
+                    wp.synchronize_device(device),
+                )
+                for a, b in split_rows(nx, ny, device)
+            ]
+        )
     return out.numpy()
 
 
-def surface_density(points, masses, h, grid: MapGrid, device: str = "cpu",
-                    coarsen_above: float | None = COARSEN_ABOVE) -> np.ndarray:
+def surface_density(
+    points, masses, h, grid: MapGrid, device: str = "cpu", coarsen_above: float | None = COARSEN_ABOVE
+) -> np.ndarray:
     """Sigma(x, y) = sum_j m_j W_2(|R - R_j|, h_j), mass per area, shape (nx, ny) (see project)."""
     return project(points, h, [masses], grid, device, coarsen_above)[0]
 
 
-def projected_maps(points, masses, h, grid: MapGrid, means: dict | None = None, device: str = "cpu",
-                   coarsen_above: float | None = COARSEN_ABOVE):
+def projected_maps(
+    points,
+    masses,
+    h,
+    grid: MapGrid,
+    means: dict | None = None,
+    device: str = "cpu",
+    coarsen_above: float | None = COARSEN_ABOVE,
+):
     """(Sigma, {name: mass-weighted line-of-sight mean of that array}) in one pass.
 
     The mean of q is sum_j m_j q_j W_2 / sum_j m_j W_2; NaN where no particle reaches.
     """
     means = means or {}
-    maps = project(points, h, [masses, *(np.asarray(masses) * np.asarray(v, dtype=np.float64) for v in means.values())],
-                   grid, device, coarsen_above)
+    maps = project(
+        points,
+        h,
+        [masses, *(np.asarray(masses) * np.asarray(v, dtype=np.float64) for v in means.values())],
+        grid,
+        device,
+        coarsen_above,
+    )
     sigma = maps[0]
     with np.errstate(invalid="ignore", divide="ignore"):
         out = {name: np.where(sigma > 0, maps[k + 1] / sigma, np.nan) for k, name in enumerate(means)}
     return sigma, out
 
 
-def slice_density(points, masses, h, grid: MapGrid, offset: float = 0.0, device: str = "cpu",
-                  columns=None) -> np.ndarray:
+def slice_density(
+    points, masses, h, grid: MapGrid, offset: float = 0.0, device: str = "cpu", columns=None
+) -> np.ndarray:
     """rho(x, y, z0) = sum_j m_j W_3 at the plane ``offset`` along the line of sight, (nx, ny).
 
     With ``columns`` (a list of per-particle arrays) the same sum with those weights, stacked.
@@ -302,8 +336,19 @@ def slice_density(points, masses, h, grid: MapGrid, offset: float = 0.0, device:
         return np.zeros((len(cols), *grid.shape)) if columns is not None else np.zeros(grid.shape)
     ax, ay, az = grid.axes
     dx, dy = grid.pixel
-    args = [pos, hh, _weights(cols, n, device), ax, ay, az, float(offset), float(grid.x_edges[0]),
-            float(grid.y_edges[0]), dx, dy]
+    args = [
+        pos,
+        hh,
+        _weights(cols, n, device),
+        ax,
+        ay,
+        az,
+        float(offset),
+        float(grid.x_edges[0]),
+        float(grid.y_edges[0]),
+        dx,
+        dy,
+    ]
     out = _scatter(slice_particles, n, (len(cols), *grid.shape), args, device)
     return out if columns is not None else out[0]
 

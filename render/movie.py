@@ -69,9 +69,16 @@ class MovieWriter:
                 import imageio_ffmpeg
 
                 self._gen = imageio_ffmpeg.write_frames(
-                    str(self._tmp), self.size, fps=self.fps, codec="libx264", quality=self.quality,
-                    pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=1,
-                    output_params=["-movflags", "+faststart"], ffmpeg_log_level="error",
+                    str(self._tmp),
+                    self.size,
+                    fps=self.fps,
+                    codec="libx264",
+                    quality=self.quality,
+                    pix_fmt_in="rgb24",
+                    pix_fmt_out="yuv420p",
+                    macro_block_size=1,
+                    output_params=["-movflags", "+faststart"],
+                    ffmpeg_log_level="error",
                 )
                 self._gen.send(None)  # start ffmpeg
             else:

@@ -53,14 +53,25 @@ STYLE_CHOICES = ("auto", "maps", "particles", "volume")
 MAP_CHOICES = ("surface_density", "slice")
 PANEL_CHOICES = ("xy", "xz", "yz")
 # Options that only the particle style uses: naming one (with style auto) picks that style.
-PARTICLE_ONLY = {"mode", "view", "zoom", "camera_position", "focal_point", "view_up", "sphere_scale",
-                 "point_size", "anti_aliasing", "background", "camera"}
+PARTICLE_ONLY = {
+    "mode",
+    "view",
+    "zoom",
+    "camera_position",
+    "focal_point",
+    "view_up",
+    "sphere_scale",
+    "point_size",
+    "anti_aliasing",
+    "background",
+    "camera",
+}
 
 
 @dataclass
 class RenderOptions:
-    movie: Path | None = None          # None: default OUT/movie.mp4 when a movie is made
-    make_movie: bool | None = None     # None: decided from what was asked (both when nothing was)
+    movie: Path | None = None  # None: default OUT/movie.mp4 when a movie is made
+    make_movie: bool | None = None  # None: decided from what was asked (both when nothing was)
     stills: bool | None = None
     still_frames: list[int] | None = None
     style: str = "auto"
@@ -68,10 +79,10 @@ class RenderOptions:
     map: str = "surface_density"
     slice_at: float = 0.0
     maps: bool = True
-    exact_maps: bool = False           # maps: no coarser levels (render.maps.project)
-    camera_motion: str = "follow"      # maps: follow (moves and zooms smoothly) | fixed
+    exact_maps: bool = False  # maps: no coarser levels (render.maps.project)
+    camera_motion: str = "follow"  # maps: follow (moves and zooms smoothly) | fixed
     device: str = "cpu"
-    color_by: str | None = None        # None: body for maps of runs with bodies, else density
+    color_by: str | None = None  # None: body for maps of runs with bodies, else density
     size: tuple[int, int] = (1280, 720)
     fps: float = 24.0
     mode: str = "auto"
@@ -160,7 +171,9 @@ def parse_panels(text) -> tuple[str, ...]:
     parts = list(text) if isinstance(text, (list, tuple)) else [p.strip() for p in str(text).split(",") if p.strip()]
     bad = [p for p in parts if p not in PANEL_CHOICES]
     if not parts or bad or len(set(parts)) != len(parts) or len(parts) > 2:
-        raise RenderError(f"--panels must be one or two of {', '.join(PANEL_CHOICES)} separated by a comma, got {text!r}")
+        raise RenderError(
+            f"--panels must be one or two of {', '.join(PANEL_CHOICES)} separated by a comma, got {text!r}"
+        )
     return tuple(parts)
 
 
@@ -176,7 +189,9 @@ def validate(opts: RenderOptions) -> RenderOptions:
     try:
         opts.slice_at = float(opts.slice_at)
     except (TypeError, ValueError):
-        raise RenderError(f"--slice-at must be a number (a position along the line of sight), got {opts.slice_at!r}") from None
+        raise RenderError(
+            f"--slice-at must be a number (a position along the line of sight), got {opts.slice_at!r}"
+        ) from None
     if not math.isfinite(opts.slice_at):
         raise RenderError(f"--slice-at must be finite, got {opts.slice_at!r}")
     if not re.fullmatch(r"cpu|cuda(:\d+)?", str(opts.device)):
@@ -211,8 +226,33 @@ def validate(opts: RenderOptions) -> RenderOptions:
 
 
 _SCENE_KEYS = {
-    "enabled", "style", "panels", "map", "slice_at", "maps", "exact_maps", "device", "camera_motion", "movie", "stills", "still_frames", "color_by", "size", "fps", "mode", "view", "zoom", "every",
-    "clim", "cmap", "background", "sphere_scale", "point_size", "camera", "log", "anti_aliasing",
+    "enabled",
+    "style",
+    "panels",
+    "map",
+    "slice_at",
+    "maps",
+    "exact_maps",
+    "device",
+    "camera_motion",
+    "movie",
+    "stills",
+    "still_frames",
+    "color_by",
+    "size",
+    "fps",
+    "mode",
+    "view",
+    "zoom",
+    "every",
+    "clim",
+    "cmap",
+    "background",
+    "sphere_scale",
+    "point_size",
+    "camera",
+    "log",
+    "anti_aliasing",
 }
 
 
@@ -224,7 +264,9 @@ def from_scene(section, out_dir: Path) -> dict:
         raise RenderError("scene.yaml: render must be a mapping")
     unknown = sorted(set(section) - _SCENE_KEYS)
     if unknown:
-        raise RenderError(f"scene.yaml: render.{unknown[0]} is not a render option (allowed: {', '.join(sorted(_SCENE_KEYS))})")
+        raise RenderError(
+            f"scene.yaml: render.{unknown[0]} is not a render option (allowed: {', '.join(sorted(_SCENE_KEYS))})"
+        )
     out: dict = {}
     for key, value in section.items():
         if key == "enabled" or value is None:

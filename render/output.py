@@ -149,15 +149,17 @@ def _read_vtk_quietly(pv, path: Path):
     from vtkmodules.vtkCommonCore import vtkLogger, vtkObject
 
     display = vtkObject.GetGlobalWarningDisplay()
-    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)   # VTK has no getter: left off afterwards
+    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)  # VTK has no getter: left off afterwards
     vtkObject.GlobalWarningDisplayOff()
-    logging.disable(logging.CRITICAL)         # pyvista logs VTK's errors on the root logger
+    logging.disable(logging.CRITICAL)  # pyvista logs VTK's errors on the root logger
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             mesh = pv.read(path)
     except Exception as exc:  # VTK raises various types for a bad file
-        raise RenderError(f"{path}: cannot be read ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+        raise RenderError(
+            f"{path}: cannot be read ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
+        ) from None
     finally:
         logging.disable(logging.NOTSET)
         vtkObject.SetGlobalWarningDisplay(display)
@@ -222,11 +224,15 @@ class RunOutput:
         names = mesh.point_data.keys()
         points = np.asarray(mesh.points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
-            raise RenderError(f"{path}: frame {index} holds no particles (points of shape {points.shape}); nothing to render")
+            raise RenderError(
+                f"{path}: frame {index} holds no particles (points of shape {points.shape}); nothing to render"
+            )
         data = {name: np.asarray(mesh.point_data[name]) for name in names if arrays is None or name in arrays}
         for name, values in data.items():
             if values.shape[:1] != (len(points),):
-                raise RenderError(f"{path}: point array {name!r} has shape {values.shape}; expected one value per point ({len(points)})")
+                raise RenderError(
+                    f"{path}: point array {name!r} has shape {values.shape}; expected one value per point ({len(points)})"
+                )
         return Frame(float(time), points, data, tuple(names))
 
     # --- snapshots ----------------------------------------------------------------------------
@@ -242,7 +248,9 @@ class RunOutput:
         with _checked(path) as checked:
             out = _header(checked)
             out["Time"] = _time(checked)
-            coordinates, arrays = _particle_datasets(checked, [n for n in checked.members("/PartType0") if n != "Coordinates"])
+            coordinates, arrays = _particle_datasets(
+                checked, [n for n in checked.members("/PartType0") if n != "Coordinates"]
+            )
             out.update(arrays)
             out["Coordinates"] = _positions(coordinates, _shift(checked))
         out["path"] = path
@@ -254,7 +262,11 @@ class RunOutput:
             return {}
         with _checked(self.snapshots[0]) as checked:
             header = _header(checked)
-            units = {k: _attr_str(v) for k, v in _header(checked, "/Units").items()} if checked.group("/Units", required=False) else {}
+            units = (
+                {k: _attr_str(v) for k, v in _header(checked, "/Units").items()}
+                if checked.group("/Units", required=False)
+                else {}
+            )
         for key, value in units.items():
             if key.startswith("Unit ") and not _positive_number(value):
                 raise RenderError(f"{self.snapshots[0]}: /Units/@{key}: {value!r}; a unit is a finite number > 0")
@@ -268,7 +280,10 @@ class RunOutput:
         u = self._first_snapshot_meta.get("units", {})
         if "length_unit" in u:
             return Units(u.get("length_unit", "1"), u.get("mass_unit", "1"), u.get("time_unit", "1"))
-        si = float(u.get("Unit length in cgs (U_L)", 1.0)) == 100.0 and float(u.get("Unit mass in cgs (U_M)", 1.0)) == 1000.0
+        si = (
+            float(u.get("Unit length in cgs (U_L)", 1.0)) == 100.0
+            and float(u.get("Unit mass in cgs (U_M)", 1.0)) == 1000.0
+        )
         return Units("m", "kg", "s") if si else Units("1", "1", "1")
 
     @cached_property
@@ -358,7 +373,9 @@ def _check_frame_size(path: Path) -> None:
 
     size, limit = os.stat(path).st_size, available_memory_bytes()
     if limit is not None and size > limit:
-        raise RenderError(f"{path}: {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB of memory available; refused before reading")
+        raise RenderError(
+            f"{path}: {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB of memory available; refused before reading"
+        )
 
 
 def _check_complete(path: Path, index: int) -> None:
@@ -372,4 +389,6 @@ def _check_complete(path: Path, index: int) -> None:
     except OSError as exc:
         raise RenderError(f"{path}: frame {index} cannot be read ({exc.strerror or exc})") from None
     if b"</VTKFile>" not in tail:
-        raise RenderError(f"{path}: frame {index} is truncated (no closing </VTKFile>); resume or rerun the run to rewrite it")
+        raise RenderError(
+            f"{path}: frame {index} is truncated (no closing </VTKFile>); resume or rerun the run to rewrite it"
+        )

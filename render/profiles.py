@@ -111,8 +111,16 @@ def profiles_figure(out_dir, path=None, *, snapshot: int = -1, dpi: int = 150, o
         if window is not None:
             ax.axvspan(*window, color="0.92", zorder=0, label="L1 window")
         if key in l1:
-            ax.text(0.98, 0.96, f"L1 = {l1[key]:.4g}", transform=ax.transAxes, ha="right", va="top", fontsize=9,
-                    bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.7", alpha=0.9))
+            ax.text(
+                0.98,
+                0.96,
+                f"L1 = {l1[key]:.4g}",
+                transform=ax.transAxes,
+                ha="right",
+                va="top",
+                fontsize=9,
+                bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.7", alpha=0.9),
+            )
         ax.plot(x, data[key][order], ".", ms=3, color="tab:blue", label="SPH")
         if sol is not None:
             ax.plot(xs, np.asarray(sol[key], dtype=np.float64), "-", lw=1.2, color="black", label="exact", zorder=3)

@@ -11,4 +11,11 @@ def frame_bar(frames, enabled: bool):
     from tqdm import tqdm
 
     interactive = sys.stderr.isatty()
-    return tqdm(frames, desc="render", unit="frame", disable=not enabled, file=sys.stderr, mininterval=0.1 if interactive else 10.0)
+    return tqdm(
+        frames,
+        desc="render",
+        unit="frame",
+        disable=not enabled,
+        file=sys.stderr,
+        mininterval=0.1 if interactive else 10.0,
+    )

@@ -45,7 +45,7 @@ from render.framing import CameraSpec  # noqa: E402
 pv.OFF_SCREEN = True
 
 MODES = ("auto", "spheres", "points")
-AUTO_POINTS_ABOVE = 50_000   # above this many particles 'auto' draws points (spheres are fill-bound on CPU)
+AUTO_POINTS_ABOVE = 50_000  # above this many particles 'auto' draws points (spheres are fill-bound on CPU)
 
 
 def resolve_mode(mode: str, n_particles: int) -> str:
@@ -100,7 +100,9 @@ class FrameRenderer:
         self._mode_used: str | None = None
         w, h = self.size
         self._text = self.plotter.add_text(
-            "", position=(int(0.02 * w), int(h - 0.02 * w - 0.045 * h)), font_size=max(8, int(h / 40)),
+            "",
+            position=(int(0.02 * w), int(h - 0.02 * w - 0.045 * h)),
+            font_size=max(8, int(h / 40)),
             color=self.text_color,
         )
 
@@ -128,10 +130,17 @@ class FrameRenderer:
             mode = "points"  # no smoothing lengths to size spheres by
         sc = self.scale
         bar = dict(
-            title=self.bar_title.replace(" [", "\n["), vertical=True, position_x=0.84, position_y=0.08,
-            height=0.7, width=0.035,
-            color=self.text_color, title_font_size=max(10, self.size[1] // 40),
-            label_font_size=max(9, self.size[1] // 48), fmt="%.3g", n_labels=5,
+            title=self.bar_title.replace(" [", "\n["),
+            vertical=True,
+            position_x=0.84,
+            position_y=0.08,
+            height=0.7,
+            width=0.035,
+            color=self.text_color,
+            title_font_size=max(10, self.size[1] // 40),
+            label_font_size=max(9, self.size[1] // 48),
+            fmt="%.3g",
+            n_labels=5,
         )
         # The particles carry their colours (scale.rgb, the colour bar's own table); the bar is
         # drawn from a two-point mesh out of view with the same colour map, range and scale.
@@ -184,7 +193,7 @@ class FrameRenderer:
             mesh.point_data["c"][:] = colors
             if self._mode_used == "spheres":
                 mesh.point_data["r"][:] = radius
-            for name in ("c", "r"):          # VTK re-reads an array only when the array is marked
+            for name in ("c", "r"):  # VTK re-reads an array only when the array is marked
                 arr = mesh.GetPointData().GetArray(name)
                 if arr is not None:
                     arr.Modified()

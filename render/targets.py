@@ -24,8 +24,10 @@ def _on_the_way(run_dir: Path, target: Path) -> list[Path]:
 
 
 def _link_error(path: Path, what: str) -> RenderError:
-    return RenderError(f"{path}: {what} is a symbolic link (to {os.readlink(path)}); render writes nothing "
-                       "through a link (remove the link, or render elsewhere)")
+    return RenderError(
+        f"{path}: {what} is a symbolic link (to {os.readlink(path)}); render writes nothing "
+        "through a link (remove the link, or render elsewhere)"
+    )
 
 
 def check_targets(run_dir, targets, overwrite: bool, partial=()) -> None:
@@ -33,8 +35,10 @@ def check_targets(run_dir, targets, overwrite: bool, partial=()) -> None:
     way to a target or to a ``partial`` (temporary) file."""
     run_dir = Path(run_dir)
     if run_dir.is_symlink():
-        raise RenderError(f"{run_dir}: the run folder is a symbolic link (to {os.readlink(run_dir)}); render "
-                          f"writes nothing through a link: give the folder itself, {run_dir.resolve()}")
+        raise RenderError(
+            f"{run_dir}: the run folder is a symbolic link (to {os.readlink(run_dir)}); render "
+            f"writes nothing through a link: give the folder itself, {run_dir.resolve()}"
+        )
     for target in [*targets, *partial]:
         for path in _on_the_way(run_dir, Path(target)):
             if path.is_symlink():

@@ -54,7 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-import warp as wp
+import warp as wp  # noqa: E402  (after the repository is on sys.path)
 
 ARCHS = (80, 90)
 PACKAGES = ("warpsph", "render")
@@ -353,8 +353,11 @@ def failure_lines(checked: Checked, cache: Path, log_text: str) -> list[str]:
 
 def check(modules: list[Checked], cache: Path, archs: tuple, jobs: int) -> int:
     """Build every module; print one line per module; name every failure. Returns the exit code."""
-    print(f"building {len(modules)} Warp modules for {', '.join(f'sm_{a}' for a in archs)} "
-          f"(NVRTC {wp._src.context.runtime.toolkit_version}, warp {wp.__version__}); cache {cache}", flush=True)
+    print(
+        f"building {len(modules)} Warp modules for {', '.join(f'sm_{a}' for a in archs)} "
+        f"(NVRTC {wp._src.context.runtime.toolkit_version}, warp {wp.__version__}); cache {cache}",
+        flush=True,
+    )
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "nvrtc.log"

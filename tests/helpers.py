@@ -2,13 +2,12 @@
 
 import numpy as np
 import warp as wp
+from conftest import SCENES
 
 from warpsph.config.params import Params
-from warpsph.model.force_model import ForceModel
 from warpsph.config.scene import load_scene
+from warpsph.model.force_model import ForceModel
 from warpsph.model.state import InitialParticles, ParticleState
-
-from conftest import SCENES
 
 
 def force_model(positions, velocities, masses, energy, h, dimension, overrides=None, scene="sod.yaml"):

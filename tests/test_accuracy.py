@@ -16,21 +16,19 @@ at this commit (stated at each test, with its margin):
 - scenes/sod_best.yaml           meets SWIFT's GADGET-2 SPH at 400 particles: L1(rho) <= 0.0037
 """
 
-
 import numpy as np
 import pytest
 import warp as wp
+from conftest import SCENES
 
 import warpsph
 from warpsph.config.params import Params
+from warpsph.config.scene import load_scene
 from warpsph.errors import Interrupted, SceneError
 from warpsph.model.force_model import ForceModel
-from warpsph.run import Simulation
-from warpsph.config.scene import load_scene
 from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.run import Simulation
 from warpsph.verify.riemann_errors import exact_solution
-
-from conftest import SCENES
 
 QUIET = {"output.vtk": False, "output.snapshots": False}
 
@@ -165,7 +163,11 @@ def brute_w(kernel, r, h):
     if kernel == "cubic_spline":
         f = np.where(R < 1, 2 / 3 - R**2 + 0.5 * R**3, np.where(R < 2, (2 - R) ** 3 / 6, 0.0))
     elif kernel == "quintic_spline":
-        f = (np.where(R < 3, (3 - R) ** 5, 0.0) - 6 * np.where(R < 2, (2 - R) ** 5, 0.0) + 15 * np.where(R < 1, (1 - R) ** 5, 0.0)) / 120
+        f = (
+            np.where(R < 3, (3 - R) ** 5, 0.0)
+            - 6 * np.where(R < 2, (2 - R) ** 5, 0.0)
+            + 15 * np.where(R < 1, (1 - R) ** 5, 0.0)
+        ) / 120
     else:
         s = R / 2
         if kernel == "wendland_c2":
@@ -175,12 +177,15 @@ def brute_w(kernel, r, h):
     return f / h
 
 
-@pytest.mark.parametrize("options", [
-    {},
-    {"hydro.conductivity": {"alpha_u": 1.0}},
-    {"hydro.conductivity": {"alpha_u": 1.0, "signal": "velocity"}, "hydro.viscosity.form": "signal_velocity"},
-    {"hydro.smoothing.mode": "constant", "hydro.smoothing.length": 0.02, "hydro.viscosity.switch": "none"},
-])
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"hydro.conductivity": {"alpha_u": 1.0}},
+        {"hydro.conductivity": {"alpha_u": 1.0, "signal": "velocity"}, "hydro.viscosity.form": "signal_velocity"},
+        {"hydro.smoothing.mode": "constant", "hydro.smoothing.length": 0.02, "hydro.viscosity.switch": "none"},
+    ],
+)
 def test_periodic_forces_conserve_momentum_and_energy(options):
     """In the disordered periodic box, with a random per-particle alpha: sum m a = 0 and
     sum m (v . a + de/dt) = 0 to round-off (1e-13 of the sums of magnitudes), with and without
@@ -205,7 +210,10 @@ def test_adaptive_h_follows_eta_in_one_dimension(eta):
     so that the states stay undisturbed): at t = 0.2, h = eta x the local spacing to 0.5 % in both
     undisturbed states (the cubic spline's lattice sum is up to 0.44 % off 1 at these eta, which
     is what separates rho h / m from eta), and rho h / m = eta to the Newton tolerance."""
-    scene = warpsph.load_scene(SCENES / "sod.yaml", {"initial.boundary": "periodic", "hydro.smoothing.mode": "adaptive", "hydro.smoothing.eta": eta})
+    scene = warpsph.load_scene(
+        SCENES / "sod.yaml",
+        {"initial.boundary": "periodic", "hydro.smoothing.mode": "adaptive", "hydro.smoothing.eta": eta},
+    )
     result = warpsph.run(scene)
     f = result.final
     x, h = f["positions"][:, 0], f["smoothing_length"]
@@ -309,7 +317,14 @@ def lattice_3d(velocity, n=8, h=1.3):
     vel = velocity(pos)
     count = len(pos)
     init = InitialParticles(pos, vel, np.ones(count), np.full(count, 1.0), np.full(count, h), np.arange(count))
-    scene = load_scene(SCENES / "sod.yaml", {"hydro.viscosity.balsara": True, "hydro.viscosity.switch": "cullen_dehnen", "hydro.viscosity.sound_speed": "adiabatic"})
+    scene = load_scene(
+        SCENES / "sod.yaml",
+        {
+            "hydro.viscosity.balsara": True,
+            "hydro.viscosity.switch": "cullen_dehnen",
+            "hydro.viscosity.sound_speed": "adiabatic",
+        },
+    )
     state = ParticleState(init, 3, "float64", "cpu")
     model = ForceModel(Params.from_scene(scene), state)
     model.fields.div_v_old.fill_(-1.0)  # R_i = -1 (converging neighbours): the limiter's 2(1-R)^4 = 32
@@ -350,7 +365,15 @@ def test_viscosity_pair_term_equals_its_formula(form):
     acc = {}
     for a, b in ((1.3, 2.1), (0.0, 0.0)):
         init = InitialParticles(pos, vel, m, e, np.full(2, h), np.arange(2))
-        scene = load_scene(SCENES / "sod.yaml", {"hydro.viscosity.form": form, "hydro.viscosity.alpha": a, "hydro.viscosity.beta": b, "hydro.viscosity.sound_speed": "adiabatic"})
+        scene = load_scene(
+            SCENES / "sod.yaml",
+            {
+                "hydro.viscosity.form": form,
+                "hydro.viscosity.alpha": a,
+                "hydro.viscosity.beta": b,
+                "hydro.viscosity.sound_speed": "adiabatic",
+            },
+        )
         state = ParticleState(init, 1, "float64", "cpu")
         model = ForceModel(Params.from_scene(scene), state)
         model.rhs(state.Y, state.F)
@@ -401,8 +424,23 @@ def test_conductivity_removes_the_pressure_blip(best):
 
 def lattice_density_error(kernel, eta=1.2, n=200):
     """|rho / rho_0 - 1| of a uniform periodic 1-D lattice with adaptive h = eta spacing."""
-    init = InitialParticles(np.c_[np.arange(n) + 0.5, np.zeros(n), np.zeros(n)], np.zeros((n, 3)), np.ones(n), np.ones(n), np.full(n, eta), np.arange(n))
-    scene = load_scene(SCENES / "sod_best.yaml", {"hydro.kernel": kernel, "hydro.smoothing.eta": eta, "initial.x_range": [0.0, n / 2], "initial.interface": 50.0})
+    init = InitialParticles(
+        np.c_[np.arange(n) + 0.5, np.zeros(n), np.zeros(n)],
+        np.zeros((n, 3)),
+        np.ones(n),
+        np.ones(n),
+        np.full(n, eta),
+        np.arange(n),
+    )
+    scene = load_scene(
+        SCENES / "sod_best.yaml",
+        {
+            "hydro.kernel": kernel,
+            "hydro.smoothing.eta": eta,
+            "initial.x_range": [0.0, n / 2],
+            "initial.interface": 50.0,
+        },
+    )
     state = ParticleState(init, 1, "float64", "cpu")
     model = ForceModel(Params.from_scene(scene), state)
     model.rhs(state.Y, state.F)
@@ -448,12 +486,15 @@ def test_sod_classic_best():
     assert l1(run("sod_classic_best.yaml", **QUIET)) == pytest.approx(0.00188, rel=0.1)
 
 
-@pytest.mark.parametrize("overrides,path", [
-    ({"hydro.viscosity.switch": "morris_monaghan", "hydro.viscosity.alpha_min": 1.0}, "hydro.viscosity.alpha_min"),
-    ({"initial.boundary": "periodic", "hydro.smoothing.length": 0.7}, "hydro.smoothing.length"),
-    ({"hydro.kernel": "bessel"}, "hydro.kernel"),
-    ({"hydro.conductivity": {"alpha_u": -1.0}}, "hydro.conductivity.alpha_u"),
-])
+@pytest.mark.parametrize(
+    "overrides,path",
+    [
+        ({"hydro.viscosity.switch": "morris_monaghan", "hydro.viscosity.alpha_min": 1.0}, "hydro.viscosity.alpha_min"),
+        ({"initial.boundary": "periodic", "hydro.smoothing.length": 0.7}, "hydro.smoothing.length"),
+        ({"hydro.kernel": "bessel"}, "hydro.kernel"),
+        ({"hydro.conductivity": {"alpha_u": -1.0}}, "hydro.conductivity.alpha_u"),
+    ],
+)
 def test_bad_option_values_name_the_key(overrides, path):
     with pytest.raises(SceneError) as info:
         warpsph.load_scene(SCENES / "sod.yaml", overrides)
@@ -470,7 +511,18 @@ HAS_CUDA = any(d.is_cuda for d in wp.get_devices())
 
 
 @pytest.mark.skipif(not HAS_CUDA, reason="needs a CUDA device (Warp sees none on this machine)")
-@pytest.mark.parametrize("extra", [{}, {"hydro.conductivity": {"alpha_u": 1.0}, "hydro.viscosity.switch": "cullen_dehnen", "hydro.kernel": "quintic_spline", "hydro.smoothing.eta": 0.8}])
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {},
+        {
+            "hydro.conductivity": {"alpha_u": 1.0},
+            "hydro.viscosity.switch": "cullen_dehnen",
+            "hydro.kernel": "quintic_spline",
+            "hydro.smoothing.eta": 0.8,
+        },
+    ],
+)
 def test_best_scene_cuda_matches_cpu(extra):
     """The options run unchanged on CUDA (periodic grid, reach bound with float atomics, switch,
     conductivity, kernels): the same steps, L1 equal to 1e-6 relative (summation order within a

@@ -11,14 +11,13 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT, SCENES
+from helpers import stop_at
 
 import warpsph
 from warpsph.errors import Interrupted, OutputError, SceneError
 from warpsph.io import checkpoint as ck
 from warpsph.io.snapshot import read_snapshot
-
-from conftest import ROOT, SCENES
-from helpers import stop_at
 
 # short lab-tube runs: t_end 0.05 with outputs every 0.01 and a checkpoint every 0.005
 BASE = {"time.t_end": 0.05, "time.output_interval": 0.01, "checkpoints.interval": 0.005}
@@ -169,7 +168,9 @@ def test_output_folder_that_cannot_be_created(tmp_path, capsys):
 
 
 def _start(args, cwd):
-    return subprocess.Popen([sys.executable, "-m", "warpsph", *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "warpsph", *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
 
 
 def _wait_for(path, proc, timeout=120):
@@ -183,7 +184,16 @@ def _wait_for(path, proc, timeout=120):
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_writes_checkpoint_then_resume_completes(sig, code, tmp_path):
     out = tmp_path / "run"
-    args = [str(SCENES / "sod.yaml"), "--out", str(out), "--quiet", "--set", "initial.particles=3200", "--set", "hydro.smoothing.length=0.00125"]
+    args = [
+        str(SCENES / "sod.yaml"),
+        "--out",
+        str(out),
+        "--quiet",
+        "--set",
+        "initial.particles=3200",
+        "--set",
+        "hydro.smoothing.length=0.00125",
+    ]
     proc = _start(args, ROOT)
     _wait_for(out / "frames" / "frame_00001.vtp", proc)
     proc.send_signal(sig)
@@ -192,14 +202,29 @@ def test_signal_writes_checkpoint_then_resume_completes(sig, code, tmp_path):
     assert f"interrupted by {sig.name}" in stderr and "--resume" in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and Path(summary["checkpoint"]).exists()
-    done = subprocess.run([sys.executable, "-m", "warpsph", "--resume", str(out), "--quiet"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [sys.executable, "-m", "warpsph", "--resume", str(out), "--quiet"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
 
 
 def test_second_signal_stops_at_once(tmp_path):
     out = tmp_path / "run"
-    args = [str(SCENES / "sod.yaml"), "--out", str(out), "--quiet", "--set", "initial.particles=25600", "--set", "hydro.smoothing.length=0.00015625"]
+    args = [
+        str(SCENES / "sod.yaml"),
+        "--out",
+        str(out),
+        "--quiet",
+        "--set",
+        "initial.particles=25600",
+        "--set",
+        "hydro.smoothing.length=0.00015625",
+    ]
     proc = _start(args, ROOT)
     _wait_for(out / "frames" / "frame_00000.vtp", proc)
     proc.send_signal(signal.SIGINT)
@@ -262,7 +287,9 @@ def same_outputs(a, b, drop=()):
             names = sorted(ha["PartType0"])
             assert names == sorted(hb["PartType0"])
             for name in names:
-                np.testing.assert_array_equal(ha["PartType0"][name][...], hb["PartType0"][name][...], err_msg=f"{pa.name} {name}")
+                np.testing.assert_array_equal(
+                    ha["PartType0"][name][...], hb["PartType0"][name][...], err_msg=f"{pa.name} {name}"
+                )
 
 
 @pytest.mark.parametrize("method", ["rk45", "leapfrog"])

@@ -13,10 +13,9 @@ import textwrap
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT, SCENES
 
 from warpsph import cli
-
-from conftest import ROOT, SCENES
 
 SOD = (SCENES / "sod.yaml").read_text()
 
@@ -38,12 +37,21 @@ BAD_SCENES = {
     "not a mapping": ("- 1\n- 2\n", "expected a mapping of sections"),
     "empty": ("", "empty"),
     "unknown section": (SOD + "\ngravty: {G: 1.0}\n", "gravty: unknown key (did you mean 'gravity'?)"),
-    "unknown key": (SOD.replace("alpha: 1.0 ", "alpah: 1.0 "), "hydro.viscosity.alpah: unknown key (did you mean 'alpha'?)"),
-    "wrong type": (SOD.replace("particles: 400", "particles: many"), "initial.particles: expected an integer, got 'many'"),
+    "unknown key": (
+        SOD.replace("alpha: 1.0 ", "alpah: 1.0 "),
+        "hydro.viscosity.alpah: unknown key (did you mean 'alpha'?)",
+    ),
+    "wrong type": (
+        SOD.replace("particles: 400", "particles: many"),
+        "initial.particles: expected an integer, got 'many'",
+    ),
     "out of range": (SOD.replace("gamma: 1.4", "gamma: 0.9"), "gas.gamma: must be > 1"),
     "negative density": (SOD.replace("density: 0.25", "density: -0.25"), "initial.right.density: must be > 0"),
     "zero particles": (SOD.replace("particles: 400", "particles: 0"), "initial.particles: must be >= 4"),
-    "bad choice": (SOD.replace("method: rk45", "method: euler"), "integrator.method: expected one of leapfrog, rk4, rk45, got 'euler'"),
+    "bad choice": (
+        SOD.replace("method: rk45", "method: euler"),
+        "integrator.method: expected one of leapfrog, rk4, rk45, got 'euler'",
+    ),
     "interface outside": (SOD.replace("interface: 0.0", "interface: 0.9"), "initial.interface: must lie inside"),
     "missing t_end": (SOD.replace("t_end: 0.2", ""), "time.t_end: missing required key"),
     "nan value": (SOD.replace("t_end: 0.2", "t_end: .nan"), "time.t_end: expected a finite number"),
@@ -99,7 +107,17 @@ def test_existing_output_folder_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
     (out / "precious.txt").write_text("keep me")
-    code, err = run_cli(capsys, SCENES / "sod.yaml", "--out", out, "--quiet", "--set", "time.t_end=0.01", "--set", "time.output_interval=0.01")
+    code, err = run_cli(
+        capsys,
+        SCENES / "sod.yaml",
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "time.t_end=0.01",
+        "--set",
+        "time.output_interval=0.01",
+    )
     assert code == 2 and "exists and is not empty" in err
     assert (out / "precious.txt").read_text() == "keep me"
 
@@ -107,7 +125,17 @@ def test_existing_output_folder_is_refused(tmp_path, capsys):
 def test_unstable_fixed_dt_refused_before_writing(tmp_path, capsys):
     """Leapfrog at dt = 0.005 on the lab tube is 4.3x the Courant limit (it blows up at 3.9x)."""
     out = tmp_path / "out"
-    code, err = run_cli(capsys, SCENES / "sod.yaml", "--out", out, "--quiet", "--set", "integrator.method=leapfrog", "--set", "integrator.dt=0.005")
+    code, err = run_cli(
+        capsys,
+        SCENES / "sod.yaml",
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "integrator.method=leapfrog",
+        "--set",
+        "integrator.dt=0.005",
+    )
     assert code == 2 and "Courant limit" in err and "allow_unstable_dt" in err
     assert not out.exists()
 
@@ -115,8 +143,17 @@ def test_unstable_fixed_dt_refused_before_writing(tmp_path, capsys):
 def test_numerical_failure_exit_3_keeps_last_snapshot(tmp_path, capsys):
     out = tmp_path / "out"
     code, err = run_cli(
-        capsys, SCENES / "sod.yaml", "--out", out, "--quiet",
-        "--set", "integrator.method=leapfrog", "--set", "integrator.dt=0.005", "--set", "integrator.allow_unstable_dt=true",
+        capsys,
+        SCENES / "sod.yaml",
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "integrator.method=leapfrog",
+        "--set",
+        "integrator.dt=0.005",
+        "--set",
+        "integrator.allow_unstable_dt=true",
     )
     assert code == 3
     assert "numerical failure at step 7, t = 0.035: internal_energy" in err
@@ -135,8 +172,23 @@ def test_cli_end_to_end_outputs_read_back(tmp_path):
     out = tmp_path / "run"
     env = dict(os.environ)
     proc = subprocess.run(
-        [sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), "--out", str(out), "--set", "time.t_end=0.02", "--set", "time.output_interval=0.01"],
-        capture_output=True, text=True, cwd=ROOT, env=env, timeout=300,
+        [
+            sys.executable,
+            "-m",
+            "warpsph",
+            str(SCENES / "sod.yaml"),
+            "--out",
+            str(out),
+            "--set",
+            "time.t_end=0.02",
+            "--set",
+            "time.output_interval=0.01",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
     assert "L1 vs exact" in proc.stdout and "400 particles" in proc.stdout
@@ -155,7 +207,16 @@ def test_cli_end_to_end_outputs_read_back(tmp_path):
         assert f["Header"].attrs["Dimension"] == 1
         assert f["Header"].attrs["NumPart_Total"][0] == 400
         assert "Unit length in cgs (U_L)" in f["Units"].attrs
-        for name in ("Coordinates", "Velocities", "Masses", "SmoothingLengths", "InternalEnergies", "Densities", "Pressures", "ParticleIDs"):
+        for name in (
+            "Coordinates",
+            "Velocities",
+            "Masses",
+            "SmoothingLengths",
+            "InternalEnergies",
+            "Densities",
+            "Pressures",
+            "ParticleIDs",
+        ):
             assert len(f["PartType0"][name]) == 400
         assert f["Parameters"].attrs["initial:particles"] == b"400"
         rho = f["PartType0/Densities"][...]

@@ -7,12 +7,11 @@ import math
 import numpy as np
 import pytest
 import warp as wp
+from conftest import SCENES
 
 import warpsph
-from warpsph.verify.diagnostics import conserved
 from warpsph.run import Simulation
-
-from conftest import SCENES
+from warpsph.verify.diagnostics import conserved
 
 
 def smooth_wave(method, dt, t_end=0.05):

@@ -10,12 +10,11 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ROOT, SCENES
 
 from warpsph import cli
 from warpsph.io.checkpoint import read_checkpoint
 from warpsph.studies.study import _parser as study_parser
-
-from conftest import ROOT, SCENES
 
 TINY = ["--set", "time.t_end=0.02", "--set", "time.output_interval=0.01"]
 
@@ -23,7 +22,9 @@ TINY = ["--set", "time.t_end=0.02", "--set", "time.output_interval=0.01"]
 def run_shell(command: str, cwd, timeout=120):
     """``python -m ...`` through a shell, so that ``>&-`` really closes a descriptor."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run(["bash", "-c", f"{command}"], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+    return subprocess.run(
+        ["bash", "-c", f"{command}"], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
+    )
 
 
 def snapshot_bytes(out: Path) -> dict:
@@ -48,7 +49,10 @@ def test_a_run_with_a_failing_console_completes_with_exit_0(redirect, plain_run,
     the outputs are those of a run with a console, the exit code 0, no traceback."""
     out = tmp_path / "run"
     # pipefail: the exit code of a pipeline is warpsph's
-    done = run_shell(f"set -o pipefail; {sys.executable} -m warpsph {SCENES / 'sod.yaml'} --out {out} {' '.join(TINY)} {redirect}", tmp_path)
+    done = run_shell(
+        f"set -o pipefail; {sys.executable} -m warpsph {SCENES / 'sod.yaml'} --out {out} {' '.join(TINY)} {redirect}",
+        tmp_path,
+    )
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr + done.stdout
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
@@ -71,7 +75,10 @@ def start_until_stepping(out: Path, extra=()):
     """A sod run long enough to be still running; returns once it reports steps."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), "--out", str(out), *LONG, *extra],
-        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     deadline = time.time() + 120
     lines = []
@@ -101,8 +108,13 @@ def test_second_sigterm_exits_143_at_once_and_resume_says_how_to_go_on(tmp_path,
     one line that there is none, when they are written, and to start again with --overwrite."""
     out = tmp_path / "run"
     big = ["--set", "initial.particles=25600", "--set", "hydro.smoothing.length=0.00015625"]  # ~0.1 s a step
-    proc = subprocess.Popen([sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), "--out", str(out), *big],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), "--out", str(out), *big],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.time() + 120
     while not (out / "frames" / "frame_00000.vtp").exists():  # the output at t = 0: stepping is next
         assert proc.poll() is None and time.time() < deadline
@@ -139,7 +151,9 @@ def empty_argv(action, positional):
     return [""]
 
 
-@pytest.mark.parametrize("name, action", list(string_options(cli._parser())), ids=lambda v: v if isinstance(v, str) else "")
+@pytest.mark.parametrize(
+    "name, action", list(string_options(cli._parser())), ids=lambda v: v if isinstance(v, str) else ""
+)
 def test_empty_values_of_the_run_command_line_are_refused(name, action, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     positional = None if name in ("scene", "--resume") else str(SCENES / "sod.yaml")  # --resume takes no scene
@@ -151,7 +165,9 @@ def test_empty_values_of_the_run_command_line_are_refused(name, action, tmp_path
     assert not list(tmp_path.iterdir())  # nothing written (no out/)
 
 
-@pytest.mark.parametrize("name, action", list(string_options(study_parser())), ids=lambda v: v if isinstance(v, str) else "")
+@pytest.mark.parametrize(
+    "name, action", list(string_options(study_parser())), ids=lambda v: v if isinstance(v, str) else ""
+)
 def test_empty_values_of_the_study_command_line_are_refused(name, action, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     positional = None if name == "study" else str(SCENES / "studies" / "quick.yaml")
@@ -172,11 +188,16 @@ def test_empty_values_of_the_render_command_line_are_refused(plain_run, capsys):
         code = main(empty_argv(action, None if name == "OUT_DIR" else str(plain_run)))
         err = capsys.readouterr().err
         # an option of fixed choices refuses '' as one of them
-        assert code == 2 and err.count("\n") == 1 and name in err and ("empty" in err or "invalid choice" in err), (name, err)
+        assert code == 2 and err.count("\n") == 1 and name in err and ("empty" in err or "invalid choice" in err), (
+            name,
+            err,
+        )
     assert sorted(p.name for p in plain_run.iterdir()) == before
 
 
-@pytest.mark.parametrize("address", ["tls://127.0.0.1:8786", "wss://h:1", "ucx://127.0.0.1:8786", "foo://h:1", "tcp://", "host"])
+@pytest.mark.parametrize(
+    "address", ["tls://127.0.0.1:8786", "wss://h:1", "ucx://127.0.0.1:8786", "foo://h:1", "tcp://", "host"]
+)
 def test_scheduler_schemes_that_cannot_work_are_refused(address, tmp_path, capsys):
     out = tmp_path / "study"
     code = cli.main(["study", str(SCENES / "studies" / "quick.yaml"), "--out", str(out), "--scheduler", address])
@@ -193,8 +214,20 @@ def test_a_run_of_one_step_prints_its_summary(method, tmp_path, capsys):
     """t_end below the first step: one step, the outputs, a final checkpoint and the summary
     line (the rate, which leaves out the first step, is not measured: null in summary.json)."""
     out = tmp_path / "run"
-    code = cli.main([str(SCENES / "sod.yaml"), "--out", str(out), "--quiet", "--set", f"integrator.method={method}",
-                     "--set", "time.t_end=1e-5", "--set", "time.output_interval=1e-5"])
+    code = cli.main(
+        [
+            str(SCENES / "sod.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+            "--set",
+            f"integrator.method={method}",
+            "--set",
+            "time.t_end=1e-5",
+            "--set",
+            "time.output_interval=1e-5",
+        ]
+    )
     captured = capsys.readouterr()
     assert code == 0, captured.err
     summary = json.loads((out / "summary.json").read_text())

@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 import warp as wp
+from conftest import SCENES
 
 import warpsph
-
-from conftest import SCENES
 
 HAS_CUDA = any(d.is_cuda for d in wp.get_devices())
 pytestmark = pytest.mark.skipif(not HAS_CUDA, reason="needs a CUDA device (Warp sees none on this machine)")

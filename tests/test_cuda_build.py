@@ -44,7 +44,9 @@ def through_a_function(x: float):
     return host_only_too(x) + 1.0
 '''
 
-BROKEN = HOST_ONLY + '''
+BROKEN = (
+    HOST_ONLY
+    + """
 @wp.kernel
 def calls_it(a: wp.array(dtype=float)):
     i = wp.tid()
@@ -72,7 +74,8 @@ wp.overload(generic_caller, [wp.array(dtype=wp.float64)])
 def builds(a: wp.array(dtype=float)):
     i = wp.tid()
     a[i] = a[i] * {factor}
-'''
+"""
+)
 
 
 def run_check(module_file: Path, cache: Path) -> subprocess.CompletedProcess:
@@ -119,14 +122,14 @@ def test_a_kernel_that_does_not_build_for_cuda_fails_the_check_with_its_name(tmp
 
 def test_the_cache_is_keyed_by_the_modules_content(tmp_path):
     source = tmp_path / "fine.py"
-    fine = '''
+    fine = """
 import warp as wp
 
 @wp.kernel
 def scale(a: wp.array(dtype=float)):
     i = wp.tid()
     a[i] = a[i] * {factor}
-'''
+"""
     cache = tmp_path / "cache"
     states = []
     for factor in ("2.0", "2.0", "3.0"):

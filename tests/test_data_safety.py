@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT, SCENES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -26,11 +27,19 @@ from warpsph.io import run_folder
 from warpsph.io.checkpoint import Checkpoint, write_checkpoint
 from warpsph.io.run_folder import MARKER, RUN_LAYOUT, remove_outputs, write_marker
 
-from conftest import ROOT, SCENES
-
 SOD = SCENES / "sod.yaml"
-TINY = ["--set", "time.t_end=0.02", "--set", "time.output_interval=0.01", "--set", "initial.particles=60",
-        "--set", "hydro.smoothing.length=0.04", "--set", "integrator.method=leapfrog"]
+TINY = [
+    "--set",
+    "time.t_end=0.02",
+    "--set",
+    "time.output_interval=0.01",
+    "--set",
+    "initial.particles=60",
+    "--set",
+    "hydro.smoothing.length=0.04",
+    "--set",
+    "integrator.method=leapfrog",
+]
 SUBFOLDERS = ("frames", "snapshots", "checkpoints", "stills", "maps")
 
 
@@ -91,9 +100,19 @@ def other_run(tmp_path_factory):
 # --------------------------------------------------------------------------- unmarked folders
 
 #: a user's folder: their own scene.yaml, a thesis with a checkpoints/ folder, warpsph-like names
-USER_FILES = ["scene.yaml", "table.md", "notes.txt", ".notes.tmp", "checkpoints/thesis.tex",
-              "snapshots/snapshot_00000.hdf5", "frames/frame_00000.vtp", "stills/still_00000.png",
-              "a/b/c/.deep.x1234567.tmp", "a/.scene.yaml.abcdefgh.tmp", "summary.json"]
+USER_FILES = [
+    "scene.yaml",
+    "table.md",
+    "notes.txt",
+    ".notes.tmp",
+    "checkpoints/thesis.tex",
+    "snapshots/snapshot_00000.hdf5",
+    "frames/frame_00000.vtp",
+    "stills/still_00000.png",
+    "a/b/c/.deep.x1234567.tmp",
+    "a/.scene.yaml.abcdefgh.tmp",
+    "summary.json",
+]
 
 
 @pytest.mark.parametrize("overwrite", [False, True])
@@ -120,8 +139,15 @@ def test_overwrite_never_walks_an_unmarked_folder(tmp_path, capsys, monkeypatch)
     one_line_error(code, err, str(home))
     assert not [p for p in listed if p.startswith(str(home)) and p != str(home)], listed
     monkeypatch.undo()
-    assert sorted(tree(home)) == [".bashrc", "checkpoints", "checkpoints/keep.txt", "projects", "projects/a",
-                                  "projects/a/b", "projects/a/b/.x.tmp"]
+    assert sorted(tree(home)) == [
+        ".bashrc",
+        "checkpoints",
+        "checkpoints/keep.txt",
+        "projects",
+        "projects/a",
+        "projects/a/b",
+        "projects/a/b/.x.tmp",
+    ]
 
 
 def test_unmarked_folder_refused_in_a_real_process(tmp_path):
@@ -139,19 +165,46 @@ def test_unmarked_folder_refused_in_a_real_process(tmp_path):
 
 #: files warpsph did not write, under every folder name it uses, with names close to its own
 DECOYS = [
-    "notes.txt", ".notes.tmp", "scene.yaml.bak", "summary.json.old", ".summary.json.abc.tmp",
-    ".summary.json.ABCDEFGH.tmp", "snapshot_00000.hdf5", "movie.avi", "my_movie.mp4",
-    "frames/notes.txt", "frames/frame_1.vtp", "frames/frame_000001.vtp", "frames/frame_00000.vtp.bak",
-    "frames/.frame_00000.vtp.tmp", "frames/snapshot_00000.hdf5",
-    "snapshots/snapshot_1.hdf5", "snapshots/snapshot_00000.h5", "snapshots/old/snapshot_00000.hdf5",
-    "checkpoints/thesis.tex", "checkpoints/checkpoint_1.hdf5", "checkpoints/checkpoint_00000001.hdf5",
-    "stills/notes.png", "stills/still_0.png", "stills/still_00000_moment.png",
-    "maps/map_1.hdf5", "maps/readme.txt",
+    "notes.txt",
+    ".notes.tmp",
+    "scene.yaml.bak",
+    "summary.json.old",
+    ".summary.json.abc.tmp",
+    ".summary.json.ABCDEFGH.tmp",
+    "snapshot_00000.hdf5",
+    "movie.avi",
+    "my_movie.mp4",
+    "frames/notes.txt",
+    "frames/frame_1.vtp",
+    "frames/frame_000001.vtp",
+    "frames/frame_00000.vtp.bak",
+    "frames/.frame_00000.vtp.tmp",
+    "frames/snapshot_00000.hdf5",
+    "snapshots/snapshot_1.hdf5",
+    "snapshots/snapshot_00000.h5",
+    "snapshots/old/snapshot_00000.hdf5",
+    "checkpoints/thesis.tex",
+    "checkpoints/checkpoint_1.hdf5",
+    "checkpoints/checkpoint_00000001.hdf5",
+    "stills/notes.png",
+    "stills/still_0.png",
+    "stills/still_00000_moment.png",
+    "maps/map_1.hdf5",
+    "maps/readme.txt",
 ]
 #: stale files of warpsph's own names, from an earlier run and its render
-STALE = ["movie.mp4", "profiles.png", ".movie.partial.mp4", ".diagnostics.csv.a1b2c3d4.tmp",
-         "stills/still_00001.png", "stills/still_00002_contact.png", "maps/map_00000.hdf5",
-         "checkpoints/checkpoint_000000005.hdf5", "frames/frame_00007.vtp", "frames/.frame_00009.vtp.abcd_123.tmp"]
+STALE = [
+    "movie.mp4",
+    "profiles.png",
+    ".movie.partial.mp4",
+    ".diagnostics.csv.a1b2c3d4.tmp",
+    "stills/still_00001.png",
+    "stills/still_00002_contact.png",
+    "maps/map_00000.hdf5",
+    "checkpoints/checkpoint_000000005.hdf5",
+    "frames/frame_00007.vtp",
+    "frames/.frame_00009.vtp.abcd_123.tmp",
+]
 
 
 def test_overwrite_replaces_warpsph_outputs_and_keeps_the_rest(tmp_path, capsys):
@@ -182,9 +235,18 @@ def test_overwrite_removes_emptied_subfolders_only(tmp_path, capsys):
 def test_every_file_a_run_writes_is_one_of_its_names(tmp_path):
     """The layout is complete: everything a run (with checkpoints) leaves is removable by name."""
     out = tmp_path / "run"
-    scene = warpsph.load_scene(SOD, {"time.t_end": 0.02, "time.output_interval": 0.01, "initial.particles": 60,
-                                     "hydro.smoothing.length": 0.04, "integrator.method": "leapfrog",
-                                     "checkpoints.interval": 0.005, "checkpoints.keep": 10})
+    scene = warpsph.load_scene(
+        SOD,
+        {
+            "time.t_end": 0.02,
+            "time.output_interval": 0.01,
+            "initial.particles": 60,
+            "hydro.smoothing.length": 0.04,
+            "integrator.method": "leapfrog",
+            "checkpoints.interval": 0.005,
+            "checkpoints.keep": 10,
+        },
+    )
     warpsph.run(scene, out_dir=out)
     files = [p for p in out.rglob("*") if p.is_file()]
     assert {p.parent.name for p in files} >= {"run", "frames", "snapshots", "checkpoints"}
@@ -216,11 +278,23 @@ def test_render_and_study_names_are_in_the_layout():
 def _oracle(folder: str | None, name: str) -> bool:
     """Whether warpsph writes ``name`` in ``folder``: its formats, stated independently of the
     layout's patterns."""
-    top = ["frames.pvd", "summary.json", "diagnostics.csv", "diagnostics.png", "scene.yaml", "movie.mp4",
-           "movie.gif", "profiles.png"]
-    numbered = {"frames": ("frame_", 5, ".vtp"), "snapshots": ("snapshot_", 5, ".hdf5"),
-                "checkpoints": ("checkpoint_", 9, ".hdf5"), "maps": ("map_", 5, ".hdf5"),
-                "stills": ("still_", 5, ".png")}
+    top = [
+        "frames.pvd",
+        "summary.json",
+        "diagnostics.csv",
+        "diagnostics.png",
+        "scene.yaml",
+        "movie.mp4",
+        "movie.gif",
+        "profiles.png",
+    ]
+    numbered = {
+        "frames": ("frame_", 5, ".vtp"),
+        "snapshots": ("snapshot_", 5, ".hdf5"),
+        "checkpoints": ("checkpoint_", 9, ".hdf5"),
+        "maps": ("map_", 5, ".hdf5"),
+        "stills": ("still_", 5, ".png"),
+    }
 
     def own(n):
         if folder is None:
@@ -230,7 +304,7 @@ def _oracle(folder: str | None, name: str) -> bool:
             for moment in ("_contact", "_max_separation", "_end"):
                 if n.endswith(moment + suffix):
                     n = n[: -len(moment + suffix)] + suffix
-        digits = n[len(prefix): -len(suffix)] if n.startswith(prefix) and n.endswith(suffix) else ""
+        digits = n[len(prefix) : -len(suffix)] if n.startswith(prefix) and n.endswith(suffix) else ""
         return digits.isdigit() and digits.isascii() and n == f"{prefix}{int(digits):0{width}d}{suffix}"
 
     if folder is None and name in (".movie.partial.mp4", ".movie.partial.gif"):
@@ -248,17 +322,21 @@ def _near(name: str):
     chars = st.sampled_from("a_0.9Xt")
     return st.one_of(
         st.just(name),
-        st.integers(0, len(name) - 1).map(lambda i: name[:i] + name[i + 1:]),  # a character less
-        st.tuples(st.integers(0, len(name)), chars).map(lambda t: name[: t[0]] + t[1] + name[t[0]:]),  # one more
+        st.integers(0, len(name) - 1).map(lambda i: name[:i] + name[i + 1 :]),  # a character less
+        st.tuples(st.integers(0, len(name)), chars).map(lambda t: name[: t[0]] + t[1] + name[t[0] :]),  # one more
         # one character other
-        st.tuples(st.integers(0, len(name) - 1), chars).map(lambda t: name[: t[0]] + t[1] + name[t[0] + 1:]),
+        st.tuples(st.integers(0, len(name) - 1), chars).map(lambda t: name[: t[0]] + t[1] + name[t[0] + 1 :]),
     )
 
 
-SEEDS = {None: ["summary.json", "movie.mp4", ".scene.yaml.abcdefgh.tmp", ".movie.partial.gif"],
-         "frames": ["frame_00012.vtp", ".frame_00003.vtp.k2j4h5g6.tmp"], "snapshots": ["snapshot_00000.hdf5"],
-         "checkpoints": ["checkpoint_000000120.hdf5"], "stills": ["still_00004_contact.png"],
-         "maps": ["map_00031.hdf5"]}
+SEEDS = {
+    None: ["summary.json", "movie.mp4", ".scene.yaml.abcdefgh.tmp", ".movie.partial.gif"],
+    "frames": ["frame_00012.vtp", ".frame_00003.vtp.k2j4h5g6.tmp"],
+    "snapshots": ["snapshot_00000.hdf5"],
+    "checkpoints": ["checkpoint_000000120.hdf5"],
+    "stills": ["still_00004_contact.png"],
+    "maps": ["map_00031.hdf5"],
+}
 NAMES = st.sampled_from(list(SEEDS)).flatmap(lambda f: st.tuples(st.just(f), st.sampled_from(SEEDS[f]).flatmap(_near)))
 
 
@@ -326,8 +404,18 @@ def test_overwrite_refuses_a_linked_subfolder(tmp_path, capsys, other_run, sub):
     assert tree(other_run) == before and tree(out) == mine
 
 
-@pytest.mark.parametrize("rel", ["scene.yaml", "summary.json", "frames.pvd", ".lock", "snapshots/snapshot_00001.hdf5",
-                                 "frames/frame_00000.vtp", "checkpoints/checkpoint_000000000.hdf5"])
+@pytest.mark.parametrize(
+    "rel",
+    [
+        "scene.yaml",
+        "summary.json",
+        "frames.pvd",
+        ".lock",
+        "snapshots/snapshot_00001.hdf5",
+        "frames/frame_00000.vtp",
+        "checkpoints/checkpoint_000000000.hdf5",
+    ],
+)
 def test_overwrite_refuses_a_linked_file(tmp_path, capsys, other_run, rel):
     out = fresh_run(tmp_path, capsys)
     target = other_run / rel if (other_run / rel).exists() else other_run / "summary.json"
@@ -371,20 +459,37 @@ def interrupted(tmp_path):
         polls["n"] += 1
         return "SIGINT" if polls["n"] == 3 else None
 
-    scene = warpsph.load_scene(SOD, {"time.t_end": 0.02, "time.output_interval": 0.005, "initial.particles": 60,
-                                     "hydro.smoothing.length": 0.04, "integrator.method": "leapfrog",
-                                     "checkpoints.interval": 0.005})
+    scene = warpsph.load_scene(
+        SOD,
+        {
+            "time.t_end": 0.02,
+            "time.output_interval": 0.005,
+            "initial.particles": 60,
+            "hydro.smoothing.length": 0.04,
+            "integrator.method": "leapfrog",
+            "checkpoints.interval": 0.005,
+        },
+    )
     with pytest.raises(warpsph.Interrupted):
         warpsph.run(scene, out_dir=out, should_stop=stop)
     return out
 
 
 def test_resume_removes_only_its_own_later_outputs(interrupted):
-    decoys = ["frames/frame_9.vtp", "frames/frame_00099.vtp.bak", "frames/.notes.tmp", "snapshots/notes.txt",
-              "snapshots/snapshot_000099.hdf5", "checkpoints/thesis.tex", ".summary.json.tmp", "summary.json.bak"]
+    decoys = [
+        "frames/frame_9.vtp",
+        "frames/frame_00099.vtp.bak",
+        "frames/.notes.tmp",
+        "snapshots/notes.txt",
+        "snapshots/snapshot_000099.hdf5",
+        "checkpoints/thesis.tex",
+        ".summary.json.tmp",
+        "summary.json.bak",
+    ]
     planted = plant(interrupted, decoys)
-    later = plant(interrupted, ["frames/frame_00099.vtp", "snapshots/snapshot_00099.hdf5",
-                                "frames/.frame_00001.vtp.zzzzzzzz.tmp"])
+    later = plant(
+        interrupted, ["frames/frame_00099.vtp", "snapshots/snapshot_00099.hdf5", "frames/.frame_00001.vtp.zzzzzzzz.tmp"]
+    )
     result = warpsph.resume(interrupted)
     assert result.summary["status"] == "completed"
     assert_kept(interrupted, planted)
@@ -397,8 +502,10 @@ def test_resume_removes_the_render_outputs_of_the_run_before_it(interrupted):
     them (the run's render step draws them again from every frame, and would otherwise refuse to
     replace them); a user's files beside them stay."""
     planted = plant(interrupted, ["stills/mine.png", "maps/notes.txt", "movie.mp4.bak", "my_movie.mp4"])
-    stale = plant(interrupted, ["movie.mp4", "profiles.png", "stills/still_00003_end.png", "maps/map_00001.hdf5",
-                                ".movie.partial.mp4"])
+    stale = plant(
+        interrupted,
+        ["movie.mp4", "profiles.png", "stills/still_00003_end.png", "maps/map_00001.hdf5", ".movie.partial.mp4"],
+    )
     assert warpsph.resume(interrupted).summary["status"] == "completed"
     assert_kept(interrupted, planted)
     for rel in stale:
@@ -430,18 +537,42 @@ def test_an_old_unmarked_run_folder_resumes_and_is_marked(interrupted, capsys):
 
 def _checkpoint(step: int) -> Checkpoint:
     n = 4
-    return Checkpoint(scene_yaml="x", time=0.0, step=step, dt_next=1.0, next_output=0, output_index=0,
-                      integrator="leapfrog", evaluations=0, rejected_steps=0, grid_dims=(1, 1, 1), grid_cell=1.0,
-                      elapsed_stepping_s=0.0, records=[], Y=np.zeros((n, 7)), F=np.zeros((n, 7)),
-                      smoothing_length=np.ones(n), masses=np.ones(n), particle_id=np.arange(n), body=None)
+    return Checkpoint(
+        scene_yaml="x",
+        time=0.0,
+        step=step,
+        dt_next=1.0,
+        next_output=0,
+        output_index=0,
+        integrator="leapfrog",
+        evaluations=0,
+        rejected_steps=0,
+        grid_dims=(1, 1, 1),
+        grid_cell=1.0,
+        elapsed_stepping_s=0.0,
+        records=[],
+        Y=np.zeros((n, 7)),
+        F=np.zeros((n, 7)),
+        smoothing_length=np.ones(n),
+        masses=np.ones(n),
+        particle_id=np.arange(n),
+        body=None,
+    )
 
 
 def test_checkpoint_pruning_removes_only_checkpoints(tmp_path):
     folder = tmp_path / "checkpoints"
     elsewhere = tmp_path / "elsewhere.hdf5"
     elsewhere.write_bytes(b"someone's file")
-    planted = plant(tmp_path, ["checkpoints/thesis.tex", "checkpoints/checkpoint_1.hdf5",
-                               "checkpoints/checkpoint_0000000001.hdf5", "checkpoints/.checkpoint_000000001.hdf5.tmp"])
+    planted = plant(
+        tmp_path,
+        [
+            "checkpoints/thesis.tex",
+            "checkpoints/checkpoint_1.hdf5",
+            "checkpoints/checkpoint_0000000001.hdf5",
+            "checkpoints/.checkpoint_000000001.hdf5.tmp",
+        ],
+    )
     (folder / "checkpoint_000000000.hdf5").symlink_to(elsewhere)
     (folder / "checkpoint_000000003.hdf5").mkdir()
     for step in (5, 10, 1000, 7):
@@ -493,8 +624,18 @@ def test_an_unmarked_study_folder_is_refused_and_untouched(tmp_path, capsys, ove
 def test_study_overwrite_keeps_what_the_study_did_not_write(tmp_path, capsys):
     path, out = study_file(tmp_path), tmp_path / "study"
     assert run_cli(capsys, "study", path, "--out", out)[0] == 0
-    planted = plant(out, ["notes.md", "table.md.bak", "points/notes.txt", "points/01/summary.json",
-                          "points/000/mine.txt", "points/000/frames/notes.txt", "points/0000/point.json"])
+    planted = plant(
+        out,
+        [
+            "notes.md",
+            "table.md.bak",
+            "points/notes.txt",
+            "points/01/summary.json",
+            "points/000/mine.txt",
+            "points/000/frames/notes.txt",
+            "points/0000/point.json",
+        ],
+    )
     old_table = (out / "table.md").stat().st_ino
     code, err = run_cli(capsys, "study", path, "--out", out, "--overwrite")
     assert code == 0, err

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import ROOT, SCENES
 
 import warpsph
 from warpsph import cli
@@ -19,12 +20,14 @@ from warpsph.io import atomic
 from warpsph.io import checkpoint as ck
 from warpsph.io.snapshot import read_snapshot
 
-from conftest import ROOT, SCENES
-
 # a tiny tube: 3 outputs and 2 checkpoints, about 20 atomic writes in all
 SMALL = {
-    "initial.particles": 60, "hydro.smoothing.length": 0.04, "time.t_end": 0.02, "time.output_interval": 0.01,
-    "checkpoints.interval": 0.005, "integrator.method": "leapfrog",
+    "initial.particles": 60,
+    "hydro.smoothing.length": 0.04,
+    "time.t_end": 0.02,
+    "time.output_interval": 0.01,
+    "checkpoints.interval": 0.005,
+    "integrator.method": "leapfrog",
 }
 
 
@@ -62,12 +65,23 @@ def test_enospc_at_every_write_of_a_run(tmp_path, monkeypatch, capsys):
     for k in range(1, n_writes + 1):
         out = tmp_path / f"k{k}"
         monkeypatch.setattr(atomic, "_commit", FullDisk(k))
-        code = cli.main([str(SCENES / "sod.yaml"), *sum((["--set", f"{a}={b}"] for a, b in SMALL.items()), []), "--out", str(out), "--quiet"])
+        code = cli.main(
+            [
+                str(SCENES / "sod.yaml"),
+                *sum((["--set", f"{a}={b}"] for a, b in SMALL.items()), []),
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
         monkeypatch.setattr(atomic, "_commit", FullDisk(None).real)
         captured = capsys.readouterr()
         assert code == 4, (k, captured.err)
         lines = captured.err.strip().splitlines()
-        assert len(lines) == 1 and "No space left on device" in lines[0] and "Traceback" not in captured.err, (k, captured.err)
+        assert len(lines) == 1 and "No space left on device" in lines[0] and "Traceback" not in captured.err, (
+            k,
+            captured.err,
+        )
         assert f"cannot write {out}" in lines[0], (k, lines[0])  # names the file (inside the run folder)
         assert not list(out.rglob(atomic.TEMP_GLOB)), k  # the failed write left no temporary file
         for snap in out.glob("snapshots/*.hdf5"):
@@ -118,8 +132,11 @@ def test_resume_removes_stale_temporaries(tmp_path):
     with pytest.raises(warpsph.errors.Interrupted):
         warpsph.run(small_scene(), out_dir=out, should_stop=lambda: "SIGINT")
     # mkstemp's names (io/atomic.py): .NAME. + 8 random characters + .tmp
-    stale = [out / ".diagnostics.csv.abc123_x.tmp", out / "snapshots" / ".snapshot_00001.hdf5.xyz0w9qq.tmp",
-             out / "checkpoints" / ".checkpoint_000000009.hdf5.q1234567.tmp"]
+    stale = [
+        out / ".diagnostics.csv.abc123_x.tmp",
+        out / "snapshots" / ".snapshot_00001.hdf5.xyz0w9qq.tmp",
+        out / "checkpoints" / ".checkpoint_000000009.hdf5.q1234567.tmp",
+    ]
     for path in stale:
         path.parent.mkdir(exist_ok=True)
         path.write_bytes(b"partial")
@@ -130,7 +147,10 @@ def test_resume_removes_stale_temporaries(tmp_path):
 def _can_mount_tmpfs(target: Path) -> bool:
     if os.geteuid() != 0 or shutil.which("mount") is None:
         return False
-    return subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(target)], capture_output=True).returncode == 0
+    return (
+        subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(target)], capture_output=True).returncode
+        == 0
+    )
 
 
 #: 12 outputs of 60 particles: the pre-flight estimate (200 bytes per particle and output, about
@@ -143,8 +163,13 @@ def _run_on_tmpfs(mount, size_kib):
     subprocess.run(["mount", "-o", f"remount,size={size_kib}k", str(mount)], check=True)
     args = sum((["--set", f"{a}={b}"] for a, b in TMPFS_RUN.items()), [])
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), *args, "--out", str(mount / "run"), "--quiet"],
-                          capture_output=True, text=True, env=env, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), *args, "--out", str(mount / "run"), "--quiet"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
 
 
 @pytest.fixture
@@ -164,7 +189,9 @@ def test_real_full_tmpfs(size_kib, tmpfs):
     proc = _run_on_tmpfs(tmpfs, size_kib)
     lines = [line for line in proc.stderr.splitlines() if "CUDA" not in line]
     assert proc.returncode == 4, proc.stderr
-    assert len(lines) == 1 and "No space left on device" in lines[0] and "last complete snapshot" in lines[0], proc.stderr
+    assert len(lines) == 1 and "No space left on device" in lines[0] and "last complete snapshot" in lines[0], (
+        proc.stderr
+    )
     assert "Exception ignored" not in proc.stderr and "Traceback" not in proc.stderr
     assert not list((tmpfs / "run").rglob(atomic.TEMP_GLOB))
     for snap in (tmpfs / "run").glob("snapshots/*.hdf5"):
@@ -180,6 +207,14 @@ def test_tmpfs_too_small_is_refused_before_the_run(tmpfs):
 def test_read_only_file_system_gives_exit_4(tmpfs):
     subprocess.run(["mount", "-o", "remount,size=64m,ro", str(tmpfs)], check=True)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run([sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), "--out", str(tmpfs / "run"), "--quiet"],
-                          capture_output=True, text=True, env=env, timeout=300)
-    assert proc.returncode == 4 and f"cannot create the output folder {tmpfs / 'run'}: Read-only file system" in proc.stderr, proc.stderr
+    proc = subprocess.run(
+        [sys.executable, "-m", "warpsph", str(SCENES / "sod.yaml"), "--out", str(tmpfs / "run"), "--quiet"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert (
+        proc.returncode == 4
+        and f"cannot create the output folder {tmpfs / 'run'}: Read-only file system" in proc.stderr
+    ), proc.stderr

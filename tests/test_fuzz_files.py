@@ -14,14 +14,13 @@ import shutil
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_read_validation import folder_state, one_line, planet_scene
 
 import warpsph
 from warpsph.cli import main as warpsph_main
-
-from conftest import SCENES
-from test_read_validation import folder_state, one_line, planet_scene
 
 FUZZ = settings(
     derandomize=True,

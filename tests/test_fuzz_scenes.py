@@ -11,17 +11,16 @@ import time
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
+from conftest import ROOT, SCENES  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from warpsph.config import preflight  # noqa: E402
 from warpsph.config.params import Params  # noqa: E402
-from warpsph.errors import SceneError  # noqa: E402
-from warpsph.initial import build_initial  # noqa: E402
 from warpsph.config.scene import resolve  # noqa: E402
 from warpsph.config.yaml_safe import dumps, load_file, loads  # noqa: E402
-
-from conftest import ROOT, SCENES  # noqa: E402
+from warpsph.errors import SceneError  # noqa: E402
+from warpsph.initial import build_initial  # noqa: E402
 
 SHIPPED = sorted(SCENES.glob("*.yaml"))
 RAW = {path.name: load_file(path) for path in SHIPPED}
@@ -121,7 +120,19 @@ def test_mutated_scenes_validate_or_refuse(case):
 
 
 @FAST
-@given(st.sampled_from(SHIPPED), st.lists(st.tuples(st.integers(0, 4000), st.sampled_from(["&a ", "*a", "\x00", ":", "- ", "{", "]", "\n", "  ", "'", "9" * 50, "<<: ", "!!python/object "])), min_size=1, max_size=4))
+@given(
+    st.sampled_from(SHIPPED),
+    st.lists(
+        st.tuples(
+            st.integers(0, 4000),
+            st.sampled_from(
+                ["&a ", "*a", "\x00", ":", "- ", "{", "]", "\n", "  ", "'", "9" * 50, "<<: ", "!!python/object "]
+            ),
+        ),
+        min_size=1,
+        max_size=4,
+    ),
+)
 def test_mutated_scene_text_loads_or_refuses(path, edits):
     text = path.read_text()
     for position, insert in edits:
@@ -158,8 +169,12 @@ def test_mutated_scenes_run_end_to_end(case, tmp_path_factory):
     scene = folder / "scene.yaml"
     scene.write_text(dumps(raw, sort_keys=False))
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run([sys.executable, "-m", "warpsph", str(scene), "--out", str(folder / "out"), "--quiet"],
-                          capture_output=True, text=True, env=env, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "warpsph", str(scene), "--out", str(folder / "out"), "--quiet"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert proc.returncode in (0, 2, 3), proc.stderr
     assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr, proc.stderr
-

@@ -16,13 +16,12 @@ import sys
 import numpy as np
 import pytest
 import warp as wp
+from conftest import ROOT
 
 from warpsph.config.params import Params
-from warpsph.model.force_model import ForceModel
 from warpsph.config.scene import Scene, resolve
+from warpsph.model.force_model import ForceModel
 from warpsph.model.state import InitialParticles, ParticleState
-
-from conftest import ROOT
 
 # --------------------------------------------------------------------------- numpy references
 

@@ -6,18 +6,17 @@ import time
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
 from warpsph import cli
 from warpsph.config import preflight
 from warpsph.config.params import Params
+from warpsph.config.scene import load_scene, resolve
+from warpsph.config.yaml_safe import MAX_FILE_BYTES, loads
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import load_body
-from warpsph.config.scene import load_scene, resolve
 from warpsph.studies.study import load_study
-from warpsph.config.yaml_safe import MAX_FILE_BYTES, loads
-
-from conftest import SCENES
 
 #: A message line may quote a value, but only cut to about 80 characters: the whole line stays short.
 MAX_LINE = 400
@@ -36,7 +35,9 @@ def refused(argv, capsys, tmp_path):
 
 # --------------------------------------------------------------------------- the YAML loader
 
-BOMB = "a: &a [x, x]\n" + "".join(f"{chr(98 + i)}: &{chr(98 + i)} [*{chr(97 + i)}, *{chr(97 + i)}, *{chr(97 + i)}]\n" for i in range(9))
+BOMB = "a: &a [x, x]\n" + "".join(
+    f"{chr(98 + i)}: &{chr(98 + i)} [*{chr(97 + i)}, *{chr(97 + i)}, *{chr(97 + i)}]\n" for i in range(9)
+)
 
 
 @pytest.mark.parametrize(
@@ -118,7 +119,9 @@ def test_render_section_is_validated_at_load(tmp_path, capsys):
 
 
 def test_set_values_parse_through_the_strict_loader(tmp_path, capsys):
-    assert "anchors and aliases" in refused([str(SCENES / "sod.yaml"), "--set", "gas=&a {gamma: 1.4}"], capsys, tmp_path)
+    assert "anchors and aliases" in refused(
+        [str(SCENES / "sod.yaml"), "--set", "gas=&a {gamma: 1.4}"], capsys, tmp_path
+    )
 
 
 # --------------------------------------------------------------------------- resource bounds
@@ -149,7 +152,9 @@ def test_preflight_disk_estimate(tmp_path, monkeypatch):
     scene = load_scene(SCENES / "sod.yaml")
     preflight.check_scene(Params.from_scene(scene), tmp_path / "out")  # fits
     monkeypatch.setattr(preflight, "free_disk_bytes", lambda folder: 1000)
-    with pytest.raises(SceneError, match=r"time.output_interval: 42 outputs of 400 particles need about .* MiB of disk; .* MiB is free"):
+    with pytest.raises(
+        SceneError, match=r"time.output_interval: 42 outputs of 400 particles need about .* MiB of disk; .* MiB is free"
+    ):
         preflight.check_scene(Params.from_scene(scene), tmp_path / "out")
 
 
@@ -161,8 +166,20 @@ def test_run_refuses_before_writing(tmp_path, capsys):
 
 def test_study_size_is_bounded(tmp_path):
     values = ", ".join(str(100 + j) for j in range(10))
-    keys = ["initial.particles", "hydro.viscosity.alpha", "hydro.viscosity.beta", "hydro.viscosity.epsilon", "integrator.courant", "integrator.rtol",
-            "integrator.atol", "hydro.smoothing.length", "initial.interface", "gas.gamma", "initial.left.pressure", "initial.right.pressure"]
+    keys = [
+        "initial.particles",
+        "hydro.viscosity.alpha",
+        "hydro.viscosity.beta",
+        "hydro.viscosity.epsilon",
+        "integrator.courant",
+        "integrator.rtol",
+        "integrator.atol",
+        "hydro.smoothing.length",
+        "initial.interface",
+        "gas.gamma",
+        "initial.left.pressure",
+        "initial.right.pressure",
+    ]
     grid = "\n".join(f"  {k}: [{values}]" for k in keys)  # 10^12 points
     study = tmp_path / "huge.yaml"
     study.write_text(f"scene: {SCENES / 'sod.yaml'}\nsweep:\n{grid}\n")
@@ -178,7 +195,9 @@ def test_study_size_is_bounded(tmp_path):
 def test_lane_emden_near_five_is_refused_quickly():
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"source": "polytrope", "polytropic_index": 4.999}]})
     start = time.perf_counter()
-    with pytest.raises(SceneError, match=r"initial.bodies\[0\]: the Lane–Emden solution for n = 4.999 has no surface below xi = 200"):
+    with pytest.raises(
+        SceneError, match=r"initial.bodies\[0\]: the Lane–Emden solution for n = 4.999 has no surface below xi = 200"
+    ):
         load_body(Params.from_scene(scene), 0)
     assert time.perf_counter() - start < 15.0  # 2e6 RK4 steps at most (the old bound took hours)
 
@@ -197,9 +216,11 @@ def test_relaxation_refuses_more_steps_than_max_steps():
 def _lab_scene(tmp_path, positions, masses=None):
     n = len(positions)
     table = ParticleTable(
-        positions=np.asarray(positions, dtype=float), velocities=np.zeros((n, 3)),
+        positions=np.asarray(positions, dtype=float),
+        velocities=np.zeros((n, 3)),
         masses=np.full(n, 1e24) if masses is None else np.asarray(masses, dtype=float),
-        densities=np.full(n, 1e3), pressures=np.full(n, 1e10),
+        densities=np.full(n, 1e3),
+        pressures=np.full(n, 1e10),
     )
     write_lab_planet(tmp_path / "p.dat", table)
     path = tmp_path / "scene.yaml"
@@ -215,8 +236,14 @@ RNG = np.random.default_rng(3)
     [
         (np.zeros((1, 3)), r"1 particle\(s\); a body needs at least 10"),
         (np.ones((40, 3)), r"40 particles share one position"),
-        (np.vstack([RNG.normal(size=(30, 3)), RNG.normal(size=(1, 3)).repeat(2, axis=0)]) * 1e7, "2 particles share one position"),
-        (np.vstack([RNG.normal(size=(29, 3)) * 1e7, [[1e308, 0.0, 0.0]]]), "a particle position is not finite in the centre-of-mass frame"),
+        (
+            np.vstack([RNG.normal(size=(30, 3)), RNG.normal(size=(1, 3)).repeat(2, axis=0)]) * 1e7,
+            "2 particles share one position",
+        ),
+        (
+            np.vstack([RNG.normal(size=(29, 3)) * 1e7, [[1e308, 0.0, 0.0]]]),
+            "a particle position is not finite in the centre-of-mass frame",
+        ),
     ],
 )
 def test_degenerate_lab_planets_are_refused(positions, expected, tmp_path):
@@ -243,6 +270,14 @@ def test_relax_cache_that_cannot_be_written_says_so_once(tmp_path, capsys):
     u = planets._body_units(body, params.gravity.G)
     relaxed = planets._to_internal(body, u, params.hydro.smoothing)
     n = len(body.masses)
-    ok = planets._write_cached(blocker / "sub" / "p.hdf5", params, body, relaxed, u, "0" * 16, {"steps": 1, "dynamical_times": 5.0, "density": np.ones(n), "pressure": np.ones(n)})
+    ok = planets._write_cached(
+        blocker / "sub" / "p.hdf5",
+        params,
+        body,
+        relaxed,
+        u,
+        "0" * 16,
+        {"steps": 1, "dynamical_times": 5.0, "density": np.ones(n), "pressure": np.ones(n)},
+    )
     assert ok is False
     assert capsys.readouterr().err.count("could not cache") == 1

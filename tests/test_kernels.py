@@ -5,7 +5,6 @@ finite differences, the analytic limit) at float64, where the expected agreement
 step size of that operation (stated at each assertion).
 """
 
-
 import numpy as np
 import pytest
 import warp as wp
@@ -27,12 +26,25 @@ def density_pass_dw_dh(kind: int, r: wp.float64, h: wp.float64, dim: int):
     """dW/dh = -sigma_d / h^(d+1) (d f(R) + R f'(R)) (Price 2012, eq. 29), written from the shape
     functions as the density pass (kernels/pairs/density.py) sums it."""
     R = r / h
-    return -kernel_norm(kind, dim, h) / h * (wp.float64(float(dim)) * kernel_shape(kind, dim, R) + R * kernel_shape_df(kind, dim, R))
+    return (
+        -kernel_norm(kind, dim, h)
+        / h
+        * (wp.float64(float(dim)) * kernel_shape(kind, dim, R) + R * kernel_shape_df(kind, dim, R))
+    )
 
 
 @wp.kernel
-def _eval(r: wp.array(dtype=wp.float64), h: wp.float64, dim: int, w: wp.array(dtype=wp.float64), dwdh: wp.array(dtype=wp.float64),
-          grad: wp.array(dtype=wp.float64), force: wp.array(dtype=wp.float64), pot: wp.array(dtype=wp.float64), dpot: wp.array(dtype=wp.float64)):
+def _eval(
+    r: wp.array(dtype=wp.float64),
+    h: wp.float64,
+    dim: int,
+    w: wp.array(dtype=wp.float64),
+    dwdh: wp.array(dtype=wp.float64),
+    grad: wp.array(dtype=wp.float64),
+    force: wp.array(dtype=wp.float64),
+    pot: wp.array(dtype=wp.float64),
+    dpot: wp.array(dtype=wp.float64),
+):
     i = wp.tid()
     ri = r[i]
     w[i] = kernel_w(ri, h, dim)
@@ -153,8 +165,15 @@ from warpsph.kernels.smoothing import KERNEL_IDS, SUPPORT_FACTORS, kernel_grad_w
 
 
 @wp.kernel
-def _eval_k(kind: int, r: wp.array(dtype=wp.float64), h: wp.float64, dim: int, w: wp.array(dtype=wp.float64),
-            grad: wp.array(dtype=wp.float64), dwdh: wp.array(dtype=wp.float64)):
+def _eval_k(
+    kind: int,
+    r: wp.array(dtype=wp.float64),
+    h: wp.float64,
+    dim: int,
+    w: wp.array(dtype=wp.float64),
+    grad: wp.array(dtype=wp.float64),
+    dwdh: wp.array(dtype=wp.float64),
+):
     i = wp.tid()
     ri = r[i]
     w[i] = kernel_w_k(kind, ri, h, dim)
@@ -166,7 +185,13 @@ def _eval_k(kind: int, r: wp.array(dtype=wp.float64), h: wp.float64, dim: int, w
 def evaluate_k(name, r, h=1.0, dim=3):
     r = np.asarray(r, dtype=np.float64)
     outs = [wp.zeros(len(r), dtype=wp.float64) for _ in range(3)]
-    wp.launch(_eval_k, dim=len(r), inputs=[KERNEL_IDS[name], wp.array(r, dtype=wp.float64), wp.float64(h), dim], outputs=outs, device="cpu")
+    wp.launch(
+        _eval_k,
+        dim=len(r),
+        inputs=[KERNEL_IDS[name], wp.array(r, dtype=wp.float64), wp.float64(h), dim],
+        outputs=outs,
+        device="cpu",
+    )
     return dict(zip(("w", "grad", "dwdh"), (o.numpy() for o in outs)))
 
 
@@ -195,7 +220,7 @@ def test_new_kernel_continuous_and_compact(name, dim):
     h = 1.3
     q = SUPPORT_FACTORS[KERNEL_IDS[name]]
     eps = 1e-9
-    for R in ([1.0, 2.0, 3.0] if name == "quintic_spline" else [2.0]):
+    for R in [1.0, 2.0, 3.0] if name == "quintic_spline" else [2.0]:
         v = evaluate_k(name, [(R - eps) * h, (R + eps) * h], h, dim)
         assert abs(v["w"][0] - v["w"][1]) < 1e-8
         assert abs(v["grad"][0] - v["grad"][1]) < 1e-8
@@ -242,4 +267,8 @@ def test_cubic_through_kernel_id_is_bit_identical():
     for dim in (1, 2, 3):
         a = evaluate(r, 1.1, dim)
         b = evaluate_k("cubic_spline", r, 1.1, dim)
-        assert np.array_equal(a["w"], b["w"]) and np.array_equal(a["grad"], b["grad"]) and np.array_equal(a["dwdh"], b["dwdh"])
+        assert (
+            np.array_equal(a["w"], b["w"])
+            and np.array_equal(a["grad"], b["grad"])
+            and np.array_equal(a["dwdh"], b["dwdh"])
+        )

@@ -24,7 +24,10 @@ LAYERS = [
     ("particle data and launches", ["warpsph.model"]),
     ("kernels", ["warpsph.kernels"]),
     ("configuration", ["warpsph.config"]),
-    ("utilities", ["warpsph.errors", "warpsph.console", "warpsph.argparsing", "warpsph.kernel_cache", "warpsph.version"]),
+    (
+        "utilities",
+        ["warpsph.errors", "warpsph.console", "warpsph.argparsing", "warpsph.kernel_cache", "warpsph.version"],
+    ),
 ]
 
 
@@ -85,7 +88,8 @@ def test_no_module_imports_a_layer_above_it():
     upward = [
         f"{m} ({LAYERS[_layer(m)][0]}) imports {t} ({LAYERS[_layer(t)][0]})"
         for m, targets in graph.items()
-        for t in sorted(targets) if _layer(t) < _layer(m)
+        for t in sorted(targets)
+        if _layer(t) < _layer(m)
     ]
     assert upward == []
 
@@ -125,7 +129,10 @@ def test_the_simulator_never_imports_the_renderer():
     offending = []
     for name, path in _modules().items():
         for node in ast.walk(ast.parse(path.read_text())):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
-                [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else ([node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
+            )
             offending += [f"{name}: {n}" for n in names if n.split(".")[0] in ("render", "pyvista", "vtk")]
     assert offending == []

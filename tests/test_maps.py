@@ -31,8 +31,15 @@ def projected_kernel_quad(R: float, h: float) -> float:
         return 0.0
     zmax = np.sqrt(4 * h * h - R * R)
     kink = [np.sqrt(h * h - R * R)] if R < h else []
-    val, _ = integrate.quad(lambda z: float(cubic_spline_3d_shape(np.hypot(R, z) / h)), 0.0, zmax,
-                            points=kink or None, epsabs=0.0, epsrel=1e-12, limit=200)
+    val, _ = integrate.quad(
+        lambda z: float(cubic_spline_3d_shape(np.hypot(R, z) / h)),
+        0.0,
+        zmax,
+        points=kink or None,
+        epsabs=0.0,
+        epsrel=1e-12,
+        limit=200,
+    )
     return 2.0 * val / h**3
 
 
@@ -47,7 +54,7 @@ def test_one_particle_map_is_the_projected_kernel():
     sample = np.random.default_rng(1).choice(R.size, 400, replace=False)
     want = np.array([m * projected_kernel_quad(r, h) for r in R.ravel()[sample]])
     got = sigma.ravel()[sample]
-    inside = want > 1e-3 * want.max()     # relative error where the kernel is not vanishing
+    inside = want > 1e-3 * want.max()  # relative error where the kernel is not vanishing
     assert np.max(np.abs(got[inside] / want[inside] - 1.0)) < 1e-6
     assert np.max(np.abs(got - want)) < 1e-6 * want.max()
 
@@ -58,12 +65,12 @@ def test_map_integral_is_the_mass_in_view():
     # exactly its mass into the map; those outside none. Expected: float64 round-off for the
     # explicitly normalised ones (2h < 16 px) and < 3e-7 for the larger ones; 1e-6 leaves room.
     rng = np.random.default_rng(7)
-    grid = MapGrid.square_pixels((0.0, 0.0), 300.0, 300, 200)      # 1 m pixels
+    grid = MapGrid.square_pixels((0.0, 0.0), 300.0, 300, 200)  # 1 m pixels
     n = 3000
     h = 10.0 ** rng.uniform(-1.0, 1.0, n)
     pos = np.c_[rng.uniform(-125.0, 125.0, n), rng.uniform(-75.0, 75.0, n), rng.normal(0.0, 30.0, n)]
     outside = rng.random(n) < 0.2
-    pos[outside, 0] += np.where(pos[outside, 0] > 0, 200.0, -200.0)   # 50 m beyond the edge or more
+    pos[outside, 0] += np.where(pos[outside, 0] > 0, 200.0, -200.0)  # 50 m beyond the edge or more
     m = rng.uniform(0.5, 2.0, n)
     sigma = surface_density(pos, m, h, grid)
     total = sigma.sum() * np.prod(grid.pixel)
@@ -90,7 +97,7 @@ def test_wide_particle_on_a_coarser_level_within_the_stated_error():
     exact = surface_density([pos], [m], [h], grid, coarsen_above=None).ravel()[sample]
     assert np.max(np.abs(exact - want)) < 1e-6 * peak
     error = np.max(np.abs(coarse - want)) / peak
-    assert 0.5 * 2.8 / 20**2 < error < 2.8 / 20**2     # an interpolation error, within the bound
+    assert 0.5 * 2.8 / 20**2 < error < 2.8 / 20**2  # an interpolation error, within the bound
 
 
 def test_coarser_levels_keep_the_integral():
@@ -99,7 +106,7 @@ def test_coarser_levels_keep_the_integral():
     # exactly (bilinear weights of an integer refinement sum to factor^2 per coarse pixel), the
     # coarse deposits are normalised as the fine ones: < 3e-7 (analytic 1/h^2 above 16 cells).
     rng = np.random.default_rng(11)
-    grid = MapGrid.square_pixels((0.0, 0.0), 1200.0, 1200, 900)      # 1 m pixels
+    grid = MapGrid.square_pixels((0.0, 0.0), 1200.0, 1200, 900)  # 1 m pixels
     n = 2000
     h = 10.0 ** rng.uniform(-1.0, 2.0, n)
     room = np.c_[600.0 - 2.0 * h - 2.0, 450.0 - 2.0 * h - 2.0]
@@ -112,7 +119,7 @@ def test_coarser_levels_keep_the_integral():
 
 
 def test_slice_is_the_3d_kernel_at_the_plane():
-    grid = MapGrid.square_pixels((0.0, 0.0), 40.0, 40, 40, axis="y")   # the x-z plane at y = 1.5
+    grid = MapGrid.square_pixels((0.0, 0.0), 40.0, 40, 40, axis="y")  # the x-z plane at y = 1.5
     m, h, pos = 3.0, 6.0, np.array([[0.3, -2.0, 0.8]])
     rho = slice_density(pos, [m], [h], grid, offset=1.5)
     xc, zc = grid.pixel_centres()
@@ -130,11 +137,11 @@ def test_mass_weighted_mean_of_a_point_array():
     sigma, means = projected_maps(pos, m, [5.0, 5.0, 5.0], grid, {"u": u})
     mean = means["u"]
     i_left = np.argmin(np.abs(grid.pixel_centres()[0] + 30.0))
-    assert mean[i_left, 25] == pytest.approx(10.0, rel=1e-12)       # one particle: its own value
-    overlap = (np.abs(grid.pixel_centres()[0] - 30.5) < 1.0)
+    assert mean[i_left, 25] == pytest.approx(10.0, rel=1e-12)  # one particle: its own value
+    overlap = np.abs(grid.pixel_centres()[0] - 30.5) < 1.0
     both = mean[overlap, 24:26]
-    assert np.all((both > 4.0) & (both < 8.0))                      # a mass-weighted blend of 4 and 8
-    assert np.isnan(mean[0, 0]) and sigma[0, 0] == 0.0               # no particle reaches: no mean
+    assert np.all((both > 4.0) & (both < 8.0))  # a mass-weighted blend of 4 and 8
+    assert np.isnan(mean[0, 0]) and sigma[0, 0] == 0.0  # no particle reaches: no mean
 
 
 # --- two polytropes -------------------------------------------------------------------------------
@@ -169,7 +176,7 @@ def test_polytropes_give_bright_regions_in_their_body_colours(separation, region
     clim = (1e-4 * sigma.max(), sigma.max())
     level = log_level(sigma, clim)
     rgb = colour_image(np.stack([sigma, body0]), clim, [body_ramp(0), body_ramp(1)], bodies=True)
-    rgb = rgb.transpose(1, 0, 2).astype(int)      # (nx, ny, 3) like the maps
+    rgb = rgb.transpose(1, 0, 2).astype(int)  # (nx, ny, 3) like the maps
     xc = grid.pixel_centres()[0]
     i0, i1 = (int(np.argmin(np.abs(xc - s * separation / 2))) for s in (-1, 1))
     j = grid.shape[1] // 2
@@ -178,8 +185,8 @@ def test_polytropes_give_bright_regions_in_their_body_colours(separation, region
         for i, b in ((i0, 0), (i1, 1)):
             want = np.round(body_ramp(b)[int(level[i, j] * 255 + 0.5)] * 255).astype(int)
             assert np.all(np.abs(rgb[i, j] - want) <= 1), (rgb[i, j], want)
-        assert rgb[i0, j, 2] > rgb[i0, j, 0] + 40      # body 0 blue
-        assert rgb[i1, j, 0] > rgb[i1, j, 2] + 40      # body 1 orange
+        assert rgb[i0, j, 2] > rgb[i0, j, 0] + 40  # body 0 blue
+        assert rgb[i1, j, 0] > rgb[i1, j, 2] + 40  # body 1 orange
     else:
         # merged: the middle holds both; its colour is the even blend of the two ramps
         mid = int(np.argmin(np.abs(xc)))
@@ -193,7 +200,7 @@ def test_polytropes_give_bright_regions_in_their_body_colours(separation, region
 def test_field_keeps_99_percent_of_the_mass_and_follows_smoothly():
     rng = np.random.default_rng(3)
     frames = []
-    for k in range(30):       # a cloud drifting along x and expanding, 0.5 % of it far away
+    for k in range(30):  # a cloud drifting along x and expanding, 0.5 % of it far away
         p = rng.normal(size=(2000, 3)) * (1.0 + 0.1 * k) + [0.5 * k, 0.0, 0.0]
         p[:10] *= 50.0
         frames.append((p, np.full(2000, 1.0), np.full(2000, 0.05)))
@@ -202,11 +209,11 @@ def test_field_keeps_99_percent_of_the_mass_and_follows_smoothly():
         assert field.min_mass_in_view >= MASS_IN_VIEW
         widths = np.array([g[0].x_edges[-1] - g[0].x_edges[0] for g in field.grids])
         if follow:
-            assert widths[0] < 0.6 * widths[-1]                        # zooms out with the cloud
-            assert np.max(np.abs(np.diff(np.log(widths)))) < 0.1       # smoothly
+            assert widths[0] < 0.6 * widths[-1]  # zooms out with the cloud
+            assert np.max(np.abs(np.diff(np.log(widths)))) < 0.1  # smoothly
         else:
             assert np.all(widths == widths[0])
-        for xy, xz in field.grids:        # the two panels share x and the pixel size
+        for xy, xz in field.grids:  # the two panels share x and the pixel size
             np.testing.assert_array_equal(xy.x_edges, xz.x_edges)
 
 
@@ -214,11 +221,21 @@ def test_collision_moments_from_diagnostics():
     # a toy separation: approach to 4 at t = 2, open to 6 at t = 5, fall back
     t = np.linspace(0.0, 10.0, 41)
     d = np.where(t < 2.0, 6.0 - t, 4.0 + 2.0 * np.sin((t - 2.0) * np.pi / 6.0))
-    rows = [dict(time=ti, centre_x_body0=0.0, centre_y_body0=0.0, centre_z_body0=0.0,
-                 centre_x_body1=di, centre_y_body1=0.0, centre_z_body1=0.0) for ti, di in zip(t, d, strict=True)]
+    rows = [
+        dict(
+            time=ti,
+            centre_x_body0=0.0,
+            centre_y_body0=0.0,
+            centre_z_body0=0.0,
+            centre_x_body1=di,
+            centre_y_body1=0.0,
+            centre_z_body1=0.0,
+        )
+        for ti, di in zip(t, d, strict=True)
+    ]
     got = collision_moments(rows)
-    assert got["contact"] == pytest.approx(2.0)                # the first closest approach
-    assert got["max_separation"] == pytest.approx(5.0)         # the widest after it (sin peak)
+    assert got["contact"] == pytest.approx(2.0)  # the first closest approach
+    assert got["max_separation"] == pytest.approx(5.0)  # the widest after it (sin peak)
     assert got["end"] == 10.0
     assert collision_moments([{k: v for k, v in r.items() if "body1" not in k} for r in rows]) == {}
 
@@ -238,7 +255,7 @@ def test_particle_style_colours_follow_the_colour_bar_in_every_frame():
     try:
         for values in ([1.0, 1e2, 1e4], [1e4, 1.0, 1e2]):
             img = renderer.render(pts, np.array(values), np.full(3, 0.8), "t").astype(int)
-            row = img[80, : int(0.8 * 320)]   # left of the colour bar
+            row = img[80, : int(0.8 * 320)]  # left of the colour bar
             lit = np.flatnonzero(row.sum(axis=1) > 40)
             runs = np.split(lit, np.flatnonzero(np.diff(lit) > 1) + 1)
             assert len(runs) == 3
@@ -294,7 +311,7 @@ def _bad_outputs(tmp_path):
     out["truncated"] = (run, [], "frame_00002.vtp")
     run = make_collision_output(tmp_path / "array", n=40, frames=3)
     out["unknown array"] = (run, ["--color-by", "internal_energy", "--style", "maps"], None)
-    for style in ("maps", "particles"):   # a run without VTK frames: its snapshots are the frames
+    for style in ("maps", "particles"):  # a run without VTK frames: its snapshots are the frames
         run = make_collision_output(tmp_path / f"snapshot-{style}", n=40, frames=3)
         shutil.rmtree(run / "frames")
         (run / "frames.pvd").unlink()

@@ -6,9 +6,9 @@ in another order, so they agree to summation round-off: relative 1e-12 in float6
 
 import numpy as np
 import pytest
+from helpers import evaluate, force_model
 
 from benchmarks.baseline_numpy import lab_tube_initial, rhs_dense
-from helpers import evaluate, force_model
 
 RTOL = 1e-12
 
@@ -37,7 +37,11 @@ def brute_force_3d(x, v, m, e, h, gamma=1.4, alpha=1.0, beta=2.0, eps=0.1):
     vij = v[:, None, :] - v[None, :, :]
     vdotx = np.sum(vij * dx, axis=2)
     phi = h * vdotx / (r**2 + (eps * h) ** 2)
-    visc = np.where(vdotx < 0, (-alpha * 0.5 * (c[:, None] + c[None, :]) * phi + beta * phi**2) / (0.5 * (rho[:, None] + rho[None, :])), 0.0)
+    visc = np.where(
+        vdotx < 0,
+        (-alpha * 0.5 * (c[:, None] + c[None, :]) * phi + beta * phi**2) / (0.5 * (rho[:, None] + rho[None, :])),
+        0.0,
+    )
     coef = m[None, :] * (P[:, None] + P[None, :] + visc)
     np.fill_diagonal(coef, 0.0)
     g = cubic_grad_3d(dx, r, h)
@@ -81,7 +85,9 @@ def test_3d_sums_equal_brute_force(far):
     e = rng.uniform(1.0, 2.0, n)
     m = rng.uniform(0.5, 1.5, n) / n
     h = 0.25
-    model, state = force_model(x, v, m, e, h, 3, {"hydro.viscosity.beta": 2.0, "hydro.viscosity.sound_speed": "adiabatic"})
+    model, state = force_model(
+        x, v, m, e, h, 3, {"hydro.viscosity.beta": 2.0, "hydro.viscosity.sound_speed": "adiabatic"}
+    )
     if far:
         x = x.copy()
         x[:40] += np.array([50 * 2 * h, -30 * 2 * h, 0.0])

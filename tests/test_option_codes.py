@@ -7,9 +7,17 @@ import itertools
 import pytest
 import warp as wp
 
-from warpsph.kernels.timebins import BinOptions, timebin_kernels
 from warpsph.config.scene import SCHEMA
-from warpsph.config.scheme import ConductivitySignal, GravitySteps, HydroKicks, SmoothingMode, TimeSteps, ViscosityForm, ViscositySwitchKind
+from warpsph.config.scheme import (
+    ConductivitySignal,
+    GravitySteps,
+    HydroKicks,
+    SmoothingMode,
+    TimeSteps,
+    ViscosityForm,
+    ViscositySwitchKind,
+)
+from warpsph.kernels.timebins import BinOptions, timebin_kernels
 
 OPTION_KEYS = {
     "hydro.viscosity.form": ViscosityForm,

@@ -8,14 +8,13 @@ query finds exactly the pairs of a query out to the global support 2 h_max.
 import numpy as np
 import pytest
 import warp as wp
-
-import warpsph
-from warpsph.model import parallel
-from warpsph.config.params import Params
-from warpsph.model.force_model import ForceModel
-
 from conftest import SCENES
 from helpers import evaluate, force_model
+
+import warpsph
+from warpsph.config.params import Params
+from warpsph.model import parallel
+from warpsph.model.force_model import ForceModel
 
 
 def halo_cloud(seed=3):
@@ -109,36 +108,58 @@ def _run(scene_file, threads, monkeypatch, overrides):
 @pytest.mark.parametrize(
     "scene_file, overrides",
     [
-        ("sod_best.yaml", {"time.t_end": 0.02, "time.output_interval": 0.02, "output.vtk": False, "output.snapshots": False}),
+        (
+            "sod_best.yaml",
+            {"time.t_end": 0.02, "time.output_interval": 0.02, "output.vtk": False, "output.snapshots": False},
+        ),
         (
             "collision.yaml",
             {
                 "initial.bodies": [{"particles": 300}, {"particles": 300}],
-                "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
-                "initial.separation": 1.3e8, "gravity.method": "tree",
-                "time.t_end": 400.0, "time.output_interval": 400.0,
-                "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+                "initial.relax.dynamical_times": 0,
+                "initial.relax.cache": False,
+                "initial.separation": 1.3e8,
+                "gravity.method": "tree",
+                "time.t_end": 400.0,
+                "time.output_interval": 400.0,
+                "output.vtk": False,
+                "output.snapshots": False,
+                "render.movie": False,
+                "render.stills": False,
             },
         ),
         (
             "collision.yaml",
             {
                 "initial.bodies": [{"particles": 150}, {"particles": 150}],
-                "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
-                "initial.separation": 1.3e8, "gravity.method": "direct",
-                "time.t_end": 400.0, "time.output_interval": 400.0,
-                "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+                "initial.relax.dynamical_times": 0,
+                "initial.relax.cache": False,
+                "initial.separation": 1.3e8,
+                "gravity.method": "direct",
+                "time.t_end": 400.0,
+                "time.output_interval": 400.0,
+                "output.vtk": False,
+                "output.snapshots": False,
+                "render.movie": False,
+                "render.stills": False,
             },
         ),
         (  # individual steps with pairwise kicks: the halo marks and the pair-kick gather
             "collision.yaml",
             {
                 "initial.bodies": [{"particles": 300}, {"particles": 300}],
-                "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
-                "initial.separation": 1.3e8, "gravity.method": "direct",
-                "integrator.timesteps": "individual", "integrator.hydro_kicks": "pairwise",
-                "time.t_end": 400.0, "time.output_interval": 400.0,
-                "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+                "initial.relax.dynamical_times": 0,
+                "initial.relax.cache": False,
+                "initial.separation": 1.3e8,
+                "gravity.method": "direct",
+                "integrator.timesteps": "individual",
+                "integrator.hydro_kicks": "pairwise",
+                "time.t_end": 400.0,
+                "time.output_interval": 400.0,
+                "output.vtk": False,
+                "output.snapshots": False,
+                "render.movie": False,
+                "render.stills": False,
             },
         ),
     ],
@@ -163,10 +184,16 @@ def test_cell_ordered_copies_change_no_bit(monkeypatch):
 
     overrides = {
         "initial.bodies": [{"particles": 300}, {"particles": 300}],
-        "initial.relax.dynamical_times": 0, "initial.relax.cache": False,
-        "initial.separation": 1.3e8, "gravity.method": "tree",
-        "time.t_end": 400.0, "time.output_interval": 400.0,
-        "output.vtk": False, "output.snapshots": False, "render.movie": False, "render.stills": False,
+        "initial.relax.dynamical_times": 0,
+        "initial.relax.cache": False,
+        "initial.separation": 1.3e8,
+        "gravity.method": "tree",
+        "time.t_end": 400.0,
+        "time.output_interval": 400.0,
+        "output.vtk": False,
+        "output.snapshots": False,
+        "render.movie": False,
+        "render.stills": False,
     }
     plain = _run("collision.yaml", 2, monkeypatch, overrides)
     monkeypatch.setattr(neighbours, "CELL_ORDER_ABOVE", 0)
@@ -194,7 +221,10 @@ def test_thread_count_from_the_environment(monkeypatch):
     assert parallel.pair_candidates(Params.from_scene(collision), 600, 3) == 599
     tree = warpsph.load_scene(SCENES / "collision.yaml", {"gravity.method": "tree"})
     assert parallel.pair_candidates(Params.from_scene(tree), 600, 3) == parallel.CANDIDATES[3]
-    assert parallel.pair_candidates(Params.from_scene(warpsph.load_scene(SCENES / "sod.yaml")), 400, 1) == parallel.TUBE_CANDIDATES
+    assert (
+        parallel.pair_candidates(Params.from_scene(warpsph.load_scene(SCENES / "sod.yaml")), 400, 1)
+        == parallel.TUBE_CANDIDATES
+    )
 
 
 @pytest.mark.parametrize("fast", [False, True])
@@ -207,7 +237,12 @@ def test_zeta_from_the_density_pass_equals_its_own_pass(fast):
 
     scene = warpsph.load_scene(
         SCENES / "planet.yaml",
-        {"initial.bodies": [{"particles": 400}], "initial.relax.dynamical_times": 0, "initial.relax.cache": False, "hydro.smoothing.fast": fast},
+        {
+            "initial.bodies": [{"particles": 400}],
+            "initial.relax.dynamical_times": 0,
+            "initial.relax.cache": False,
+            "hydro.smoothing.fast": fast,
+        },
     )
     sim = warpsph.Simulation(scene)
     model, st = sim.model, sim.state
@@ -216,7 +251,12 @@ def test_zeta_from_the_density_pass_equals_its_own_pass(fast):
     from_density = model.gravity.zeta.numpy().copy()
     separate = wp.zeros_like(model.gravity.zeta)
     n = st.count
-    wp.launch(gk.gravity_zeta, dim=n, inputs=[0, 1, n, model.grid.id, st.points, st.mass, st.smoothing_length, st.density], outputs=[separate])
+    wp.launch(
+        gk.gravity_zeta,
+        dim=n,
+        inputs=[0, 1, n, model.grid.id, st.points, st.mass, st.smoothing_length, st.density],
+        outputs=[separate],
+    )
     separate = separate.numpy()
     assert np.abs(separate).max() > 0
     assert np.max(np.abs(from_density - separate)) < 1e-12 * np.abs(separate).max()

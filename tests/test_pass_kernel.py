@@ -12,12 +12,11 @@ import functools
 import numpy as np
 import pytest
 import warp as wp
+from conftest import SCENES
 
 from warpsph import Simulation, load_scene
 from warpsph.kernels.pairs.pass_kernel import PairPass, Traversal, inactive, never, pass_kernel
 from warpsph.kernels.pairs.structs import fill, neighbours, particles
-
-from conftest import SCENES
 
 
 @functools.cache
@@ -112,7 +111,12 @@ def test_pass_meets_every_pair_once(case):
         assert traversal.periodic, "the case must exercise the minimum image"
     nb = model.neighbour_struct()
     p = model.pair_contexts(st.Y)[0].p
-    expected = brute_force(st.points.numpy().astype(np.float64), st.smoothing_length.numpy().astype(np.float64), scheme.period, pair_support)
+    expected = brute_force(
+        st.points.numpy().astype(np.float64),
+        st.smoothing_length.numpy().astype(np.float64),
+        scheme.period,
+        pair_support,
+    )
     assert expected.min() > 0
     kernel = count_kernel(traversal, s, False)
     for parts in (1, 3):
@@ -126,7 +130,12 @@ def test_pass_meets_every_pair_once(case):
     active[::3] = 1
     st.active.assign(active)
     count = wp.full(n, -1, dtype=wp.int32, device=model.device)
-    wp.launch(count_kernel(traversal, s, True), dim=n, inputs=[0, 1, n, nb, fill(count_context(s), p=p, count=count)], device=model.device)
+    wp.launch(
+        count_kernel(traversal, s, True),
+        dim=n,
+        inputs=[0, 1, n, nb, fill(count_context(s), p=p, count=count)],
+        device=model.device,
+    )
     got = count.numpy()
     np.testing.assert_array_equal(got[active != 0], expected[active != 0])
     assert np.all(got[active == 0] == -1)

@@ -10,11 +10,10 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from warpsph import cli
-
 from conftest import ROOT, SCENES
 from test_render import make_collision_output
+
+from warpsph import cli
 
 SOD = str(SCENES / "sod.yaml")
 STUDY = str(SCENES / "studies" / "quick.yaml")
@@ -49,7 +48,11 @@ def test_paths_the_system_refuses(make, tmp_path, capsys):
     path = make(tmp_path)
     before = sorted(p.name for p in tmp_path.iterdir())
     checks = [
-        (lambda: cli.main([SOD, "--out", str(path), "--quiet"]), 4, "cannot"),  # "cannot create" or "cannot examine" the output folder
+        (
+            lambda: cli.main([SOD, "--out", str(path), "--quiet"]),
+            4,
+            "cannot",
+        ),  # "cannot create" or "cannot examine" the output folder
         (lambda: cli.main(["--resume", str(path), "--quiet"]), 2, "run folder"),
         (lambda: render_main([str(path)]), 2, "output folder"),
         (lambda: cli.main(["study", STUDY, "--out", str(path)]), 4, "cannot"),
@@ -69,9 +72,9 @@ def test_a_folder_that_cannot_be_entered(tmp_path):
     import render.api  # noqa: F401
     import render.cli
     import render.output  # noqa: F401 - imported before the child loses access to the interpreter's files
+    import warpsph.config.preflight  # noqa: F401
     import warpsph.io.lock  # noqa: F401
     import warpsph.io.outputs  # noqa: F401
-    import warpsph.config.preflight  # noqa: F401
 
     locked = tmp_path / "locked"
     (locked / "run").mkdir(parents=True)
@@ -152,7 +155,9 @@ def test_movie_beyond_the_file_size_limit_is_not_reported_as_written(collision, 
     movie = collision / "movie.mp4"
     with file_size_limit(2048):
         code, errors, err = render(capsys, collision, "--size", "256x256", "--no-maps", "--no-stills", "--movie", movie)
-    assert code == 4 and len(errors) == 1 and f"cannot write {movie}" in errors[0] and "File too large" in errors[0], err
+    assert code == 4 and len(errors) == 1 and f"cannot write {movie}" in errors[0] and "File too large" in errors[0], (
+        err
+    )
     assert not movie.exists() and no_temporaries(collision)
 
 

@@ -86,8 +86,7 @@ def test_written_text_matches_the_lab_format(tmp_path):
 
 def test_reader_accepts_blank_lines_tabs_and_extra_spaces(tmp_path):
     path = tmp_path / "loose.dat"
-    path.write_text("\n  " + GOOD_ROW.replace(" ", "\t") + "  \n\n" + GOOD_ROW.replace(" ", "   ")
-                    + "\n\n")
+    path.write_text("\n  " + GOOD_ROW.replace(" ", "\t") + "  \n\n" + GOOD_ROW.replace(" ", "   ") + "\n\n")
     table = read_lab_planet(path)
     assert len(table) == 2
     np.testing.assert_array_equal(table.positions[0], [1.0e6, -2.0e6, 3.0e6])
@@ -106,20 +105,23 @@ def _write(tmp_path, lines):
 BAD_FILES = {
     "too few columns": ([GOOD_ROW, "1 2 3 4 5 6 7 8"], 2, ["expected 9 columns", "found 8"]),
     "too many columns": ([GOOD_ROW + " 1.0"], 1, ["expected 9 columns", "found 10"]),
-    "header line": (["x y z vx vy vz m rho p", GOOD_ROW], 1, ["column 1 (x)", "'x'",
-                                                                "not a number"]),
-    "not a number": ([GOOD_ROW, "", GOOD_ROW.replace("1.46e4", "1.4.6")], 3,
-                     ["column 8 (rho)", "'1.4.6'", "not a number"]),
+    "header line": (["x y z vx vy vz m rho p", GOOD_ROW], 1, ["column 1 (x)", "'x'", "not a number"]),
+    "not a number": (
+        [GOOD_ROW, "", GOOD_ROW.replace("1.46e4", "1.4.6")],
+        3,
+        ["column 8 (rho)", "'1.4.6'", "not a number"],
+    ),
     "nan": ([GOOD_ROW, GOOD_ROW.replace("10.0", "nan")], 2, ["column 5 (vy)", "nan", "finite"]),
     "inf": ([GOOD_ROW.replace("1.0e6", "inf")], 1, ["column 1 (x)", "inf", "finite"]),
-    "minus inf": ([GOOD_ROW, GOOD_ROW, GOOD_ROW.replace("1.37e13", "-inf")], 3,
-                  ["column 9 (p)", "-inf", "finite"]),
+    "minus inf": ([GOOD_ROW, GOOD_ROW, GOOD_ROW.replace("1.37e13", "-inf")], 3, ["column 9 (p)", "-inf", "finite"]),
     "zero mass": ([GOOD_ROW.replace("5.4e24", "0.0")], 1, ["column 7 (m)", "mass", "> 0"]),
-    "negative mass": ([GOOD_ROW, GOOD_ROW.replace("5.4e24", "-5.4e24")], 2,
-                      ["mass", "-5.4e+24 kg", "> 0"]),
+    "negative mass": ([GOOD_ROW, GOOD_ROW.replace("5.4e24", "-5.4e24")], 2, ["mass", "-5.4e+24 kg", "> 0"]),
     "zero density": ([GOOD_ROW.replace("1.46e4", "0")], 1, ["column 8 (rho)", "density", "> 0"]),
-    "negative pressure": ([GOOD_ROW, GOOD_ROW.replace("1.37e13", "-1.37e13")], 2,
-                          ["column 9 (p)", "pressure", "Pa", "> 0"]),
+    "negative pressure": (
+        [GOOD_ROW, GOOD_ROW.replace("1.37e13", "-1.37e13")],
+        2,
+        ["column 9 (p)", "pressure", "Pa", "> 0"],
+    ),
     "first problem wins": ([GOOD_ROW, GOOD_ROW.replace("5.4e24", "-1"), "1 2 3"], 2, ["mass"]),
 }
 
@@ -170,21 +172,17 @@ def test_scene_error_is_a_value_error(tmp_path):
 def test_writer_refuses_what_the_reader_would_reject(tmp_path):
     _, table = _polytrope_table(count=20)
     path = tmp_path / "out.dat"
-    bad_shape = ParticleTable(table.positions, table.velocities[:5], table.masses,
-                              table.densities, table.pressures)
+    bad_shape = ParticleTable(table.positions, table.velocities[:5], table.masses, table.densities, table.pressures)
     with pytest.raises(ValueError, match="shapes"):
         write_lab_planet(path, bad_shape)
-    nonfinite = ParticleTable(table.positions.copy(), table.velocities, table.masses,
-                              table.densities, table.pressures)
+    nonfinite = ParticleTable(table.positions.copy(), table.velocities, table.masses, table.densities, table.pressures)
     nonfinite.positions[3, 1] = math.nan
     with pytest.raises(ValueError, match="particle 3"):
         write_lab_planet(path, nonfinite)
-    negative = ParticleTable(table.positions, table.velocities, table.masses,
-                             table.densities, -table.pressures)
+    negative = ParticleTable(table.positions, table.velocities, table.masses, table.densities, -table.pressures)
     with pytest.raises(ValueError, match="pressure"):
         write_lab_planet(path, negative)
-    empty = ParticleTable(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
-                          np.zeros(0))
+    empty = ParticleTable(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0))
     with pytest.raises(ValueError, match="empty"):
         write_lab_planet(path, empty)
     assert not path.exists()
@@ -194,9 +192,11 @@ def test_columns_constant():
     assert COLUMNS == ("x", "y", "z", "vx", "vy", "vz", "m", "rho", "p")
 
 
-@pytest.mark.skipif(not (LAB_PLANETS / "Planet300.dat").is_file(),
-                    reason=f"lab planet files not present at {LAB_PLANETS} (the shared folder "
-                           "exists only in the development workspace, not in a user's checkout)")
+@pytest.mark.skipif(
+    not (LAB_PLANETS / "Planet300.dat").is_file(),
+    reason=f"lab planet files not present at {LAB_PLANETS} (the shared folder "
+    "exists only in the development workspace, not in a user's checkout)",
+)
 def test_reads_the_labs_planet300(tmp_path):
     src = LAB_PLANETS / "Planet300.dat"
     table = read_lab_planet(src)

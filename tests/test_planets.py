@@ -15,18 +15,17 @@ import numpy as np
 import pytest
 import warp as wp
 import yaml
+from conftest import SCENES
 
 from warpsph.config.params import Params
+from warpsph.config.scene import load_scene, resolve
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import ParticleTable, write_lab_planet
 from warpsph.initial.planets import cache_dir, planets_setup
 from warpsph.initial.polytrope import build_polytrope, place_particles
 from warpsph.model.force_model import ForceModel
-from warpsph.run import run
-from warpsph.config.scene import load_scene, resolve
 from warpsph.model.state import InitialParticles, ParticleState
-
-from conftest import SCENES
+from warpsph.run import run
 
 G = 6.674e-11
 M = 1.7507e27
@@ -42,7 +41,11 @@ def planet_scene(tmp_path, bodies=None, relax_times=0.0, t_end=None, **initial):
         "initial": {
             "kind": "planets",
             "bodies": bodies or [{"particles": 150}],
-            "relax": {"dynamical_times": relax_times, "max_dynamical_times": relax_times, "cache_dir": "cache"},  # a fixed length
+            "relax": {
+                "dynamical_times": relax_times,
+                "max_dynamical_times": relax_times,
+                "cache_dir": "cache",
+            },  # a fixed length
             **initial,
         },
         "hydro": {"smoothing": {"tolerance": 1e-6}},
@@ -88,7 +91,9 @@ def test_polytrope_planet_in_internal_units_with_energy_from_sph_density(tmp_pat
 def test_grad_h_pressure_force_is_minus_gradient_of_thermal_energy(tmp_path):
     """At fixed entropy A (p = A rho^gamma) and no viscosity, m_i a_i = -dE_th/dx_i with
     E_th = sum_j m_j A rho_j^(gamma-1)/(gamma-1): the grad-h (Omega) terms make it exact."""
-    scene = planet_scene(tmp_path).with_overrides({"hydro.viscosity.alpha": 0.0, "hydro.viscosity.beta": 0.0, "hydro.smoothing.tolerance": 1e-12})
+    scene = planet_scene(tmp_path).with_overrides(
+        {"hydro.viscosity.alpha": 0.0, "hydro.viscosity.beta": 0.0, "hydro.smoothing.tolerance": 1e-12}
+    )
     poly = build_polytrope(2.5, 1.0, 1.0, 1.0)
     n = 120
     x = place_particles(poly, n, 2) + 0.02 * np.random.default_rng(2).standard_normal((n, 3))
@@ -171,7 +176,9 @@ def test_relaxation_cache_is_reused_and_keyed(tmp_path, monkeypatch):
     # the cached planet is an ordinary snapshot: usable as a body
     snap_scene = planet_scene(tmp_path, bodies=[{"source": "snapshot", "file": str(cached[0])}])
     snap_setup = planets_setup(snap_scene)
-    np.testing.assert_allclose(snap_setup.particles.positions * snap_setup.units.length, first.positions * R, rtol=0, atol=1e-12 * R)
+    np.testing.assert_allclose(
+        snap_setup.particles.positions * snap_setup.units.length, first.positions * R, rtol=0, atol=1e-12 * R
+    )
     monkeypatch.undo()
     # a different planet gets its own entry; cache: false writes nothing
     planets_setup(scene.with_overrides({"initial.bodies": [{"particles": 62}]}))
@@ -197,7 +204,7 @@ def test_lab_file_import(tmp_path):
     scene = planet_scene(tmp_path, bodies=[{"source": "lab_file", "file": "Planet200.dat"}])
     setup = planets_setup(scene)
     p, u = setup.particles, setup.units
-    x = (table.positions - table.positions.mean(axis=0))
+    x = table.positions - table.positions.mean(axis=0)
     assert u.length == pytest.approx(np.max(np.linalg.norm(x, axis=1)), rel=1e-6)
     np.testing.assert_allclose(p.positions * u.length, x, rtol=0, atol=1e-6 * R)
     np.testing.assert_allclose(p.masses * u.mass, table.masses, rtol=1e-6)
@@ -221,8 +228,8 @@ def test_lab_file_relaxation_keeps_each_adiabat(tmp_path):
 
 def test_snapshot_import_converts_units(tmp_path):
     """A snapshot written in other units (cgs-like /Units) is read back in SI."""
-    from warpsph.io.snapshot import write_snapshot
     from warpsph.config.units import Units
+    from warpsph.io.snapshot import write_snapshot
 
     class Cgs(Units):
         def cgs_factors(self):
@@ -232,9 +239,15 @@ def test_snapshot_import_converts_units(tmp_path):
     rng = np.random.default_rng(3)
     x_si = rng.uniform(-5e7, 5e7, (n, 3))
     particles = {
-        "positions": x_si * 100.0, "velocities": np.zeros((n, 3)), "masses": np.full(n, M / n * 1000.0),
-        "smoothing_length": np.full(n, 1e7 * 100.0), "internal_energy": np.full(n, 2.0e11 * 1e4),
-        "density": np.ones(n), "pressure": np.ones(n), "particle_id": np.arange(n), "body": None,
+        "positions": x_si * 100.0,
+        "velocities": np.zeros((n, 3)),
+        "masses": np.full(n, M / n * 1000.0),
+        "smoothing_length": np.full(n, 1e7 * 100.0),
+        "internal_energy": np.full(n, 2.0e11 * 1e4),
+        "density": np.ones(n),
+        "pressure": np.ones(n),
+        "particle_id": np.arange(n),
+        "body": None,
     }
     write_snapshot(tmp_path / "s.hdf5", particles, 0.0, 3, Cgs(), {"scene": {"name": "x"}})
     scene = planet_scene(tmp_path, bodies=[{"source": "snapshot", "file": "s.hdf5"}])
@@ -260,13 +273,24 @@ def test_snapshot_of_the_earlier_layout_is_still_imported(tmp_path):
         header.attrs["Dimension"] = 3
         header.attrs["Code"] = "warpsph"
         units = f.create_group("Units")
-        for key, value in (("Unit length in cgs (U_L)", 100.0), ("Unit mass in cgs (U_M)", 1000.0), ("Unit time in cgs (U_t)", 1.0)):
+        for key, value in (
+            ("Unit length in cgs (U_L)", 100.0),
+            ("Unit mass in cgs (U_M)", 1000.0),
+            ("Unit time in cgs (U_t)", 1.0),
+        ):
             units.attrs[key] = value
         units.attrs["length_unit"] = "m"
         part = f.create_group("PartType0")
-        for name, data in (("Coordinates", x), ("Velocities", np.zeros((n, 3))), ("Masses", np.full(n, M / n)),
-                           ("SmoothingLengths", np.full(n, 1e7)), ("InternalEnergies", np.full(n, 2e11)),
-                           ("Densities", np.ones(n)), ("Pressures", np.ones(n)), ("ParticleIDs", np.arange(n))):
+        for name, data in (
+            ("Coordinates", x),
+            ("Velocities", np.zeros((n, 3))),
+            ("Masses", np.full(n, M / n)),
+            ("SmoothingLengths", np.full(n, 1e7)),
+            ("InternalEnergies", np.full(n, 2e11)),
+            ("Densities", np.ones(n)),
+            ("Pressures", np.ones(n)),
+            ("ParticleIDs", np.arange(n)),
+        ):
             part.create_dataset(name, data=data)
     from warpsph.io.snapshot import read_snapshot
 
@@ -303,7 +327,10 @@ def test_two_body_placement_in_centre_of_mass_frame(tmp_path):
     # a given relative speed and a body offset
     scene2 = scene.with_overrides({"initial.relative_speed": 1.0e4})
     p2 = planets_setup(scene2).particles
-    w2 = [np.sum(p2.masses[p2.body == k, None] * p2.velocities[p2.body == k], axis=0) / np.sum(p2.masses[p2.body == k]) for k in (0, 1)]
+    w2 = [
+        np.sum(p2.masses[p2.body == k, None] * p2.velocities[p2.body == k], axis=0) / np.sum(p2.masses[p2.body == k])
+        for k in (0, 1)
+    ]
     assert (w2[0] - w2[1])[0] * u.velocity == pytest.approx(1.0e4, rel=1e-9)
 
 
@@ -312,7 +339,9 @@ def test_collision_runs_through_contact(tmp_path):
     followed through impact: finite, energy within 5e-3 of |E_grav|, angular momentum kept."""
     bodies = [{"particles": 100}, {"particles": 100}]
     t_end = 2.5 * T_DYN
-    scene = planet_scene(tmp_path, bodies=bodies, relax_times=1.0, t_end=t_end, separation=1.35e8, impact_parameter=5.0e7)
+    scene = planet_scene(
+        tmp_path, bodies=bodies, relax_times=1.0, t_end=t_end, separation=1.35e8, impact_parameter=5.0e7
+    )
     result = run(scene, out_dir=tmp_path / "out")
     d = result.diagnostics
     assert len(list((tmp_path / "cache").glob("planet-*.hdf5"))) == 1  # both bodies share one relaxation
@@ -347,8 +376,13 @@ def test_shipped_scenes_validate():
     assert [b["particles"] for b in init["bodies"]] == [300, 300]
     assert init["separation"] > 2 * 5.9e7 and init["impact_parameter"] > 0
     # YAML 1.1 reads 1.7507e27 (no exponent sign) as a string; the loader accepts it
-    raw = {"scene": {}, "units": {"system": "SI"}, "initial": {"kind": "planets", "bodies": [{"mass": "1.7507e27"}]},
-           "gravity": {}, "time": {"t_end": 1.0, "output_interval": 1.0}}
+    raw = {
+        "scene": {},
+        "units": {"system": "SI"},
+        "initial": {"kind": "planets", "bodies": [{"mass": "1.7507e27"}]},
+        "gravity": {},
+        "time": {"t_end": 1.0, "output_interval": 1.0},
+    }
     assert resolve(raw)["initial"]["bodies"][0]["mass"] == 1.7507e27
 
 
@@ -356,6 +390,7 @@ def test_the_medium_and_high_resolution_scenes_are_the_shipped_impact():
     """collision_medium.yaml and collision_hires.yaml are collision.yaml's impact at more
     particles: the same bodies (but for their count), separation, impact parameter, speed, gas,
     hydrodynamics, gravity constant, time and render settings; only the keys listed differ."""
+
     def flat(node, prefix=""):
         out = {}
         for key, value in node.items():
@@ -370,9 +405,23 @@ def test_the_medium_and_high_resolution_scenes_are_the_shipped_impact():
 
     base = flat(load_scene(SCENES / "collision.yaml").data)
     allowed = {
-        "collision_medium.yaml": {"scene.name", "scene.description", "output.vtk", "initial.bodies.0.particles", "initial.bodies.1.particles"},
-        "collision_hires.yaml": {"scene.name", "scene.description", "output.vtk", "initial.bodies.0.particles", "initial.bodies.1.particles",
-                                 "initial.relax.max_dynamical_times", "gravity.method", "integrator.timesteps"},
+        "collision_medium.yaml": {
+            "scene.name",
+            "scene.description",
+            "output.vtk",
+            "initial.bodies.0.particles",
+            "initial.bodies.1.particles",
+        },
+        "collision_hires.yaml": {
+            "scene.name",
+            "scene.description",
+            "output.vtk",
+            "initial.bodies.0.particles",
+            "initial.bodies.1.particles",
+            "initial.relax.max_dynamical_times",
+            "gravity.method",
+            "integrator.timesteps",
+        },
     }
     counts = {"collision_medium.yaml": 3000, "collision_hires.yaml": 50000}
     for name, keys in allowed.items():
@@ -392,13 +441,19 @@ def _one_line_error(tmp_path, match, **kwargs):
 
 
 def test_bad_planet_input_names_key_or_file_and_line(tmp_path):
-    msg = _one_line_error(tmp_path, r"initial\.bodies\[0\]\.file", bodies=[{"source": "lab_file", "file": "missing.dat"}])
+    msg = _one_line_error(
+        tmp_path, r"initial\.bodies\[0\]\.file", bodies=[{"source": "lab_file", "file": "missing.dat"}]
+    )
     assert "missing.dat" in msg and "no such" in msg
     (tmp_path / "bad.dat").write_text("1 2 3 0 0 0 1e24 1e3 1e10\n1 2 3 0 0 0 -1e24 1e3 1e10\n")
     msg = _one_line_error(tmp_path, r"bad\.dat: line 2", bodies=[{"source": "lab_file", "file": "bad.dat"}])
     (tmp_path / "junk.hdf5").write_text("not hdf5")
-    _one_line_error(tmp_path, r"initial\.bodies\[0\]\.file: .*junk\.hdf5", bodies=[{"source": "snapshot", "file": "junk.hdf5"}])
-    _one_line_error(tmp_path, r"initial\.separation: .*contact", bodies=[{"particles": 30}, {"particles": 30}], separation=8.0e7)
+    _one_line_error(
+        tmp_path, r"initial\.bodies\[0\]\.file: .*junk\.hdf5", bodies=[{"source": "snapshot", "file": "junk.hdf5"}]
+    )
+    _one_line_error(
+        tmp_path, r"initial\.separation: .*contact", bodies=[{"particles": 30}, {"particles": 30}], separation=8.0e7
+    )
     with pytest.raises(SceneError, match=r"initial\.bodies\[0\]\.polytropic_index: must be < 5"):
         planet_scene(tmp_path, bodies=[{"polytropic_index": 5.0}])
     with pytest.raises(SceneError, match=r"initial\.impact_parameter"):

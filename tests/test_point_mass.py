@@ -11,25 +11,30 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import warp as wp
+from conftest import ROOT, SCENES
 
 from warpsph import cli
-from warpsph.integrate.choice import make_integrator
 from warpsph.config.params import Params
-from warpsph.model.force_model import ForceModel
-from warpsph.run import Simulation
 from warpsph.config.scene import load_scene
-from warpsph.model.state import InitialParticles, ParticleState
 from warpsph.config.units import Units
-
-from conftest import ROOT, SCENES
+from warpsph.integrate.choice import make_integrator
+from warpsph.model.force_model import ForceModel
+from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.run import Simulation
 
 QUIET = {"output.vtk": False, "output.snapshots": False}
 MASS = 1.0e-3  # of a test particle (no self-gravity: the scene has no gravity section)
 
 
 def point_mass(gm, centre, softening, **overrides):
-    return {"point_mass.mass": gm, "point_mass.G": 1.0, "point_mass.position": list(centre),
-            "point_mass.softening": softening, **QUIET, **overrides}
+    return {
+        "point_mass.mass": gm,
+        "point_mass.G": 1.0,
+        "point_mass.position": list(centre),
+        "point_mass.softening": softening,
+        **QUIET,
+        **overrides,
+    }
 
 
 def isolated_model(positions, velocities, overrides, h=1.0e-3):
@@ -40,8 +45,14 @@ def isolated_model(positions, velocities, overrides, h=1.0e-3):
     smoothing = replace(params.hydro.smoothing, mode="constant", length=h)
     params = replace(params, hydro=replace(params.hydro, smoothing=smoothing))
     n = len(positions)
-    init = InitialParticles(np.asarray(positions, float), np.asarray(velocities, float), np.full(n, MASS),
-                            np.full(n, 1.0e-8), np.full(n, h), np.arange(n))
+    init = InitialParticles(
+        np.asarray(positions, float),
+        np.asarray(velocities, float),
+        np.full(n, MASS),
+        np.full(n, 1.0e-8),
+        np.full(n, h),
+        np.arange(n),
+    )
     state = ParticleState(init, 3, "float64", "cpu")
     model = ForceModel(params, state)
     return model, state, make_integrator(model, params)
@@ -56,9 +67,11 @@ def orbit_errors(method, dt, gm, centre, r, eps, orbits=2.0):
     """Largest |r - r_0| and relative |E - E_0| over whole steps of a circular orbit, E = the
     kinetic energy + the term's energy()."""
     v = circular_speed(gm, r, eps)
-    model, state, integ = isolated_model([np.add(centre, [r, 0.0, 0.0])], [[0.0, v, 0.0]],
-                                         point_mass(gm, centre, eps, **{"integrator.method": method,
-                                                                       "integrator.dt": dt}))
+    model, state, integ = isolated_model(
+        [np.add(centre, [r, 0.0, 0.0])],
+        [[0.0, v, 0.0]],
+        point_mass(gm, centre, eps, **{"integrator.method": method, "integrator.dt": dt}),
+    )
     integ.start()
     e0 = 0.5 * MASS * v * v + model.term_energy()
     assert e0 < 0.0
@@ -220,8 +233,11 @@ def test_the_point_mass_module_is_imported_only_with_its_section():
         ("sedov.yaml", ["point_mass.mass=1", "point_mass.position=3"], "point_mass.position"),
         ("sedov.yaml", ["point_mass.mass=1", "point_mass.radius=3"], "point_mass.radius"),
         ("sod.yaml", ["point_mass.mass=1"], "point_mass"),
-        ("sedov.yaml", ["point_mass.mass=1", "integrator.timesteps=individual", "integrator.hydro_kicks=pairwise"],
-         "integrator.hydro_kicks"),
+        (
+            "sedov.yaml",
+            ["point_mass.mass=1", "integrator.timesteps=individual", "integrator.hydro_kicks=pairwise"],
+            "integrator.hydro_kicks",
+        ),
         ("sod_3d.yaml", ["point_mass.mass=1"], "point_mass"),
     ],
 )

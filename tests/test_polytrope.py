@@ -61,7 +61,7 @@ def test_matches_independent_scipy_integration(n):
     xi, theta, dtheta, xi1 = lane_emden(n)
 
     def rhs(x, y):
-        return [y[1], -max(y[0], 0.0) ** n - 2.0 * y[1] / x]
+        return [y[1], -(max(y[0], 0.0) ** n) - 2.0 * y[1] / x]
 
     def surface(x, y):
         return y[0]
@@ -70,8 +70,7 @@ def test_matches_independent_scipy_integration(n):
     surface.direction = -1
     x0 = 1e-3
     y0 = [1 - x0**2 / 6 + n * x0**4 / 120, -x0 / 3 + n * x0**3 / 30]
-    sol = solve_ivp(rhs, (x0, 100.0), y0, method="DOP853", rtol=1e-12, atol=1e-14,
-                    events=surface, dense_output=True)
+    sol = solve_ivp(rhs, (x0, 100.0), y0, method="DOP853", rtol=1e-12, atol=1e-14, events=surface, dense_output=True)
     xi1_ref = sol.t_events[0][0]
     assert xi1 == pytest.approx(xi1_ref, rel=1e-9)
     sel = slice(100, -1, 997)
@@ -132,8 +131,7 @@ def test_build_reproduces_mass_and_scales(n, mass, radius, G):
     assert a2 == pytest.approx(poly.a**2, rel=1e-12)
     assert poly.central_pressure == pytest.approx(poly.K * poly.rho_c ** (1 + 1 / n), rel=1e-12)
     r = np.linspace(0.0, radius * 0.999, 50)
-    np.testing.assert_allclose(poly.pressure(r), poly.K * poly.density(r) ** (1 + 1 / n),
-                               rtol=1e-9, atol=0)
+    np.testing.assert_allclose(poly.pressure(r), poly.K * poly.density(r) ** (1 + 1 / n), rtol=1e-9, atol=0)
     assert float(poly.density(0.0)) == pytest.approx(poly.rho_c, rel=1e-14)
     assert float(poly.enclosed_mass(radius)) == pytest.approx(mass, rel=1e-14)
     assert float(poly.enclosed_mass(2 * radius)) == mass
@@ -155,8 +153,7 @@ def test_n0_is_uniform_sphere():
     np.testing.assert_allclose(poly.density(r), rho, rtol=1e-12)
     np.testing.assert_allclose(poly.enclosed_mass(r), 2.0 * (r / 1.5) ** 3, rtol=1e-10, atol=1e-15)
     # p = (2π/3) G ρ² (R² − r²); K has no meaning for n = 0.
-    np.testing.assert_allclose(poly.pressure(r), 2 * math.pi / 3 * rho**2 * (1.5**2 - r**2),
-                               rtol=1e-10)
+    np.testing.assert_allclose(poly.pressure(r), 2 * math.pi / 3 * rho**2 * (1.5**2 - r**2), rtol=1e-10)
     assert math.isnan(poly.K)
 
 
@@ -166,8 +163,9 @@ def test_enclosed_mass_is_integral_of_density(n):
     poly = build_polytrope(n, M_PLANET, R_PLANET, G_SI)
     for frac in (0.05, 0.3, 0.6, 0.9, 0.999, 1.0):
         r = frac * R_PLANET
-        m_quad, _ = quad(lambda s: 4 * math.pi * s**2 * float(poly.density(s)), 0.0, r,
-                         epsabs=0.0, epsrel=1e-12, limit=200)
+        m_quad, _ = quad(
+            lambda s: 4 * math.pi * s**2 * float(poly.density(s)), 0.0, r, epsabs=0.0, epsrel=1e-12, limit=200
+        )
         assert float(poly.enclosed_mass(r)) == pytest.approx(m_quad, rel=1e-9)
 
 
@@ -217,8 +215,7 @@ def test_radius_of_mass_fraction_inverts_enclosed_mass():
 
 @pytest.mark.parametrize(
     "args",
-    [(2.5, 0.0, 1.0, 1.0), (2.5, 1.0, -1.0, 1.0), (2.5, 1.0, 1.0, 0.0), (2.5, float("inf"), 1, 1),
-     (2.5, "big", 1, 1)],
+    [(2.5, 0.0, 1.0, 1.0), (2.5, 1.0, -1.0, 1.0), (2.5, 1.0, 1.0, 0.0), (2.5, float("inf"), 1, 1), (2.5, "big", 1, 1)],
 )
 def test_build_rejects_bad_parameters(args):
     with pytest.raises(ValueError):
@@ -271,8 +268,7 @@ def test_placement_is_deterministic_per_seed():
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(a, c)
     # A different seed rotates and shifts the lattice; the radii still fill the same mass bins.
-    np.testing.assert_allclose(np.sort(np.linalg.norm(a, axis=1)),
-                               np.sort(np.linalg.norm(c, axis=1)), rtol=1e-12)
+    np.testing.assert_allclose(np.sort(np.linalg.norm(a, axis=1)), np.sort(np.linalg.norm(c, axis=1)), rtol=1e-12)
 
 
 @pytest.mark.parametrize("count", [1, 2, 3])

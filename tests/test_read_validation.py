@@ -16,14 +16,13 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT, SCENES
 
 import warpsph
-from warpsph.config.params import Params
 from warpsph.cli import main as warpsph_main
+from warpsph.config.params import Params
 from warpsph.errors import SceneError
 from warpsph.initial.planet_files import MAX_FILE_BYTES, read_lab_planet
-
-from conftest import ROOT, SCENES
 
 RESUME_ARGS = ["--quiet", "--set", "time.t_end=0.03"]
 HUGE = 2**40  # rows of a declared dataset: 8 TiB of float64, a few hundred bytes of file

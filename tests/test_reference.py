@@ -12,7 +12,6 @@ equal; the tolerance, 1e-12 of each field's largest magnitude, admits only a reo
 
 import numpy as np
 import pytest
-
 from reference_cases import CASES, DATA, FIELDS, SCENES, relative_difference, run_case
 
 STORED = dict(np.load(DATA))
@@ -55,7 +54,9 @@ def test_periodic_case_runs_the_per_axis_box_with_y_and_z_open():
     boxes = [term for term in model.terms if isinstance(term, PeriodicBox)]
     assert len(boxes) == 1 and tuple(boxes[0].period) == (period, 0.0, 0.0)
     model.refit_grid()
-    assert model.grid.dims[1:] == (1, 1) and model.grid.dims[0] * model.grid.cell_size == pytest.approx(period, rel=1e-12)
+    assert model.grid.dims[1:] == (1, 1) and model.grid.dims[0] * model.grid.cell_size == pytest.approx(
+        period, rel=1e-12
+    )
     # the wrap: a particle pushed one period and 0.1 beyond the box comes back along x only;
     # the open y and z of every particle, and every velocity and energy, keep their bits; x of a
     # particle inside the box is recomputed as x_lo + (x - x_lo), within an ulp of itself

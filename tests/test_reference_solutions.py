@@ -82,12 +82,16 @@ def test_lagrangian_free_fall_converges_to_the_cycloid_at_second_order():
     t_ff = 0.5 * math.pi * math.sqrt(1.0 / 2.0)
     errors = []
     for factor in (0.02, 0.01):
-        sphere = uniform_sphere(50, 1.0, density=3.0 / (4.0 * math.pi), G=1.0, free_fall=factor, c_quadratic=0.0, c_linear=0.0)
+        sphere = uniform_sphere(
+            50, 1.0, density=3.0 / (4.0 * math.pi), G=1.0, free_fall=factor, c_quadratic=0.0, c_linear=0.0
+        )
         r0 = sphere.radii.copy()
         worst = 0.0
         for fraction in (0.5, 0.9):
             sphere.run(fraction * t_ff)
-            worst = max(worst, float(np.max(np.abs(sphere.radii[1:] / r0[1:] / _cycloid_radius(fraction * t_ff, t_ff) - 1.0))))
+            worst = max(
+                worst, float(np.max(np.abs(sphere.radii[1:] / r0[1:] / _cycloid_radius(fraction * t_ff, t_ff) - 1.0)))
+            )
         errors.append(worst)
     assert errors[0] < 1e-4
     assert errors[0] / errors[1] > 3.0

@@ -8,21 +8,20 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
 import warpsph
+from warpsph.config.params import INITIAL_PARAMS, OPEN_BOX, OutputParams, Params, VerificationParams
+from warpsph.config.preflight import particle_count
+from warpsph.config.scene import SCHEMA, load_scene
+from warpsph.config.scheme import HydroScheme
 from warpsph.errors import SceneError
 from warpsph.initial import build_initial
 from warpsph.initial.kinds import BUILDERS
 from warpsph.initial.smoothing import initial_smoothing_length
 from warpsph.io.outputs import OUTPUT_FORMATS
 from warpsph.io.run_folder import RUN_LAYOUT
-from warpsph.config.params import INITIAL_PARAMS, OPEN_BOX, OutputParams, Params, VerificationParams
-from warpsph.config.preflight import particle_count
-from warpsph.config.scene import SCHEMA, load_scene
-from warpsph.config.scheme import HydroScheme
 from warpsph.verify.registry import VERIFICATIONS, verification_of
-
-from conftest import SCENES
 
 SHIPPED = sorted(p.name for p in SCENES.glob("*.yaml"))
 #: small, quick versions of the kinds that are built without relaxation
@@ -105,10 +104,16 @@ def test_initial_smoothing_length_is_eta_times_the_mean_spacing(d):
 
 def test_every_verification_has_one_entry_and_the_scene_applies_it_as_the_entry_says():
     """Each verification.exact is accepted exactly for the kinds its entry names."""
-    assert set(VERIFICATIONS) == set(SCHEMA.keys["verification"].keys["exact"].choices) == set(VerificationParams.APPLIES_TO)
+    assert (
+        set(VERIFICATIONS)
+        == set(SCHEMA.keys["verification"].keys["exact"].choices)
+        == set(VerificationParams.APPLIES_TO)
+    )
     per_kind = {
-        "riemann_tube": "sod.yaml", "sod_box": "sod_3d.yaml",
-        "sedov_blast": "sedov.yaml", "evrard_sphere": "evrard.yaml",
+        "riemann_tube": "sod.yaml",
+        "sod_box": "sod_3d.yaml",
+        "sedov_blast": "sedov.yaml",
+        "evrard_sphere": "evrard.yaml",
     }
     for exact, entry in VERIFICATIONS.items():
         assert entry.scores_on in ("final", "outputs")
@@ -132,8 +137,16 @@ def test_the_output_formats_are_the_output_sections_switches():
 
 @pytest.mark.parametrize("vtk, snapshots", [(True, False), (False, True), (False, False)])
 def test_a_run_writes_the_files_of_its_enabled_formats_only(tmp_path, vtk, snapshots):
-    scene = load_scene(SCENES / "sod.yaml", {"time.t_end": 0.02, "time.output_interval": 0.01, "initial.particles": 100,
-                                             "output.vtk": vtk, "output.snapshots": snapshots})
+    scene = load_scene(
+        SCENES / "sod.yaml",
+        {
+            "time.t_end": 0.02,
+            "time.output_interval": 0.01,
+            "initial.particles": 100,
+            "output.vtk": vtk,
+            "output.snapshots": snapshots,
+        },
+    )
     out = tmp_path / "out"
     result = warpsph.run(scene, out_dir=out)
     assert result.summary["status"] == "completed" and "l1_errors" in result.summary

@@ -46,11 +46,11 @@ def test_floor_and_cap():
 
 def test_relaxation_stops_on_the_verdict_at_a_whole_dynamical_time(tmp_path):
     """relax_body asks the rule after every whole t_dyn and stops where it says."""
+    from conftest import SCENES
+
+    from warpsph.config.scene import load_scene
     from warpsph.initial import planets as P
     from warpsph.initial.relax import relax_body
-    from warpsph.config.scene import load_scene
-
-    from conftest import SCENES
 
     scene = load_scene(SCENES / "planet.yaml", {"initial.bodies": [{"particles": 100}], "initial.relax.cache": False})
     body = P.load_body(Params.from_scene(scene), 0)

@@ -29,8 +29,13 @@ from render.errors import RenderError  # noqa: E402
 N_PER_BODY = 200
 N_FRAMES = 6
 SIZE = (320, 240)
-UNIT_ATTRS = ("Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)",
-              "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)")
+UNIT_ATTRS = (
+    "Unit length in cgs (U_L)",
+    "Unit mass in cgs (U_M)",
+    "Unit time in cgs (U_t)",
+    "Unit current in cgs (U_I)",
+    "Unit temperature in cgs (U_T)",
+)
 
 
 # --- outputs in the run layout ------------------------------------------------------------------
@@ -68,18 +73,31 @@ def make_collision_output(out: Path, n=N_PER_BODY, frames=N_FRAMES, with_body=Tr
         t = t_end * k / (frames - 1)
         pos = start + offsets + vel * t
         u = 1e6 * (1 + k) * np.ones(2 * n)
-        data = dict(density=rho, pressure=(2 / 3) * rho * u, internal_energy=u, velocity=vel,
-                    mass=np.full(2 * n, 1e20), smoothing_length=np.full(2 * n, 0.25 * R),
-                    particle_id=np.arange(2 * n, dtype=np.int64))
+        data = dict(
+            density=rho,
+            pressure=(2 / 3) * rho * u,
+            internal_energy=u,
+            velocity=vel,
+            mass=np.full(2 * n, 1e20),
+            smoothing_length=np.full(2 * n, 0.25 * R),
+            particle_id=np.arange(2 * n, dtype=np.int64),
+        )
         if with_body:
             data["body"] = body
         frame = out / "frames" / f"frame_{k:05d}.vtp"
         write_vtp(frame, pos, data, t)
         pvd.add(t, frame)
         if k in (0, frames - 1):
-            snap = dict(Coordinates=pos, Velocities=vel, Masses=data["mass"],
-                        SmoothingLengths=data["smoothing_length"], InternalEnergies=u, Densities=rho,
-                        Pressures=data["pressure"], ParticleIDs=data["particle_id"])
+            snap = dict(
+                Coordinates=pos,
+                Velocities=vel,
+                Masses=data["mass"],
+                SmoothingLengths=data["smoothing_length"],
+                InternalEnergies=u,
+                Densities=rho,
+                Pressures=data["pressure"],
+                ParticleIDs=data["particle_id"],
+            )
             if with_body:
                 snap["BodyIDs"] = body
             write_snapshot(out / "snapshots" / f"snapshot_{k:05d}.hdf5", t, snap)
@@ -106,15 +124,35 @@ def make_tube_output(out: Path, n=400, t=0.2):
     pos = np.zeros((n, 3))
     pos[:, 0] = x
     vel = np.zeros((n, 3))
-    vel[:, 0] = 0.9 * np.exp(-(x / 0.15) ** 2)
-    data = dict(density=rho, pressure=p, internal_energy=u, velocity=vel, mass=np.full(n, 1e-3),
-                smoothing_length=np.full(n, 0.005), particle_id=np.arange(n, dtype=np.int64))
+    vel[:, 0] = 0.9 * np.exp(-((x / 0.15) ** 2))
+    data = dict(
+        density=rho,
+        pressure=p,
+        internal_energy=u,
+        velocity=vel,
+        mass=np.full(n, 1e-3),
+        smoothing_length=np.full(n, 0.005),
+        particle_id=np.arange(n, dtype=np.int64),
+    )
     write_vtp(out / "frames" / "frame_00000.vtp", pos, data, t)
     PvdWriter(out / "frames.pvd").add(t, out / "frames" / "frame_00000.vtp")
-    write_snapshot(out / "snapshots" / "snapshot_00000.hdf5", t,
-                   dict(Coordinates=pos, Velocities=vel, Masses=data["mass"], SmoothingLengths=data["smoothing_length"],
-                        InternalEnergies=u, Densities=rho, Pressures=p, ParticleIDs=data["particle_id"]),
-                   dim=1, units=("1", "1", "1"), cgs=(1.0, 1.0, 1.0))
+    write_snapshot(
+        out / "snapshots" / "snapshot_00000.hdf5",
+        t,
+        dict(
+            Coordinates=pos,
+            Velocities=vel,
+            Masses=data["mass"],
+            SmoothingLengths=data["smoothing_length"],
+            InternalEnergies=u,
+            Densities=rho,
+            Pressures=p,
+            ParticleIDs=data["particle_id"],
+        ),
+        dim=1,
+        units=("1", "1", "1"),
+        cgs=(1.0, 1.0, 1.0),
+    )
     (out / "scene.yaml").write_text(SOD_SCENE)
     return out
 
@@ -146,8 +184,16 @@ def collision(tmp_path_factory):
 @pytest.fixture(scope="module")
 def rendered(collision, tmp_path_factory):
     """First and last frame coloured by body, as stills, via the library call."""
-    res = render_run(collision, make_movie=False, still_frames=[0, -1], color_by="body", size=SIZE,
-                     style="particles", progress=False, overwrite=True)
+    res = render_run(
+        collision,
+        make_movie=False,
+        still_frames=[0, -1],
+        color_by="body",
+        size=SIZE,
+        style="particles",
+        progress=False,
+        overwrite=True,
+    )
     return res
 
 
@@ -155,7 +201,7 @@ def particle_region(img: np.ndarray) -> np.ndarray:
     """The part of the image the particles are framed into (no colour bar, no time label)."""
     h, w = img.shape[:2]
     x0, x1, y0, y1 = FIT_REGION
-    return img[int((1 - y1) * h): int((1 - y0) * h), int(x0 * w): int(x1 * w), :3].astype(np.int32)
+    return img[int((1 - y1) * h) : int((1 - y0) * h), int(x0 * w) : int(x1 * w), :3].astype(np.int32)
 
 
 # --- runs without VTK frames: the snapshots are the frames -----------------------------------------
@@ -175,7 +221,7 @@ def test_snapshot_frames_hold_the_vtk_frames_values(collision, tmp_path):
     for i in range(N_FRAMES):
         a, b = vtk.read_frame(i), snap.read_frame(i)
         assert b.time == a.time and sorted(b.arrays) == sorted(a.arrays)
-        for name in a.arrays:   # both written from the same arrays in the same units: bit for bit
+        for name in a.arrays:  # both written from the same arrays in the same units: bit for bit
             np.testing.assert_array_equal(b.arrays[name].reshape(a.arrays[name].shape), a.arrays[name], err_msg=name)
         # Coordinates are stored as position + Shift (float64) and read back as Coordinates - Shift:
         # two roundings of a number of size |x| + Shift, each at most half an ulp of it
@@ -208,6 +254,7 @@ def test_run_without_vtk_frames_renders_the_same_maps(collision, tmp_path):
     compared = 0
     for pa, pb in zip(a_maps, b_maps, strict=True):
         with h5py.File(pa) as fa, h5py.File(pb) as fb:
+
             def check(ga, gb):
                 nonlocal compared
                 assert sorted(gb.keys()) == sorted(ga.keys())
@@ -219,10 +266,13 @@ def test_run_without_vtk_frames_renders_the_same_maps(collision, tmp_path):
                     both = np.isfinite(x)
                     np.testing.assert_array_equal(np.isfinite(y), both, err_msg=f"{pa.name} {name}")
                     top = np.abs(x[both]).max()
-                    np.testing.assert_allclose(y[both], x[both], rtol=2.0**-23, atol=2.0**-23 * top, err_msg=f"{pa.name} {name}")
+                    np.testing.assert_allclose(
+                        y[both], x[both], rtol=2.0**-23, atol=2.0**-23 * top, err_msg=f"{pa.name} {name}"
+                    )
                     compared += int(both.sum())
                 assert gb.attrs["time"] == ga.attrs["time"]
                 assert gb.attrs["frame"].startswith("snapshot_") and ga.attrs["frame"].startswith("frame_")
+
             check(fa, fb)
     assert compared > N_FRAMES * 240 * 80
 
@@ -259,8 +309,20 @@ def test_movie_decodes_to_frames_at_size(collision, tmp_path):
     import imageio_ffmpeg
 
     movie = tmp_path / "m.mp4"
-    code = main([str(collision), "--movie", str(movie), "--size", f"{SIZE[0]}x{SIZE[1]}", "--fps", "10",
-                 "--no-progress", "--color-by", "density"])
+    code = main(
+        [
+            str(collision),
+            "--movie",
+            str(movie),
+            "--size",
+            f"{SIZE[0]}x{SIZE[1]}",
+            "--fps",
+            "10",
+            "--no-progress",
+            "--color-by",
+            "density",
+        ]
+    )
     assert code == 0
     reader = imageio_ffmpeg.read_frames(str(movie))
     meta = reader.__next__()
@@ -290,7 +352,11 @@ def test_default_command_gives_movie_and_stills_and_refuses_overwrite(tmp_path):
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=Path(__file__).parents[1])
     assert done.returncode == 0, done.stderr
     assert (out / "movie.mp4").stat().st_size > 0
-    assert sorted(p.name for p in (out / "stills").iterdir()) == ["still_00000.png", "still_00001.png", "still_00002.png"]
+    assert sorted(p.name for p in (out / "stills").iterdir()) == [
+        "still_00000.png",
+        "still_00001.png",
+        "still_00002.png",
+    ]
     before = (out / "movie.mp4").read_bytes()
 
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=Path(__file__).parents[1])
@@ -342,8 +408,13 @@ def test_bad_arguments_one_line_exit_2(tmp_path, collision, capsys, args, messag
     nobody = tmp_path / "nobody"
     if "{nobody}" in args:
         make_collision_output(nobody, n=30, frames=2, with_body=False)
-    subst = dict(missing=str(tmp_path / "missing"), empty=str(tmp_path / "empty"), run=str(collision),
-                 nobody=str(nobody), tmp=str(tmp_path))
+    subst = dict(
+        missing=str(tmp_path / "missing"),
+        empty=str(tmp_path / "empty"),
+        run=str(collision),
+        nobody=str(nobody),
+        tmp=str(tmp_path),
+    )
     argv = [a.format(**subst) for a in args] + ["--no-progress"]
     assert main(argv) == 2
     err = capsys.readouterr().err

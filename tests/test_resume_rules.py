@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import ROOT, SCENES
 
 import warpsph
 from warpsph import cli
@@ -16,12 +17,14 @@ from warpsph.errors import Interrupted, SceneError
 from warpsph.io.lock import FolderLock
 from warpsph.io.snapshot import read_snapshot
 
-from conftest import ROOT, SCENES
-
 # leapfrog, 3 outputs, a checkpoint every 0.005
 SMALL = {
-    "initial.particles": 60, "hydro.smoothing.length": 0.04, "time.t_end": 0.02, "time.output_interval": 0.01,
-    "checkpoints.interval": 0.005, "integrator.method": "leapfrog",
+    "initial.particles": 60,
+    "hydro.smoothing.length": 0.04,
+    "time.t_end": 0.02,
+    "time.output_interval": 0.01,
+    "checkpoints.interval": 0.005,
+    "integrator.method": "leapfrog",
 }
 
 
@@ -56,7 +59,13 @@ def test_second_resume_of_a_folder_is_refused(interrupted, capsys):
         assert code == 2 and "another warpsph process is using this folder" in err and err.count("\n") == 1
         # another process is refused too (flock locks are per open file, across processes)
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
-        proc = subprocess.run([sys.executable, "-m", "warpsph", "--resume", str(interrupted), "--quiet"], capture_output=True, text=True, env=env, timeout=300)
+        proc = subprocess.run(
+            [sys.executable, "-m", "warpsph", "--resume", str(interrupted), "--quiet"],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
         assert proc.returncode == 2 and "another warpsph process" in proc.stderr
     finally:
         held.release()
@@ -123,7 +132,9 @@ def test_t_end_before_the_checkpoint_is_refused(tmp_path, capsys):
     out = tmp_path / "run"
     warpsph.run(small_scene(), out_dir=out)  # its last checkpoint is the final state's, at t_end = 0.02
     code, err = resume_cli(capsys, out, "--set", "time.t_end=0.012")
-    assert code == 2 and re.search(r"time.t_end: 0.012 is not after the checkpoint's time 0.02 \(.*checkpoint_\d+.hdf5\)", err), err
+    assert code == 2 and re.search(
+        r"time.t_end: 0.012 is not after the checkpoint's time 0.02 \(.*checkpoint_\d+.hdf5\)", err
+    ), err
 
 
 def test_non_finite_diagnostics_end_the_run_with_exit_3(tmp_path, capsys, monkeypatch):

@@ -190,8 +190,7 @@ def _shock_jumps(solution, shock_speed, t=0.3):
 
 @pytest.mark.parametrize(
     "name, key",
-    [("sod", "right_shock"), ("toro4", "left_shock"), ("toro5", "left_shock"),
-     ("toro5", "right_shock")],
+    [("sod", "right_shock"), ("toro4", "left_shock"), ("toro5", "left_shock"), ("toro5", "right_shock")],
 )
 def test_rankine_hugoniot_across_shock(name, key):
     left, right = CONSERVATION_CASES[name]
@@ -220,8 +219,12 @@ def test_contact_carries_only_a_density_jump():
 
 @pytest.mark.parametrize(
     "left, right, side",
-    [((1, 0, 1), (0.125, 0, 0.1), "left"), ((1, 0, 0.01), (1, 0, 100), "right"),
-     ((1, -5, 0.4), (1, 5, 0.4), "left"), ((1, -5, 0.4), (1, 5, 0.4), "right")],
+    [
+        ((1, 0, 1), (0.125, 0, 0.1), "left"),
+        ((1, 0, 0.01), (1, 0, 100), "right"),
+        ((1, -5, 0.4), (1, 5, 0.4), "left"),
+        ((1, -5, 0.4), (1, 5, 0.4), "right"),
+    ],
 )
 def test_rarefaction_fan_interior(left, right, side):
     # Inside a centred fan: entropy p/rho^gamma and the Riemann invariant u -+ 2a/(gamma-1)
@@ -241,8 +244,10 @@ def test_rarefaction_fan_interior(left, right, side):
     sign = 1.0 if side == "left" else -1.0
     np.testing.assert_allclose(p / rho**GAMMA, state.pressure / state.density**GAMMA, rtol=1e-12)
     np.testing.assert_allclose(
-        u + sign * 2 * a / (GAMMA - 1), state.velocity + sign * 2 * a_k / (GAMMA - 1),
-        rtol=1e-12, atol=1e-12,
+        u + sign * 2 * a / (GAMMA - 1),
+        state.velocity + sign * 2 * a_k / (GAMMA - 1),
+        rtol=1e-12,
+        atol=1e-12,
     )
     np.testing.assert_allclose(u - sign * a, xi, rtol=1e-12, atol=1e-12)
     assert np.all(np.diff(rho) < 0)  # density falls monotonically from head to tail
@@ -253,14 +258,13 @@ def test_sample_regions_of_sod_at_t02():
     t = 0.2
     x = np.array([-0.5, -0.2, 0.1, 0.25, 0.4])  # left, fan, star L, star R, right state
     s = solution.sample(x, t)
-    np.testing.assert_array_equal(s["density"][[0, 2, 3, 4]],
-                                  [1.0, solution.rho_star_left, solution.rho_star_right, 0.125])
-    np.testing.assert_array_equal(s["pressure"][[0, 2, 3, 4]],
-                                  [1.0, solution.p_star, solution.p_star, 0.1])
+    np.testing.assert_array_equal(
+        s["density"][[0, 2, 3, 4]], [1.0, solution.rho_star_left, solution.rho_star_right, 0.125]
+    )
+    np.testing.assert_array_equal(s["pressure"][[0, 2, 3, 4]], [1.0, solution.p_star, solution.p_star, 0.1])
     assert solution.p_star < s["pressure"][1] < 1.0
     # e = p / ((gamma-1) rho) in every region (same arithmetic -> 1e-15 relative).
-    np.testing.assert_allclose(s["internal_energy"], s["pressure"] / (0.4 * s["density"]),
-                               rtol=1e-15)
+    np.testing.assert_allclose(s["internal_energy"], s["pressure"] / (0.4 * s["density"]), rtol=1e-15)
 
 
 def test_mirror_symmetry():
@@ -295,8 +299,7 @@ def test_x0_shifts_the_solution():
     b = _solve((1, 0, 1), (0.125, 0, 0.1), x0=0.3)
     x = np.linspace(-0.5, 0.5, 101)
     # Shifted positions reproduce the same xi up to one rounding of x + 0.3.
-    np.testing.assert_allclose(b.sample(x + 0.3, 0.2)["density"][3:-3],
-                               a.sample(x, 0.2)["density"][3:-3], rtol=1e-12)
+    np.testing.assert_allclose(b.sample(x + 0.3, 0.2)["density"][3:-3], a.sample(x, 0.2)["density"][3:-3], rtol=1e-12)
 
 
 def _assert_wave_connects(state: GasState, p_star, u_star, rho_star, side, speeds):
@@ -317,9 +320,7 @@ def _assert_wave_connects(state: GasState, p_star, u_star, rho_star, side, speed
         a, a_star = math.sqrt(GAMMA * p / rho), math.sqrt(GAMMA * p_star / rho_star)
         assert p_star / rho_star**GAMMA == pytest.approx(p / rho**GAMMA, rel=1e-10)
         invariant = u + sign * 2 * a / (GAMMA - 1)
-        assert u_star + sign * 2 * a_star / (GAMMA - 1) == pytest.approx(
-            invariant, rel=1e-10, abs=1e-10 * (abs(u) + a)
-        )
+        assert u_star + sign * 2 * a_star / (GAMMA - 1) == pytest.approx(invariant, rel=1e-10, abs=1e-10 * (abs(u) + a))
 
 
 def test_random_states_star_region_connects_to_both_data_states():
@@ -337,10 +338,8 @@ def test_random_states_star_region_connects_to_both_data_states():
         speeds = solution.wave_speeds()
         values = list(speeds.values())
         assert values == sorted(values)
-        _assert_wave_connects(left, solution.p_star, solution.u_star, solution.rho_star_left,
-                              "left", speeds)
-        _assert_wave_connects(right, solution.p_star, solution.u_star, solution.rho_star_right,
-                              "right", speeds)
+        _assert_wave_connects(left, solution.p_star, solution.u_star, solution.rho_star_left, "left", speeds)
+        _assert_wave_connects(right, solution.p_star, solution.u_star, solution.rho_star_right, "right", speeds)
         checked += 1
     assert checked > 200
 
@@ -410,9 +409,7 @@ def test_vacuum_initial_state(vacuum_side):
     front_speed = 2 * math.sqrt(1.4) / 0.4  # u + 2a/(gamma-1), Toro 4.6.1
     sign = 1.0 if vacuum_side == "right" else -1.0
     speeds = solution.wave_speeds()
-    assert speeds[f"{'left' if sign > 0 else 'right'}_vacuum_front"] == pytest.approx(
-        sign * front_speed, rel=1e-14
-    )
+    assert speeds[f"{'left' if sign > 0 else 'right'}_vacuum_front"] == pytest.approx(sign * front_speed, rel=1e-14)
     empty = sign * x / 0.2 > front_speed
     assert empty.any() and np.all(s["density"][empty] == 0.0)
     assert np.all(s["density"][~empty] > 0.0)
@@ -426,9 +423,14 @@ def test_vacuum_initial_state(vacuum_side):
 
 @pytest.mark.parametrize(
     "args, word",
-    [((-1.0, 0, 1), "density"), ((1, 0, -0.5), "pressure"), ((1, 0, 0), "pressure"),
-     ((0, 0, 1), "density"), ((float("nan"), 0, 1), "density"),
-     ((1, float("inf"), 1), "velocity")],
+    [
+        ((-1.0, 0, 1), "density"),
+        ((1, 0, -0.5), "pressure"),
+        ((1, 0, 0), "pressure"),
+        ((0, 0, 1), "density"),
+        ((float("nan"), 0, 1), "density"),
+        ((1, float("inf"), 1), "velocity"),
+    ],
 )
 def test_gas_state_rejects_bad_values(args, word):
     with pytest.raises(ValueError, match=word):
@@ -463,8 +465,7 @@ def _sod_particles(n=400):
 
 def test_l1_errors_zero_for_exact_solution():
     solution, x, s = _sod_particles()
-    errors = l1_errors(x, s["density"], s["velocity"], s["pressure"], s["internal_energy"],
-                       solution, 0.2)
+    errors = l1_errors(x, s["density"], s["velocity"], s["pressure"], s["internal_energy"], solution, 0.2)
     assert errors == {"density": 0.0, "velocity": 0.0, "pressure": 0.0, "internal_energy": 0.0}
 
 

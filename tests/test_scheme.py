@@ -6,13 +6,12 @@ import dataclasses
 
 import pytest
 import warp as wp
+from conftest import SCENES
 
 from warpsph.config.params import Params
-from warpsph.model.force_model import SchemeKernels
 from warpsph.config.scene import load_scene
 from warpsph.config.scheme import HydroScheme
-
-from conftest import SCENES
+from warpsph.model.force_model import SchemeKernels
 
 
 def test_scheme_of_sod_best():

@@ -2,15 +2,13 @@
 the bytes of a snapshot built afresh by HDF5; the batched fsync makes every output durable
 before the checkpoint or summary that vouches for it."""
 
-
 import numpy as np
+from conftest import SCENES
 
 import warpsph
+from warpsph.config.units import gravitational_units
 from warpsph.io import atomic
 from warpsph.io.snapshot import SnapshotWriter, read_snapshot, write_snapshot
-from warpsph.config.units import gravitational_units
-
-from conftest import SCENES
 
 
 def particles(n, seed):
@@ -37,8 +35,13 @@ def test_refilled_snapshots_equal_fresh_ones_byte_for_byte(tmp_path):
     # for the first time (HDF5 again), then a new particle count (built afresh)
     diag = lambda kinetic, steps: {"kinetic_energy": kinetic, "steps": steps}  # noqa: E731
     cases = [
-        (50, 0, 0.0, diag(1.0, 7)), (50, 1, 0.5, diag(2.0, 7)), (50, 2, 1.0, diag(2.0, 7)),
-        (50, 3, 1.25, diag(-3.5, 7)), (50, 4, 1.5, diag(4.0, 9)), (50, 5, 1.75, diag(5.0, 11)), (60, 6, 2.0, diag(3.0, 12)),
+        (50, 0, 0.0, diag(1.0, 7)),
+        (50, 1, 0.5, diag(2.0, 7)),
+        (50, 2, 1.0, diag(2.0, 7)),
+        (50, 3, 1.25, diag(-3.5, 7)),
+        (50, 4, 1.5, diag(4.0, 9)),
+        (50, 5, 1.75, diag(5.0, 11)),
+        (60, 6, 2.0, diag(3.0, 12)),
     ]
     import h5py
 
@@ -79,15 +82,30 @@ def test_outputs_are_synced_before_the_checkpoint_and_summary(tmp_path, monkeypa
     monkeypatch.setattr(atomic, "_fsync", fsync)
     monkeypatch.setattr(atomic, "_commit", commit)
     out = tmp_path / "run"
-    scene = warpsph.load_scene(SCENES / "sod.yaml", {
-        "initial.particles": 60, "hydro.smoothing.length": 0.04, "time.t_end": 0.02,
-        "time.output_interval": 0.005, "checkpoints.interval": 0.01, "integrator.method": "leapfrog",
-    })
+    scene = warpsph.load_scene(
+        SCENES / "sod.yaml",
+        {
+            "initial.particles": 60,
+            "hydro.smoothing.length": 0.04,
+            "time.t_end": 0.02,
+            "time.output_interval": 0.005,
+            "checkpoints.interval": 0.01,
+            "integrator.method": "leapfrog",
+        },
+    )
     warpsph.run(scene, out_dir=out)
-    vouching = [i for i, (kind, path) in enumerate(events) if kind == "commit" and ("checkpoint_" in path or path.endswith("summary.json"))]
+    vouching = [
+        i
+        for i, (kind, path) in enumerate(events)
+        if kind == "commit" and ("checkpoint_" in path or path.endswith("summary.json"))
+    ]
     assert len(vouching) >= 2
     for i in vouching:
-        outputs_before = {path for kind, path in events[:i] if kind == "commit" and ("frame_" in path or "snapshot_" in path or path.endswith((".pvd", ".csv")))}
+        outputs_before = {
+            path
+            for kind, path in events[:i]
+            if kind == "commit" and ("frame_" in path or "snapshot_" in path or path.endswith((".pvd", ".csv")))
+        }
         synced_before = {path for kind, path in events[:i] if kind == "fsync"}
         assert outputs_before and outputs_before <= synced_before, events[i]
     # and the index files list every output at the end

@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
 import warpsph
 from warpsph.config.params import Params
 from warpsph.verify.riemann_errors import exact_solution
-
-from conftest import SCENES
 
 # The report's scheme on the lab tube (h = 0.01, 400 particles, RK45 or RK4 at dt = 0.005) gives
 # these particle-mean L1 errors on |x| < 0.4; a correct implementation of the same equations
@@ -35,7 +34,9 @@ def test_lab_tube_rk4_fixed_step_matches_report():
     """The report's fixed step, 4.3x the Courant limit at t = 0: allowed on request, and said."""
     from warpsph.run import UnstableTimeStepWarning
 
-    scene = warpsph.load_scene(SCENES / "sod.yaml", {"integrator.method": "rk4", "integrator.dt": 0.005, "integrator.allow_unstable_dt": True})
+    scene = warpsph.load_scene(
+        SCENES / "sod.yaml", {"integrator.method": "rk4", "integrator.dt": 0.005, "integrator.allow_unstable_dt": True}
+    )
     with pytest.warns(UnstableTimeStepWarning, match="exceeds the Courant limit"):
         errors = warpsph.run(scene).summary["l1_errors"]
     for q, ref in REPORT_L1.items():

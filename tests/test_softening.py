@@ -12,16 +12,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from warpsph import cli
-from warpsph.initial.planets import cache_key_text, load_body
-from warpsph.config.params import Params
-from warpsph.run import run
-
 from conftest import SCENES
 from test_gravity import _energy_gradient, _planet_like, evaluate
 from test_planets import T_DYN, R, planet_scene
 from test_tree_gravity import model_for, random_cloud, relative_errors
+
+from warpsph import cli
+from warpsph.config.params import Params
+from warpsph.initial.planets import cache_key_text, load_body
+from warpsph.run import run
 
 EPSILON = 0.3
 
@@ -125,10 +124,16 @@ def planet_run(tmp_path, dt, epsilon_m):
     """A 150-particle planet (unrelaxed: it oscillates), fixed leapfrog step dt [s], 0.3 t_dyn."""
     tmp_path.mkdir()
     scene = planet_scene(tmp_path, t_end=0.3 * T_DYN)
-    return run(scene.with_overrides({
-        "gravity.softening": epsilon_m, "integrator.method": "leapfrog", "integrator.dt": dt,
-        "time.output_interval": 0.05 * T_DYN,
-    }))
+    return run(
+        scene.with_overrides(
+            {
+                "gravity.softening": epsilon_m,
+                "integrator.method": "leapfrog",
+                "integrator.dt": dt,
+                "time.output_interval": 0.05 * T_DYN,
+            }
+        )
+    )
 
 
 def test_planet_energy_converges_at_second_order(tmp_path):

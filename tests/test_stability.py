@@ -20,19 +20,18 @@ import h5py
 import numpy as np
 import pytest
 import warp as wp
+from conftest import SCENES
 
 import warpsph
 from warpsph.config.params import Params
-from warpsph.errors import NumericalError, SceneError
-from warpsph.verify.exact.riemann import l1_errors
-from warpsph.model.force_model import ForceModel
-from warpsph.run import UnstableTimeStepWarning
 from warpsph.config.scene import load_scene
+from warpsph.errors import NumericalError, SceneError
+from warpsph.model.force_model import ForceModel
 from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.run import UnstableTimeStepWarning
 from warpsph.studies.report import diagnostic_metrics
+from warpsph.verify.exact.riemann import l1_errors
 from warpsph.verify.riemann_errors import exact_solution
-
-from conftest import SCENES
 
 SOD = SCENES / "sod.yaml"
 QUANTITIES = ("density", "velocity", "pressure", "internal_energy")
@@ -49,7 +48,16 @@ def initial_data_l1(scene, t):
     left = x < init["interface"]
     side = {q: np.where(left, init["left"][q], init["right"][q]) for q in ("density", "velocity", "pressure")}
     e = side["pressure"] / ((gamma - 1.0) * side["density"])
-    return l1_errors(x, side["density"], side["velocity"], side["pressure"], e, exact_solution(Params.from_scene(scene)), t, window=scene["verification"]["window"])
+    return l1_errors(
+        x,
+        side["density"],
+        side["velocity"],
+        side["pressure"],
+        e,
+        exact_solution(Params.from_scene(scene)),
+        t,
+        window=scene["verification"]["window"],
+    )
 
 
 def assert_all_finite(final):
@@ -125,7 +133,11 @@ def test_lab_tube_gamma_five_thirds_against_exact():
     sol = exact_solution(Params.from_scene(scene))
     speeds, t, h = sol.wave_speeds(), result.summary["t_end"], 0.01
     x = result.final["positions"][:, 0]
-    sel = (x > speeds["left_tail"] * t + 4 * h) & (x < speeds["right_shock"] * t - 4 * h) & (np.abs(x - sol.u_star * t) > 4 * h)
+    sel = (
+        (x > speeds["left_tail"] * t + 4 * h)
+        & (x < speeds["right_shock"] * t - 4 * h)
+        & (np.abs(x - sol.u_star * t) > 4 * h)
+    )
     assert sel.sum() >= 15
     assert np.mean(result.final["pressure"][sel]) == pytest.approx(sol.p_star, rel=0.02)
     assert np.mean(result.final["velocities"][sel, 0]) == pytest.approx(sol.u_star, rel=0.02)
@@ -147,7 +159,9 @@ def test_fixed_dt_above_the_courant_limit_warns_with_the_limit():
 def test_fixed_dt_beyond_survival_is_refused_before_writing(method, dt, multiple, tmp_path):
     out = tmp_path / "out"
     scene = load_scene(SOD, {"integrator.method": method, "integrator.dt": dt})
-    with pytest.raises(SceneError, match=rf"integrator.dt: {dt:g} is {multiple} the Courant limit 0\.00115 .*allow_unstable_dt"):
+    with pytest.raises(
+        SceneError, match=rf"integrator.dt: {dt:g} is {multiple} the Courant limit 0\.00115 .*allow_unstable_dt"
+    ):
         warpsph.run(scene, out_dir=out)
     assert not out.exists()
 
@@ -161,7 +175,12 @@ def test_forced_blow_up_stops_at_the_first_non_finite_value(method, dt, step, qu
     produced the first non-finite value, names the step, time, quantity and a particle, and keeps
     the last good snapshot, which is finite. Running to the step before completes with a finite
     state: the step named is the first bad one."""
-    overrides = {"integrator.method": method, "integrator.dt": dt, "integrator.allow_unstable_dt": True, "time.output_interval": 2 * dt}
+    overrides = {
+        "integrator.method": method,
+        "integrator.dt": dt,
+        "integrator.allow_unstable_dt": True,
+        "time.output_interval": 2 * dt,
+    }
     out = tmp_path / "out"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnstableTimeStepWarning)
@@ -215,7 +234,9 @@ PARTICLE_COUNT_L1 = {10: 0.145636, 100: 0.034637, 1000: 0.007899}
 
 @pytest.mark.parametrize("n", sorted(PARTICLE_COUNT_L1))
 def test_particle_counts_from_10_to_1000_full_run(n):
-    scene = load_scene(SOD, {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n, "integrator.method": "leapfrog"})
+    scene = load_scene(
+        SOD, {"initial.particles": n, "hydro.smoothing.length": 0.01 * 400 / n, "integrator.method": "leapfrog"}
+    )
     result = warpsph.run(scene)
     assert_all_finite(result.final)
     l1 = result.summary["l1_errors"]["density"]
@@ -233,8 +254,18 @@ def test_particle_counts_1e5_and_1e6_two_steps(n):
     alone, so N |dE/E| is independent of N: measured 1.534e-5 at 1e5 and 1e6; bound 2e-5 / N."""
     h = 0.01 * 400 / n
     dt = 0.5 * COURANT_LIMIT_LAB * 400 / n
-    scene = load_scene(SOD, {"initial.particles": n, "hydro.smoothing.length": h, "integrator.method": "leapfrog",
-                             "integrator.dt": dt, "time.t_end": 2 * dt, "time.output_interval": 2 * dt, "verification": None})
+    scene = load_scene(
+        SOD,
+        {
+            "initial.particles": n,
+            "hydro.smoothing.length": h,
+            "integrator.method": "leapfrog",
+            "integrator.dt": dt,
+            "time.t_end": 2 * dt,
+            "time.output_interval": 2 * dt,
+            "verification": None,
+        },
+    )
     result = warpsph.run(scene)
     f = result.final
     assert result.summary["steps"] == 2 and result.summary["particles"] == n
@@ -283,13 +314,18 @@ def test_float32_planet_in_si_units_against_float64(planet_cache):
     r64 = planet_run(planet_cache, **body)
     r32 = planet_run(planet_cache, **body, **{"scene.precision": "float32"})
     scene = load_scene(SCENES / "planet.yaml")
-    m64, m32 = diagnostic_metrics(r64.diagnostics, Params.from_scene(scene)), diagnostic_metrics(r32.diagnostics, Params.from_scene(scene))
+    m64, m32 = (
+        diagnostic_metrics(r64.diagnostics, Params.from_scene(scene)),
+        diagnostic_metrics(r32.diagnostics, Params.from_scene(scene)),
+    )
     assert_all_finite(r32.final)
     r90 = r64.diagnostics[0]["r90_body0"]
     dx = np.abs(r32.final["positions"] - r64.final["positions"]).max() / r90
     drho = np.abs(r32.final["density"] / r64.final["density"] - 1).max()
-    print(f"\nfloat32 - float64: positions {dx:.2e} r90, densities {drho:.2e}; energy error {m32['energy_error']:.2e} vs {m64['energy_error']:.2e}; "
-          f"L error {m32['angular_momentum_error']:.2e} vs {m64['angular_momentum_error']:.2e}; steps {r32.summary['steps']} vs {r64.summary['steps']}")
+    print(
+        f"\nfloat32 - float64: positions {dx:.2e} r90, densities {drho:.2e}; energy error {m32['energy_error']:.2e} vs {m64['energy_error']:.2e}; "
+        f"L error {m32['angular_momentum_error']:.2e} vs {m64['angular_momentum_error']:.2e}; steps {r32.summary['steps']} vs {r64.summary['steps']}"
+    )
     assert m32["energy_error"] <= 2 * m64["energy_error"] + 1e-6
     assert m32["angular_momentum_error"] <= 2 * m64["angular_momentum_error"] + 1e-6
     assert dx < 1e-5 and drho < 2e-5
@@ -314,7 +350,9 @@ def test_float32_against_float64_on_the_lab_tube():
 
 def _model(scene, x, v, m, e, h, dim):
     n = len(m)
-    init = InitialParticles(positions=x, velocities=v, masses=m, internal_energy=e, smoothing_length=np.full(n, h), particle_id=np.arange(n))
+    init = InitialParticles(
+        positions=x, velocities=v, masses=m, internal_energy=e, smoothing_length=np.full(n, h), particle_id=np.arange(n)
+    )
     state = ParticleState(init, dim, "float64", "cpu")
     model = ForceModel(Params.from_scene(scene), state, internal={"G": 1.0})
     model.rhs(state.Y, state.F)
@@ -342,7 +380,9 @@ def test_coincident_particles_split_changes_nothing(dim):
     if dim == 1:
         scene = load_scene(SOD)
     else:
-        scene = load_scene(SCENES / "planet.yaml", {"hydro.smoothing.mode": "constant", "hydro.smoothing.length": h, "gravity.G": 1.0})
+        scene = load_scene(
+            SCENES / "planet.yaml", {"hydro.smoothing.mode": "constant", "hydro.smoothing.length": h, "gravity.G": 1.0}
+        )
     F, rho, _ = _model(scene, x, v, m, e, h, dim)
     xs, vs, es = np.vstack([x[:1], x]), np.vstack([v[:1], v]), np.concatenate([e[:1], e])
     ms = np.concatenate([[m[0] / 2, m[0] / 2], m[1:]])
@@ -364,9 +404,15 @@ def test_particles_far_outside_the_initial_box():
     final positions to round-off (so no neighbour was missed); momentum stays zero to round-off."""
     h = 0.005
     overrides = {
-        "initial.particles": 480, "initial.left": {"density": 1.0, "velocity": -2.0, "pressure": 0.4},
-        "initial.right": {"density": 1.0, "velocity": 2.0, "pressure": 0.4}, "hydro.smoothing.length": h,
-        "hydro.viscosity.beta": 2.0, "integrator.method": "leapfrog", "time.t_end": 1.0, "time.output_interval": 1.0, "verification": None,
+        "initial.particles": 480,
+        "initial.left": {"density": 1.0, "velocity": -2.0, "pressure": 0.4},
+        "initial.right": {"density": 1.0, "velocity": 2.0, "pressure": 0.4},
+        "hydro.smoothing.length": h,
+        "hydro.viscosity.beta": 2.0,
+        "integrator.method": "leapfrog",
+        "time.t_end": 1.0,
+        "time.output_interval": 1.0,
+        "verification": None,
     }
     result = warpsph.run(load_scene(SOD, overrides))
     f = result.final
@@ -389,7 +435,14 @@ def test_planet_losing_mass_to_escaping_particles(planet_cache):
     measured, bound 2x."""
     G = 6.674e-11
     spin = 1.0e-3
-    result = planet_run(planet_cache, **{"time.t_end": 6000.0, "time.output_interval": 1000.0, "initial.bodies": [{"particles": 300, "spin": [0.0, 0.0, spin]}]})
+    result = planet_run(
+        planet_cache,
+        **{
+            "time.t_end": 6000.0,
+            "time.output_interval": 1000.0,
+            "initial.bodies": [{"particles": 300, "spin": [0.0, 0.0, spin]}],
+        },
+    )
     f, d0, d1 = result.final, result.diagnostics[0], result.diagnostics[-1]
     assert_all_finite(f)
     m, x, v = f["masses"], f["positions"], f["velocities"]
@@ -418,7 +471,10 @@ def test_rk45_very_tight_tolerances_complete_and_agree():
     1e-8 agrees with them to 1e-6 (measured 1.3e-7: its own integration error); energy is
     conserved to 1e-13 (measured 0 and 5e-16)."""
     t = {"time.t_end": 0.005, "time.output_interval": 0.005}
-    runs = {rt: warpsph.run(load_scene(SOD, {**t, "integrator.rtol": rt, "integrator.atol": rt * 1e-2})) for rt in (1e-8, 1e-12, 1e-14)}
+    runs = {
+        rt: warpsph.run(load_scene(SOD, {**t, "integrator.rtol": rt, "integrator.atol": rt * 1e-2}))
+        for rt in (1e-8, 1e-12, 1e-14)
+    }
     ref = runs[1e-12].summary["l1_errors"]
     for rt, rel in ((1e-14, 1e-9), (1e-8, 1e-6)):
         s = runs[rt].summary

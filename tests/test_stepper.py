@@ -73,7 +73,9 @@ def test_stop_reason_ends_the_loop_and_a_new_loop_continues():
     stepper = Stepper(integ, [1.0, 2.0], should_stop=lambda: "SIGINT" if len(integ.taken) == 3 else None)
     assert stepper.run() == "SIGINT"
     assert stepper.step == 3 and stepper.t == pytest.approx(0.75) and stepper.next_target == 0
-    rest = Stepper(integ, [1.0, 2.0], on_output=calls.append, t=stepper.t, step=stepper.step, next_target=stepper.next_target)
+    rest = Stepper(
+        integ, [1.0, 2.0], on_output=calls.append, t=stepper.t, step=stepper.step, next_target=stepper.next_target
+    )
     assert rest.run() is None
     assert calls == [1.0, 2.0] and rest.step == 8
 

@@ -11,16 +11,15 @@ import json
 import textwrap
 
 import pytest
+from conftest import SCENES
 
 import warpsph
 from warpsph import cli
 from warpsph.config.params import Params
-from warpsph.studies.arith import ExpressionError, evaluate, names
 from warpsph.errors import SceneError
-from warpsph.studies.study import load_study
+from warpsph.studies.arith import ExpressionError, evaluate, names
 from warpsph.studies.report import diagnostic_metrics, pareto_front
-
-from conftest import SCENES
+from warpsph.studies.study import load_study
 
 SOD = (SCENES / "sod.yaml").resolve()
 QUICK = SCENES / "studies" / "quick.yaml"
@@ -47,7 +46,9 @@ def read_points(out):
 
 
 def test_grid_union_points_and_derived_rules(tmp_path):
-    path = study_file(tmp_path, """
+    path = study_file(
+        tmp_path,
+        """
         params: {f: 1.0}
         derived:
           hydro.smoothing.length: "params.f * 0.01 * 400 / initial.particles"
@@ -59,14 +60,17 @@ def test_grid_union_points_and_derived_rules(tmp_path):
             params.f: [1.0, 2.0]
         points:
           - {initial.particles: 800, integrator.method: rk4, hydro.smoothing.length: 0.003}
-    """)
+    """,
+    )
     study = load_study(path)
     labels = [p.label for p in study.points]
     # 2 x 2 grid, then the second grid minus its duplicate of point 0 (f = 1 is the default), then the point
     assert len(study.points) == 4 + 1 + 1, labels
     assert study.points[0].derived == {"hydro.smoothing.length": 0.01}
     assert study.points[2].derived == {"hydro.smoothing.length": 0.005}
-    assert study.points[4].independent["params.f"] == 2.0 and study.points[4].derived["hydro.smoothing.length"] == pytest.approx(0.02)
+    assert study.points[4].independent["params.f"] == 2.0 and study.points[4].derived[
+        "hydro.smoothing.length"
+    ] == pytest.approx(0.02)
     explicit = study.points[5]
     assert explicit.derived == {} and explicit.overrides["hydro.smoothing.length"] == 0.003  # a point's own value wins
     assert explicit.overrides["output.vtk"] is False and explicit.overrides["output.snapshots"] is False  # default base
@@ -83,12 +87,27 @@ def test_list_prints_points_and_writes_nothing(tmp_path, capsys):
 
 BAD_STUDIES = {
     "unknown top-level key": ("sweeps: {initial.particles: [400]}\n", "sweeps: unknown key (did you mean 'sweep'?)"),
-    "sweep value not a list": ("sweep: {initial.particles: 400}\n", "sweep.initial.particles: expected a non-empty list of values"),
-    "unknown scene key": ("sweep: {initial.particels: [400]}\n", "initial.particels: unknown key (did you mean 'particles'?)"),
-    "invalid combination": ("points: [{integrator.method: rk45, integrator.dt: 0.001}]\n", "points[0]: point (integrator.method=rk45, integrator.dt=0.001): integrator.dt: rk45 chooses its own step"),
+    "sweep value not a list": (
+        "sweep: {initial.particles: 400}\n",
+        "sweep.initial.particles: expected a non-empty list of values",
+    ),
+    "unknown scene key": (
+        "sweep: {initial.particels: [400]}\n",
+        "initial.particels: unknown key (did you mean 'particles'?)",
+    ),
+    "invalid combination": (
+        "points: [{integrator.method: rk45, integrator.dt: 0.001}]\n",
+        "points[0]: point (integrator.method=rk45, integrator.dt=0.001): integrator.dt: rk45 chooses its own step",
+    ),
     "out of range": ("sweep: {hydro.viscosity.alpha: [1.0, -1.0]}\n", "hydro.viscosity.alpha: must be >= 0"),
-    "unsafe expression": ("derived: {hydro.smoothing.length: \"__import__('os').getcwd()\"}\n", "derived.hydro.smoothing.length: Call is not allowed"),
-    "expression name": ("derived: {hydro.smoothing.length: \"0.01 * 400 / initial.particle\"}\n", "derived.hydro.smoothing.length: unknown name 'initial.particle'"),
+    "unsafe expression": (
+        "derived: {hydro.smoothing.length: \"__import__('os').getcwd()\"}\n",
+        "derived.hydro.smoothing.length: Call is not allowed",
+    ),
+    "expression name": (
+        'derived: {hydro.smoothing.length: "0.01 * 400 / initial.particle"}\n',
+        "derived.hydro.smoothing.length: unknown name 'initial.particle'",
+    ),
     "undeclared param": ("sweep: {params.h: [1.0]}\n", "'params.h' is not declared under params"),
     "bad metric": ("metric: l2_density\n", "metric: expected one of l1_density"),
     "bad workers": ("workers: 0\n", "workers: expected a whole number >= 1"),
@@ -132,7 +151,16 @@ def test_arithmetic_is_evaluated_without_eval():
     assert evaluate("0.01 * 400 / initial.particles", values.__getitem__) == pytest.approx(0.0025)
     assert evaluate("sqrt(params.f) * max(1, 2) - -1", values.__getitem__) == 5.0
     assert names("min(params.f, initial.particles) ** 2") == ["params.f", "initial.particles"]
-    for bad in ("().__class__", "x[0]", "9 ** 9 ** 9", "1 / 0", "'text'", "lambda: 1", "open('f')", "initial.particles.real"):
+    for bad in (
+        "().__class__",
+        "x[0]",
+        "9 ** 9 ** 9",
+        "1 / 0",
+        "'text'",
+        "lambda: 1",
+        "open('f')",
+        "initial.particles.real",
+    ):
         with pytest.raises(ExpressionError):
             evaluate(bad, values.__getitem__)
 
@@ -155,8 +183,22 @@ def test_planet_metrics_are_relative_to_stated_scales():
     M, G, r90 = 1.7507e27, 6.674e-11, 4.0e7
     l_ref = M * (G * M * r90) ** 0.5
     rows = [
-        {"total_energy": -1.0e35, "gravitational_energy": -4.0e35, "angular_momentum_x": 0.0, "angular_momentum_y": 0.0, "angular_momentum_z": 0.0, "r90_body0": r90},
-        {"total_energy": -0.99e35, "gravitational_energy": -4.0e35, "angular_momentum_x": 3e-6 * l_ref, "angular_momentum_y": 4e-6 * l_ref, "angular_momentum_z": 0.0, "r90_body0": 1.02 * r90},
+        {
+            "total_energy": -1.0e35,
+            "gravitational_energy": -4.0e35,
+            "angular_momentum_x": 0.0,
+            "angular_momentum_y": 0.0,
+            "angular_momentum_z": 0.0,
+            "r90_body0": r90,
+        },
+        {
+            "total_energy": -0.99e35,
+            "gravitational_energy": -4.0e35,
+            "angular_momentum_x": 3e-6 * l_ref,
+            "angular_momentum_y": 4e-6 * l_ref,
+            "angular_momentum_z": 0.0,
+            "r90_body0": 1.02 * r90,
+        },
     ]
     m = diagnostic_metrics(rows, Params.from_scene(scene))
     assert m["energy_error"] == pytest.approx(0.01e35 / 4.0e35)
@@ -176,8 +218,22 @@ def test_quick_study_end_to_end(tmp_path, capsys):
     assert "4 of 4 point(s) completed" in stdout
     rows = read_points(out)
     assert [r["status"] for r in rows] == ["completed"] * 4
-    for column in ("initial.particles", "integrator.method", "hydro.smoothing.length", "startup_s", "stepping_s", "total_s",
-                   "particle_updates_per_s", "steps", "rhs_evaluations", "l1_density", "l1_velocity", "l1_pressure", "energy_error", "on_front"):
+    for column in (
+        "initial.particles",
+        "integrator.method",
+        "hydro.smoothing.length",
+        "startup_s",
+        "stepping_s",
+        "total_s",
+        "particle_updates_per_s",
+        "steps",
+        "rhs_evaluations",
+        "l1_density",
+        "l1_velocity",
+        "l1_pressure",
+        "energy_error",
+        "on_front",
+    ):
         assert column in rows[0], column
     for r in rows:
         assert float(r["stepping_s"]) > 0 and float(r["startup_s"]) > 0 and float(r["particle_updates_per_s"]) > 0
@@ -192,8 +248,18 @@ def test_quick_study_end_to_end(tmp_path, capsys):
     assert run_cli(capsys, "study", QUICK, "--out", out, "--report")[0] == 0
     assert (out / "table.md").read_text() == table
     # the same point, run here directly
-    direct = warpsph.run(warpsph.load_scene(SOD, {"initial.particles": 200, "integrator.method": "leapfrog", "hydro.smoothing.length": 0.02,
-                                                  "time.t_end": 0.05, "time.output_interval": 0.025}))
+    direct = warpsph.run(
+        warpsph.load_scene(
+            SOD,
+            {
+                "initial.particles": 200,
+                "integrator.method": "leapfrog",
+                "hydro.smoothing.length": 0.02,
+                "time.t_end": 0.05,
+                "time.output_interval": 0.025,
+            },
+        )
+    )
     row = next(r for r in rows if r["initial.particles"] == "200" and r["integrator.method"] == "leapfrog")
     assert float(row["l1_density"]) == pytest.approx(direct.summary["l1_errors"]["density"], rel=1e-6)
     assert int(row["steps"]) == direct.summary["steps"]
@@ -203,14 +269,17 @@ def test_failing_refused_and_slow_points_are_recorded(tmp_path, capsys):
     """A blow-up (exit 3), a refused fixed dt (exit 2 at run time) and a completed point; the
     study completes and records each with its message. Leapfrog at dt = 0.006 (5.2x the Courant
     limit 0.00115) blows up at step 5; dt = 0.005 (4.3x) is refused (leapfrog survives 3.5x)."""
-    path = study_file(tmp_path, """
+    path = study_file(
+        tmp_path,
+        """
         base: {time.t_end: 0.03, time.output_interval: 0.012, integrator.method: leapfrog}
         points:
           - {integrator.dt: 0.006, integrator.allow_unstable_dt: true}
           - {integrator.dt: 0.005}
           - {integrator.dt: 0.001}
         workers: 2
-    """)
+    """,
+    )
     out = tmp_path / "out"
     code, stdout, err = run_cli(capsys, "study", path, "--out", out)
     assert code == 0, err
@@ -272,4 +341,6 @@ def test_shipped_study_files_validate():
     counts = sorted({p.overrides["initial.particles"] for p in lab.points})
     assert counts[0] == 400 and counts[-1] >= 25600
     for p in lab.points:  # h = 0.01 * 400 / N (times h_factor)
-        assert p.overrides["hydro.smoothing.length"] == pytest.approx(p.params["h_factor"] * 4.0 / p.overrides["initial.particles"])
+        assert p.overrides["hydro.smoothing.length"] == pytest.approx(
+            p.params["h_factor"] * 4.0 / p.overrides["initial.particles"]
+        )

@@ -8,11 +8,10 @@ import csv
 import textwrap
 
 import pytest
+from conftest import SCENES
 
 from warpsph import cli
 from warpsph.studies.study import load_study, run_point
-
-from conftest import SCENES
 
 distributed = pytest.importorskip("distributed")
 cloudpickle = pytest.importorskip("cloudpickle")
@@ -29,7 +28,9 @@ def test_points_run_as_tasks_on_the_given_scheduler(tmp_path, capsys):
     path = tmp_path / "study.yaml"
     path.write_text(f"scene: {SOD}\n" + textwrap.dedent(TINY))
     out = tmp_path / "out"
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
         code = cli.main(["study", str(path), "--out", str(out), "--scheduler", cluster.scheduler_address])
         prefixes = set(cluster.scheduler.task_prefixes)
     err = capsys.readouterr().err
@@ -63,7 +64,9 @@ def test_unreachable_scheduler_is_refused_and_nothing_written(tmp_path, capsys, 
     code = cli.main(["study", str(path), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
-    assert len(err) == 1 and err[0].startswith("warpsph: error: --scheduler tcp://127.0.0.1:9: cannot connect to a Dask scheduler")
+    assert len(err) == 1 and err[0].startswith(
+        "warpsph: error: --scheduler tcp://127.0.0.1:9: cannot connect to a Dask scheduler"
+    )
     assert not out.exists()
 
 
@@ -85,8 +88,18 @@ def test_points_start_largest_first_on_one_worker():
     points = [0, 1, 2, 3, 4, 5]
     priority = {0: 4096, 1: 4096, 2: 4096, 3: 10648, 4: 64000, 5: 32768}
     rows = []
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
         with distributed.Client(cluster) as client:
-            run_tasks(client, _record_start, None, points, lambda p: None, lambda p: priority[p], lambda p, row: rows.append(p))
+            run_tasks(
+                client,
+                _record_start,
+                None,
+                points,
+                lambda p: None,
+                lambda p: priority[p],
+                lambda p, row: rows.append(p),
+            )
     assert STARTED == [4, 5, 3, 0, 1, 2]
     assert sorted(rows) == points

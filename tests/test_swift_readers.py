@@ -8,11 +8,10 @@ the scene's (SI for planets), and a projected mass map must hold the mass in vie
 import h5py
 import numpy as np
 import pytest
+from conftest import SCENES
 
 import warpsph
 from warpsph.io.snapshot import read_snapshot
-
-from conftest import SCENES
 
 sw = pytest.importorskip("swiftsimio")
 unyt = pytest.importorskip("unyt")
@@ -21,9 +20,15 @@ unyt = pytest.importorskip("unyt")
 @pytest.fixture(scope="module")
 def tube_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("tube") / "run"
-    scene = warpsph.load_scene(SCENES / "sod.yaml", {
-        "initial.boundary": "periodic", "time.t_end": 0.01, "time.output_interval": 0.01, "output.vtk": False,
-    })
+    scene = warpsph.load_scene(
+        SCENES / "sod.yaml",
+        {
+            "initial.boundary": "periodic",
+            "time.t_end": 0.01,
+            "time.output_interval": 0.01,
+            "output.vtk": False,
+        },
+    )
     warpsph.run(scene, out_dir=out)
     return out
 
@@ -31,11 +36,18 @@ def tube_run(tmp_path_factory):
 @pytest.fixture(scope="module")
 def planet_run(tmp_path_factory):
     base = tmp_path_factory.mktemp("planet")
-    scene = warpsph.load_scene(SCENES / "planet.yaml", {
-        "initial.bodies": [{"source": "polytrope", "particles": 200, "mass": 1.7507e27, "radius": 7.0e7}], "initial.relax.dynamical_times": 0.2, "initial.relax.max_dynamical_times": 0.2,
-        "initial.relax.cache_dir": str(base / "cache"), "time.t_end": 200.0, "time.output_interval": 200.0,
-        "output.vtk": False,
-    })
+    scene = warpsph.load_scene(
+        SCENES / "planet.yaml",
+        {
+            "initial.bodies": [{"source": "polytrope", "particles": 200, "mass": 1.7507e27, "radius": 7.0e7}],
+            "initial.relax.dynamical_times": 0.2,
+            "initial.relax.max_dynamical_times": 0.2,
+            "initial.relax.cache_dir": str(base / "cache"),
+            "time.t_end": 200.0,
+            "time.output_interval": 200.0,
+            "output.vtk": False,
+        },
+    )
     warpsph.run(scene, out_dir=base / "run")
     return base / "run"
 
@@ -76,8 +88,14 @@ def test_planet_snapshot_arrays_and_units_equal_ours(planet_run):
     assert gas.pressures.units == unyt.kg / (unyt.m * unyt.s**2)
     shift = np.asarray(h5py.File(path)["Header"].attrs["Shift"])
     np.testing.assert_array_equal(gas.coordinates.value - shift, ours["positions"])
-    for name, key in (("velocities", "velocities"), ("masses", "masses"), ("smoothing_lengths", "smoothing_length"),
-                      ("internal_energies", "internal_energy"), ("densities", "density"), ("pressures", "pressure")):
+    for name, key in (
+        ("velocities", "velocities"),
+        ("masses", "masses"),
+        ("smoothing_lengths", "smoothing_length"),
+        ("internal_energies", "internal_energy"),
+        ("densities", "density"),
+        ("pressures", "pressure"),
+    ):
         np.testing.assert_array_equal(getattr(gas, name).value, ours[key], err_msg=name)
     # the cgs conversion SWIFT's readers apply: kg/m^3 -> g/cm^3 is 1e-3
     np.testing.assert_allclose(gas.densities.to_value("g/cm**3"), ours["density"] * 1e-3, rtol=1e-12)

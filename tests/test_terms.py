@@ -13,17 +13,16 @@ import sys
 import numpy as np
 import pytest
 import warp as wp
+from conftest import ROOT, SCENES
 
 from warpsph import terms
-from warpsph.model.fields import Field, Fields
-from warpsph.integrate.choice import make_integrator
 from warpsph.config.params import Params
-from warpsph.model.force_model import ForceModel
 from warpsph.config.scene import load_scene
 from warpsph.config.scheme import GravitySteps, ViscositySwitchKind
+from warpsph.integrate.choice import make_integrator
+from warpsph.model.fields import Field, Fields
+from warpsph.model.force_model import ForceModel
 from warpsph.model.state import InitialParticles, ParticleState
-
-from conftest import ROOT, SCENES
 
 QUIET = {"output.vtk": False, "output.snapshots": False}
 
@@ -67,8 +66,14 @@ OPTION_SETS = [
     ("sod.yaml", {}),
     ("sod_best.yaml", {}),
     ("sod_best.yaml", {"integrator.timesteps": "individual", "integrator.method": "leapfrog"}),
-    ("sod_best.yaml", {"hydro.viscosity.switch": "cullen_dehnen", "integrator.timesteps": "individual",
-                       "integrator.method": "leapfrog"}),
+    (
+        "sod_best.yaml",
+        {
+            "hydro.viscosity.switch": "cullen_dehnen",
+            "integrator.timesteps": "individual",
+            "integrator.method": "leapfrog",
+        },
+    ),
     ("sod_3d.yaml", {}),
     ("sod_3d.yaml", {"hydro.viscosity.switch": "none", "hydro.viscosity.balsara": False}),
     ("sod_3d.yaml", {"hydro.viscosity.switch": "cullen_dehnen", "integrator.timesteps": "individual"}),

@@ -7,25 +7,28 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import ROOT, SCENES
+from helpers import stop_at
 
 import warpsph
 from warpsph.errors import Interrupted
 from warpsph.io.snapshot import read_snapshot
 from warpsph.results import load_results
 
-from conftest import ROOT, SCENES
-from helpers import stop_at
-
 QUIET = {"output.vtk": False, "render.movie": False, "render.stills": False}
 M_BODY, V_ESC, R_BODY = 1.7507e27, 5.78e4, 7.0e7  # kg, m/s, m: the lab planet's mass, sqrt(2 G M / R) and radius
 
 
 def planet(**extra):
-    return warpsph.load_scene(SCENES / "planet.yaml", {"time.t_end": 1000.0, "time.output_interval": 500.0, "output.vtk": False, **extra})
+    return warpsph.load_scene(
+        SCENES / "planet.yaml", {"time.t_end": 1000.0, "time.output_interval": 500.0, "output.vtk": False, **extra}
+    )
 
 
 def collision(**extra):
-    return warpsph.load_scene(SCENES / "collision.yaml", {"time.t_end": 1500.0, "time.output_interval": 750.0, **QUIET, **extra})
+    return warpsph.load_scene(
+        SCENES / "collision.yaml", {"time.t_end": 1500.0, "time.output_interval": 750.0, **QUIET, **extra}
+    )
 
 
 def final_arrays(out):
@@ -46,9 +49,17 @@ def one_bin_planets(tmp_path_factory):
 
     planets_setup(planet())
     outs = {}
-    for key, extra in (("global", {}), ("particle", {"integrator.gravity_steps": "particle"}), ("block", {"integrator.gravity_steps": "block"})):
+    for key, extra in (
+        ("global", {}),
+        ("particle", {"integrator.gravity_steps": "particle"}),
+        ("block", {"integrator.gravity_steps": "block"}),
+    ):
         outs[key] = tmp_path_factory.mktemp(key) / "run"
-        timesteps = {"integrator.timesteps": "global"} if key == "global" else {"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "particle"}
+        timesteps = (
+            {"integrator.timesteps": "global"}
+            if key == "global"
+            else {"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "particle"}
+        )
         warpsph.run(planet(**timesteps, **extra), out_dir=outs[key])
     return outs
 
@@ -82,7 +93,17 @@ def test_one_bin_split_gravity_is_held_gravity(tmp_path):
     outs = {}
     for mode in ("block", "split"):
         outs[mode] = tmp_path / mode
-        warpsph.run(planet(**{"integrator.timesteps": "individual", "integrator.time_bins": 2, "integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": mode}), out_dir=outs[mode])
+        warpsph.run(
+            planet(
+                **{
+                    "integrator.timesteps": "individual",
+                    "integrator.time_bins": 2,
+                    "integrator.hydro_kicks": "pairwise",
+                    "integrator.gravity_steps": mode,
+                }
+            ),
+            out_dir=outs[mode],
+        )
     a, b = final_arrays(outs["block"]), final_arrays(outs["split"])
     assert a.keys() == b.keys() and len(a) >= 4
     for name in a:
@@ -97,7 +118,9 @@ def test_one_bin_with_a_viscosity_switch_is_the_global_leapfrog(tmp_path):
     for mode, bins in (("global", 12), ("individual", 2)):
         outs[mode] = tmp_path / mode
         kicks = {"integrator.hydro_kicks": "particle"} if mode == "individual" else {}
-        scene = warpsph.load_scene(SCENES / "sod_best.yaml", {"integrator.timesteps": mode, "integrator.time_bins": bins, **kicks, **QUIET})
+        scene = warpsph.load_scene(
+            SCENES / "sod_best.yaml", {"integrator.timesteps": mode, "integrator.time_bins": bins, **kicks, **QUIET}
+        )
         warpsph.run(scene, out_dir=outs[mode])
     a, b = final_arrays(outs["global"]), final_arrays(outs["individual"])
     assert a.keys() == b.keys() and len(a) >= 4  # alpha_i enters the velocities and energies
@@ -111,7 +134,9 @@ def test_sedov_blast_with_a_switch_and_individual_steps(tmp_path):
     give -2.7 % here, individual -2.6 %) and the energy conserved to 2e-3 (global 4e-4,
     individual 7e-4 measured), with several times fewer force evaluations than the global
     step's 39 per particle (measured 8.8): each alpha_i is advanced over its own steps."""
-    scene = warpsph.load_scene(SCENES / "sedov.yaml", {"initial.particles": 1728, "integrator.timesteps": "individual", **QUIET})
+    scene = warpsph.load_scene(
+        SCENES / "sedov.yaml", {"initial.particles": 1728, "integrator.timesteps": "individual", **QUIET}
+    )
     out = tmp_path / "o"
     warpsph.run(scene, out_dir=out)
     s = load_results(out)["summary"]
@@ -127,7 +152,11 @@ def collision_runs(tmp_path_factory):
     runs = {}
     for mode, c in (("global", 0.3), ("individual", 0.3), ("individual", 0.15)):
         out = tmp_path_factory.mktemp(f"{mode}_{c}") / "run"
-        factors = {"integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3, "integrator.gravity_factor": c * 0.25 / 0.3}
+        factors = {
+            "integrator.courant": c,
+            "integrator.force_factor": c * 0.25 / 0.3,
+            "integrator.gravity_factor": c * 0.25 / 0.3,
+        }
         warpsph.run(collision(**{"integrator.timesteps": mode, **factors}), out_dir=out)
         runs[mode, c] = load_results(out)
     return runs
@@ -173,8 +202,19 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
     drift = {}
     for c in (0.3, 0.15):
         out = tmp_path / f"c{c}"
-        warpsph.run(collision(**{"initial.bodies": [{"particles": 300}, {"particles": 350}], "integrator.timesteps": "individual", "integrator.hydro_kicks": "particle",
-                                 "integrator.courant": c, "integrator.force_factor": c * 0.25 / 0.3, "integrator.gravity_factor": c * 0.25 / 0.3}), out_dir=out)
+        warpsph.run(
+            collision(
+                **{
+                    "initial.bodies": [{"particles": 300}, {"particles": 350}],
+                    "integrator.timesteps": "individual",
+                    "integrator.hydro_kicks": "particle",
+                    "integrator.courant": c,
+                    "integrator.force_factor": c * 0.25 / 0.3,
+                    "integrator.gravity_factor": c * 0.25 / 0.3,
+                }
+            ),
+            out_dir=out,
+        )
         drift[c], _ = _drifts(load_results(out))
     assert drift[0.3] > 1e-12, drift  # not cancelled by a symmetry
     assert drift[0.15] < drift[0.3] / 1.5, drift
@@ -183,14 +223,26 @@ def test_momentum_drift_of_unequal_bodies_shrinks_with_the_step(tmp_path):
 def _unequal_bodies(out, **extra):
     """The approach of the test above (a 300- and a 350-particle body, 1500 s): momentum and
     angular momentum drifts over the run in M v_esc and M R v_esc, and the energy error."""
-    warpsph.run(collision(**{"initial.bodies": [{"particles": 300}, {"particles": 350}], "integrator.timesteps": "individual", **extra}), out_dir=out)
+    warpsph.run(
+        collision(
+            **{
+                "initial.bodies": [{"particles": 300}, {"particles": 350}],
+                "integrator.timesteps": "individual",
+                **extra,
+            }
+        ),
+        out_dir=out,
+    )
     rows = load_results(out)["diagnostics"]
     P = np.array([[r[f"momentum_{a}"] for a in "xyz"] for r in rows])
     L = np.array([[r[f"angular_momentum_{a}"] for a in "xyz"] for r in rows])
     E = np.array([r["total_energy"] for r in rows])
     M = 2 * M_BODY
-    return (np.abs(P - P[0]).max() / (M * V_ESC), np.abs(L - L[0]).max() / (M * R_BODY * V_ESC),
-            np.abs(E - E[0]).max() / abs(rows[0]["gravitational_energy"]))
+    return (
+        np.abs(P - P[0]).max() / (M * V_ESC),
+        np.abs(L - L[0]).max() / (M * R_BODY * V_ESC),
+        np.abs(E - E[0]).max() / abs(rows[0]["gravitational_energy"]),
+    )
 
 
 def test_pairwise_kicks_conserve_the_momentum_of_unequal_bodies(tmp_path):
@@ -221,8 +273,12 @@ def test_split_gravity_with_pairwise_kicks_conserves_angular_momentum(tmp_path):
     approach of the unequal bodies: |dL| 7.4e-9 against 5.4e-8 held (M R v_esc), asserted at least
     4x smaller; momentum stays at round-off (every impulse is a pair's); the energy error,
     1.2e-6 against 9.5e-6, must not be larger than held gravity's."""
-    p_split, l_split, e_split = _unequal_bodies(tmp_path / "split", **{"integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": "split"})
-    _, l_held, e_held = _unequal_bodies(tmp_path / "held", **{"integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": "block"})
+    p_split, l_split, e_split = _unequal_bodies(
+        tmp_path / "split", **{"integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": "split"}
+    )
+    _, l_held, e_held = _unequal_bodies(
+        tmp_path / "held", **{"integrator.hydro_kicks": "pairwise", "integrator.gravity_steps": "block"}
+    )
     assert p_split < 1e-13, p_split
     assert l_split < l_held / 4, (l_split, l_held)
     assert e_split < e_held, (e_split, e_held)
@@ -237,8 +293,18 @@ def test_pairwise_kicks_conserve_momentum_in_a_3d_shock_tube(tmp_path):
     totals = {}
     for kicks in ("particle", "pairwise"):
         out = tmp_path / kicks
-        scene = warpsph.load_scene(SCENES / "sod_3d.yaml", {"initial.particles": 5625, "initial.cross_section": 0.2, "time.t_end": 0.02, "time.output_interval": 0.02,
-                                                          "output.vtk": False, "integrator.timesteps": "individual", "integrator.hydro_kicks": kicks})
+        scene = warpsph.load_scene(
+            SCENES / "sod_3d.yaml",
+            {
+                "initial.particles": 5625,
+                "initial.cross_section": 0.2,
+                "time.t_end": 0.02,
+                "time.output_interval": 0.02,
+                "output.vtk": False,
+                "integrator.timesteps": "individual",
+                "integrator.hydro_kicks": kicks,
+            },
+        )
         warpsph.run(scene, out_dir=out)
         f = load_results(out)["final"]
         m, v = f["masses"], f["velocities"]
@@ -267,7 +333,14 @@ def test_resume_is_bitwise_identical(kicks, gravity_steps, tmp_path):
     (with pairwise kicks, the block's first pair pass is made from the synchronised state that
     a checkpoint holds; split gravity's opening kick is made from the block's start gravity that
     it holds)."""
-    scene = collision(**{"integrator.timesteps": "individual", "integrator.hydro_kicks": kicks, "integrator.gravity_steps": gravity_steps, "checkpoints.interval": 200.0})
+    scene = collision(
+        **{
+            "integrator.timesteps": "individual",
+            "integrator.hydro_kicks": kicks,
+            "integrator.gravity_steps": gravity_steps,
+            "checkpoints.interval": 200.0,
+        }
+    )
     ref = tmp_path / "ref"
     warpsph.run(scene, out_dir=ref)
     out = tmp_path / "run"
@@ -291,18 +364,42 @@ def test_resume_is_bitwise_identical(kicks, gravity_steps, tmp_path):
         ("integrator.dt=10.0", "remove integrator.dt"),
         ("integrator.time_bins=1", "integrator.time_bins"),
         ("integrator.timesteps=global --set integrator.limiter=false", "acts on individual time steps only"),
-        ("integrator.timesteps=global --set integrator.gravity_steps=particle", "gravity_steps acts on individual time steps"),
-        ("integrator.timesteps=global --set integrator.gravity_steps=split", "gravity_steps acts on individual time steps"),
-        ("integrator.timesteps=global --set integrator.hydro_kicks=pairwise", "hydro_kicks acts on individual time steps"),
-        ("integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle", "pairwise kicks take gravity once per block"),
+        (
+            "integrator.timesteps=global --set integrator.gravity_steps=particle",
+            "gravity_steps acts on individual time steps",
+        ),
+        (
+            "integrator.timesteps=global --set integrator.gravity_steps=split",
+            "gravity_steps acts on individual time steps",
+        ),
+        (
+            "integrator.timesteps=global --set integrator.hydro_kicks=pairwise",
+            "hydro_kicks acts on individual time steps",
+        ),
+        (
+            "integrator.hydro_kicks=pairwise --set integrator.gravity_steps=particle",
+            "pairwise kicks take gravity once per block",
+        ),
         ("integrator.gravity_steps=split", "split gravity goes with integrator.hydro_kicks: pairwise"),
     ],
 )
 def test_scenes_individual_steps_cannot_run_are_refused(override, words, tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "warpsph", str(SCENES / "planet.yaml"), "--quiet", "--out", str(tmp_path / "o"),
-         "--set", "integrator.timesteps=individual", *sum((["--set", o] for o in override.split(" --set ")), [])],
-        cwd=ROOT, capture_output=True, text=True,
+        [
+            sys.executable,
+            "-m",
+            "warpsph",
+            str(SCENES / "planet.yaml"),
+            "--quiet",
+            "--out",
+            str(tmp_path / "o"),
+            "--set",
+            "integrator.timesteps=individual",
+            *sum((["--set", o] for o in override.split(" --set ")), []),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
     )
     assert proc.returncode == 2, proc.stderr
     assert words in proc.stderr and "Traceback" not in proc.stderr
@@ -355,7 +452,14 @@ def test_limiter_wakes_the_cold_neighbours_of_a_blast():
                 assert k[j] - k[i] <= LIMITER_BINS, (i, j, k[i], k[j])
                 if not active[j]:
                     # j is updated within 2^LIMITER_BINS of i's new steps
-                    assert ends[j] - t <= (1 << LIMITER_BINS) * (1 << (integ.bins - k[i])), (i, j, k[i], k[j], t, ends[j])
+                    assert ends[j] - t <= (1 << LIMITER_BINS) * (1 << (integ.bins - k[i])), (
+                        i,
+                        j,
+                        k[i],
+                        k[j],
+                        t,
+                        ends[j],
+                    )
 
     integ.graphs.run = checked
     for _ in range(3):
@@ -409,9 +513,24 @@ def test_a_bin_count_that_cannot_reach_t_end_is_refused(tmp_path):
     """Blocks are at most 2^(time_bins - 2) times the smallest limit at t = 0 (about 12 s for the
     lab planet): with 2 bins, 20 000 s need more than 5 blocks even at 100x that limit."""
     proc = subprocess.run(
-        [sys.executable, "-m", "warpsph", str(SCENES / "planet.yaml"), "--quiet", "--out", str(tmp_path / "o"),
-         "--set", "integrator.timesteps=individual", "--set", "integrator.time_bins=2", "--set", "integrator.max_steps=5"],
-        cwd=ROOT, capture_output=True, text=True,
+        [
+            sys.executable,
+            "-m",
+            "warpsph",
+            str(SCENES / "planet.yaml"),
+            "--quiet",
+            "--out",
+            str(tmp_path / "o"),
+            "--set",
+            "integrator.timesteps=individual",
+            "--set",
+            "integrator.time_bins=2",
+            "--set",
+            "integrator.max_steps=5",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
     )
     assert proc.returncode == 2, proc.stderr
     assert "integrator.time_bins: 2 bins" in proc.stderr and "integrator.max_steps 5" in proc.stderr
@@ -430,7 +549,12 @@ def test_sedov_blast_needs_the_limiter(tmp_path):
     for limiter in (True, False):
         scene = warpsph.load_scene(
             SCENES / "sedov.yaml",
-            {"initial.particles": 1728, "hydro.viscosity.switch": "none", "integrator.timesteps": "individual", "integrator.limiter": limiter},
+            {
+                "initial.particles": 1728,
+                "hydro.viscosity.switch": "none",
+                "integrator.timesteps": "individual",
+                "integrator.limiter": limiter,
+            },
         )
         out = tmp_path / f"limiter_{limiter}"
         warpsph.run(scene, out_dir=out)
@@ -447,8 +571,13 @@ def test_the_high_resolution_scene_runs_at_a_small_particle_count(tmp_path):
     2.3e-5 measured here; asserted 1e-4, leaving room for the tree's force error of ~1e-5)."""
     scene = warpsph.load_scene(
         SCENES / "collision_hires.yaml",
-        {"initial.bodies": [{"particles": 400}, {"particles": 400}], "time.t_end": 1000.0, "time.output_interval": 500.0,
-         "render.movie": False, "render.stills": False},
+        {
+            "initial.bodies": [{"particles": 400}, {"particles": 400}],
+            "time.t_end": 1000.0,
+            "time.output_interval": 500.0,
+            "render.movie": False,
+            "render.stills": False,
+        },
     )
     assert scene["integrator"]["timesteps"] == "individual" and scene["gravity"]["method"] == "tree"
     out = tmp_path / "o"

@@ -15,22 +15,20 @@ is not conserved exactly (a node acts on a particle, not the particle on the nod
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 import warp as wp
-
-from warpsph.errors import SceneError
-from warpsph.terms.self_gravity import TREE_ABOVE, resolve_method
-from warpsph.integrate.integrators import Leapfrog
-from warpsph.config.params import Params
-from warpsph.model.force_model import ForceModel
-from warpsph.run import run
-from warpsph.config.scene import Scene, resolve
-from warpsph.model.state import InitialParticles, ParticleState
-
 from test_gravity import _planet_like, clustered, evaluate
 from test_planets import T_DYN, planet_scene
+
+from warpsph.config.params import Params
+from warpsph.config.scene import Scene, resolve
+from warpsph.errors import SceneError
+from warpsph.integrate.integrators import Leapfrog
+from warpsph.model.force_model import ForceModel
+from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.run import run
+from warpsph.terms.self_gravity import TREE_ABOVE, resolve_method
 
 THETAS = (0.3, 0.5, 0.7, 1.0)
 MEDIAN_PER_THETA2 = 4e-3
@@ -280,7 +278,9 @@ def test_auto_picks_direct_for_small_n_and_keys_are_validated():
 # --------------------------------------------------------------------------- CUDA (skipped without)
 
 
-@pytest.mark.skipif(not any(d.is_cuda for d in wp.get_devices()), reason="needs a CUDA device (Warp sees none on this machine)")
+@pytest.mark.skipif(
+    not any(d.is_cuda for d in wp.get_devices()), reason="needs a CUDA device (Warp sees none on this machine)"
+)
 def test_tree_on_cuda_within_the_cpu_bounds_and_captured():
     """The same kernels on a GPU: group_size 1 (a walk per particle) and the default, against the
     CPU direct sum, within the CPU's bounds; a captured step on the GPU equals direct launches."""
@@ -290,7 +290,9 @@ def test_tree_on_cuda_within_the_cpu_bounds_and_captured():
         n = len(m)
         init = InitialParticles(x, np.zeros((n, 3)), m, np.zeros(n), h, np.arange(n))
         state = ParticleState(init, 3, "float64", "cuda:0")
-        model = ForceModel(Params.from_scene(scene_for(mode, method="tree", group_size=group)), state, internal={"G": 1.0})
+        model = ForceModel(
+            Params.from_scene(scene_for(mode, method="tree", group_size=group)), state, internal={"G": 1.0}
+        )
         model.rhs(state.Y, state.F)
         wp.synchronize()
         err = relative_errors(state.F.numpy()[:, 3:6], a_ref)

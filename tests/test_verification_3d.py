@@ -8,22 +8,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import warp as wp
+from conftest import SCENES
 
 import warpsph
 from warpsph.config import preflight
 from warpsph.config.params import Params
+from warpsph.config.scene import load_scene
+from warpsph.config.scheme import HydroScheme
 from warpsph.errors import SceneError
 from warpsph.initial.sod_box import sod_box_layout
 from warpsph.kernels import hydro
-from warpsph.model.neighbours import NeighbourGrid
 from warpsph.model.force_model import ForceModel
-from warpsph.config.scene import load_scene
-from warpsph.config.scheme import HydroScheme
+from warpsph.model.neighbours import NeighbourGrid
 from warpsph.model.state import InitialParticles, ParticleState
 from warpsph.studies.report import spherical_metrics
 from warpsph.verify.spherical_errors import kinetic_energy_split
-
-from conftest import SCENES
 
 QUIET = {"output.vtk": False, "output.snapshots": False}
 
@@ -48,9 +47,15 @@ def periodic_box_model(n=2400, seed=1):
     lo = np.array([-0.4, 0.0, 0.0])
     x = lo + rng.uniform(0.0, 1.0, (n, 3)) * period
     m = np.where(x[:, 0] < 0.0, 1.0, 0.125) * period.prod() / n
-    init = InitialParticles(x, rng.normal(0.0, 0.3, (n, 3)), m, rng.uniform(1.0, 3.0, n), np.full(n, 0.05), np.arange(n))
+    init = InitialParticles(
+        x, rng.normal(0.0, 0.3, (n, 3)), m, rng.uniform(1.0, 3.0, n), np.full(n, 0.05), np.arange(n)
+    )
     state = ParticleState(init, 3, "float64", "cpu")
-    model = ForceModel(Params.from_scene(load_scene(SCENES / "sod_3d.yaml", QUIET)), state, internal={"periodic_box": (tuple(lo), tuple(period))})
+    model = ForceModel(
+        Params.from_scene(load_scene(SCENES / "sod_3d.yaml", QUIET)),
+        state,
+        internal={"periodic_box": (tuple(lo), tuple(period))},
+    )
     return model, state, period
 
 
@@ -87,7 +92,9 @@ def test_triply_periodic_sums_equal_brute_force_minimum_image():
 def test_wrap_positions_per_axis():
     """Positions leave the box [-1, 1) x R x [0, 0.5) along x and z and come back by whole
     periods; the open y axis is left alone."""
-    Y = wp.array(np.array([[1.3, 7.0, -0.1, 0, 0, 0, 1], [-1.2, -5.0, 0.7, 0, 0, 0, 1]], dtype=np.float64), dtype=wp.float64)
+    Y = wp.array(
+        np.array([[1.3, 7.0, -0.1, 0, 0, 0, 1], [-1.2, -5.0, 0.7, 0, 0, 0, 1]], dtype=np.float64), dtype=wp.float64
+    )
     wp.launch(hydro.wrap_positions, dim=2, inputs=[Y, wp.vec3d(-1.0, 0.0, 0.0), wp.vec3d(2.0, 0.0, 0.5)], device="cpu")
     out = Y.numpy()
     assert np.allclose(out[:, :3], [[-0.7, 7.0, 0.4], [0.8, -5.0, 0.2]], rtol=0, atol=1e-15)
@@ -104,12 +111,15 @@ def test_periods_must_be_whole_multiples_of_the_shortest():
         load_scene(SCENES / "sod_3d.yaml", {"initial.cross_section": 0.3})
 
 
-@pytest.mark.parametrize("overrides, where", [
-    ({"verification.exact": "sedov"}, "verification.exact"),
-    ({"hydro.smoothing.mode": "constant", "hydro.smoothing.length": 0.01}, "hydro.smoothing.mode"),
-    ({"gravity": {"G": 1.0}}, "gravity"),
-    ({"initial.particles": 2000}, "initial.particles"),
-])
+@pytest.mark.parametrize(
+    "overrides, where",
+    [
+        ({"verification.exact": "sedov"}, "verification.exact"),
+        ({"hydro.smoothing.mode": "constant", "hydro.smoothing.length": 0.01}, "hydro.smoothing.mode"),
+        ({"gravity": {"G": 1.0}}, "gravity"),
+        ({"initial.particles": 2000}, "initial.particles"),
+    ],
+)
 def test_bad_sod_box_scenes_name_the_key(overrides, where):
     """Wrong exact solution for the scene, constant h, gravity in a periodic box, or too few
     particles for the cross section (2h must stay below half of it): one SceneError naming the key."""
@@ -220,7 +230,16 @@ def test_evrard_energy_conservation_at_5000_particles():
     1e-3 of |E_pot(0)| (the issue's target at 1e5; measured 3e-4 at 2176 particles to t = 0.8),
     and the kinetic energy follows the 1-D reference's rise (both > 0.1 |E_pot(0)|, within 30 %:
     the SPH sphere's softened, lattice-sampled start is 2 % less bound than the continuum's)."""
-    scene = load_scene(SCENES / "evrard.yaml", {**QUIET, "initial.particles": 5000, "time.t_end": 0.6, "time.output_interval": 0.2, "verification.shells": 200})
+    scene = load_scene(
+        SCENES / "evrard.yaml",
+        {
+            **QUIET,
+            "initial.particles": 5000,
+            "time.t_end": 0.6,
+            "time.output_interval": 0.2,
+            "verification.shells": 200,
+        },
+    )
     result = warpsph.run(scene)
     collapse = result.summary["spherical_collapse"]
     assert result.summary["particles"] == 5616
@@ -228,5 +247,9 @@ def test_evrard_energy_conservation_at_5000_particles():
     last = collapse["energies"][-1]
     assert last["kinetic"] > 0.1 * collapse["energy_scale"]
     assert last["kinetic"] == pytest.approx(last["kinetic_reference"], rel=0.3)
-    worst = max(abs(row[q] - row[f"{q}_reference"]) for row in collapse["energies"] for q in ("kinetic", "thermal", "potential"))
-    assert spherical_metrics(result.summary)["collapse_energy_error"] == pytest.approx(worst / collapse["energy_scale"], rel=1e-15)
+    worst = max(
+        abs(row[q] - row[f"{q}_reference"]) for row in collapse["energies"] for q in ("kinetic", "thermal", "potential")
+    )
+    assert spherical_metrics(result.summary)["collapse_energy_error"] == pytest.approx(
+        worst / collapse["energy_scale"], rel=1e-15
+    )

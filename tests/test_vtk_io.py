@@ -19,13 +19,13 @@ pv = pytest.importorskip("pyvista")
 def _random_frame(rng, n, pos_dtype=np.float64):
     positions = rng.normal(size=(n, 3)).astype(pos_dtype)
     data = {
-        "density": rng.random(n) * 1e4,                                # float64 (N,)
-        "pressure": (rng.random(n) * 1e10).astype(np.float32),         # float32 (N,)
-        "velocity": rng.normal(size=(n, 3)) * 1e3,                     # float64 (N, 3)
-        "accel32": rng.normal(size=(n, 3)).astype(np.float32),         # float32 (N, 3)
-        "particle_id": rng.permutation(n).astype(np.int64) + 2**40,    # int64 beyond 32 bits
-        "body": rng.integers(0, 2, n).astype(np.int32),                # int32
-        "cells": rng.integers(-5, 5, (n, 3)).astype(np.int64),         # int64 (N, 3)
+        "density": rng.random(n) * 1e4,  # float64 (N,)
+        "pressure": (rng.random(n) * 1e10).astype(np.float32),  # float32 (N,)
+        "velocity": rng.normal(size=(n, 3)) * 1e3,  # float64 (N, 3)
+        "accel32": rng.normal(size=(n, 3)).astype(np.float32),  # float32 (N, 3)
+        "particle_id": rng.permutation(n).astype(np.int64) + 2**40,  # int64 beyond 32 bits
+        "body": rng.integers(0, 2, n).astype(np.int32),  # int32
+        "cells": rng.integers(-5, 5, (n, 3)).astype(np.int64),  # int64 (N, 3)
     }
     return positions, data
 

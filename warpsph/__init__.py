@@ -18,14 +18,25 @@ import warp as _wp
 if not _os.environ.get("WARPSPH_VERBOSE_WARP"):
     _wp.config.log_level = _wp.LOG_ERROR
 
+from .config.scene import Scene, load_scene  # noqa: E402
 from .errors import Interrupted, NumericalError, OutputError, SceneError  # noqa: E402
 from .io.snapshot import read_snapshot  # noqa: E402
 from .results import load_results  # noqa: E402
 from .run import RunResult, Simulation, resume, run  # noqa: E402
-from .config.scene import Scene, load_scene  # noqa: E402
 from .version import __version__  # noqa: E402
 
 __all__ = [
-    "load_scene", "run", "resume", "load_results", "read_snapshot",
-    "Scene", "Simulation", "RunResult", "SceneError", "NumericalError", "OutputError", "Interrupted", "__version__",
+    "load_scene",
+    "run",
+    "resume",
+    "load_results",
+    "read_snapshot",
+    "Scene",
+    "Simulation",
+    "RunResult",
+    "SceneError",
+    "NumericalError",
+    "OutputError",
+    "Interrupted",
+    "__version__",
 ]

@@ -5,11 +5,11 @@ from .console import guard_standard_streams
 
 guard_standard_streams()  # before any file is opened: a closed or full console must not fail the run
 
-from . import kernel_cache
+from . import kernel_cache  # noqa: E402  (after the console guard, on purpose)
 
 kernel_cache.prepare()  # before Warp initialises: an unusable or damaged kernel cache costs a compile, not the run
 
-from .cli import main
+from .cli import main  # noqa: E402  (after the kernel cache is prepared)
 
 # The objects made by the imports (Warp's builtins and kernels: most of the process's) live as
 # long as the process: keep the garbage collector from scanning them again and again during the

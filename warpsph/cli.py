@@ -34,7 +34,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its newest valid checkpoint")
     p.add_argument("--out", help="output folder (default: out/<scene name>)")
     p.add_argument("--device", help="Warp device, e.g. cpu or cuda:0 (default: the scene's)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a scene value (repeatable)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scene value (repeatable)",
+    )
     p.add_argument("--overwrite", action="store_true", help="replace the outputs in an existing output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -44,7 +51,11 @@ def _format_summary(summary: dict, out_dir) -> str:
     wall = summary["wall_time_s"]
     rate = summary["particle_updates_per_s"]
     # the rate leaves out the first step (it loads the kernels): a run of one step has none to time
-    rate_text = f"{rate:.3g} particle updates/s" if rate is not None else "particle updates/s not measured (no step after the first)"
+    rate_text = (
+        f"{rate:.3g} particle updates/s"
+        if rate is not None
+        else "particle updates/s not measured (no step after the first)"
+    )
     lines = [
         f"{summary['scene']}: {summary['particles']} particles, {summary['steps']} steps ({summary['integrator']}, {summary['precision']}, {summary['device']}) to t = {summary['t_end']:.6g}",
         f"  wall time {wall['total']:.2f} s (start-up {wall['startup']:.2f} s, stepping {wall['stepping']:.2f} s"
@@ -55,9 +66,13 @@ def _format_summary(summary: dict, out_dir) -> str:
         e = summary["l1_errors"]
         lines.append("  L1 vs exact: " + ", ".join(f"{k} {v:.4g}" for k, v in e.items()))
     if "energy_error_over_grav" in summary:
-        lines.append(f"  energy error, largest |E - E_0| / |E_grav,0| over the run: {summary['energy_error_over_grav']:.3e}")
+        lines.append(
+            f"  energy error, largest |E - E_0| / |E_grav,0| over the run: {summary['energy_error_over_grav']:.3e}"
+        )
     elif "relative_energy_change" in summary:
-        lines.append(f"  relative change of total energy, (E_end - E_0) / |E_0|: {summary['relative_energy_change']:.3e}")
+        lines.append(
+            f"  relative change of total energy, (E_end - E_0) / |E_0|: {summary['relative_energy_change']:.3e}"
+        )
     if out_dir is not None:
         lines.append(f"  outputs in {out_dir}")
     return "\n".join(lines)
@@ -71,7 +86,9 @@ def _describe_keys() -> str:
 
     def walk(prefix, node):
         if isinstance(node, Key):
-            default = "(required)" if node.default is not None and node.default.__class__ is object else repr(node.default)
+            default = (
+                "(required)" if node.default is not None and node.default.__class__ is object else repr(node.default)
+            )
             extra = f" [{' | '.join(node.choices)}]" if node.choices else ""
             lines.append(f"  {prefix} = {default}{extra}  # {node.doc}")
         elif isinstance(node, Union):
@@ -105,8 +122,8 @@ def main(argv=None) -> int:
         parser.error("give a scene file, or --resume DIR (not both)")
     if args.resume and (args.out or args.overwrite):
         parser.error("--resume continues a run in its own folder: --out and --overwrite do not apply")
-    from warpsph.model.parallel import available_threads
     from warpsph.config.scene import load_scene, parse_override
+    from warpsph.model.parallel import available_threads
 
     try:
         available_threads()  # WARPSPH_THREADS, checked before anything runs
@@ -119,15 +136,30 @@ def main(argv=None) -> int:
 
         with warnings.catch_warnings(), stop:
             warnings.simplefilter("always", UnstableTimeStepWarning)
-            warnings.showwarning = lambda message, category, *a, **k: print(f"warpsph: warning: {message}", file=sys.stderr)
+            warnings.showwarning = lambda message, category, *a, **k: print(
+                f"warpsph: warning: {message}", file=sys.stderr
+            )
             overrides = dict(parse_override(text) for text in args.overrides)
             if args.resume:
-                result = resume(args.resume, device=args.device, progress=not args.quiet, should_stop=stop.reason, overrides=overrides)
+                result = resume(
+                    args.resume,
+                    device=args.device,
+                    progress=not args.quiet,
+                    should_stop=stop.reason,
+                    overrides=overrides,
+                )
                 scene = None
             else:
                 scene = load_scene(args.scene, overrides)
                 out_dir = Path(args.out) if args.out else Path("out") / scene["scene"]["name"]
-                result = run(scene, out_dir=out_dir, device=args.device, progress=not args.quiet, overwrite=args.overwrite, should_stop=stop.reason)
+                result = run(
+                    scene,
+                    out_dir=out_dir,
+                    device=args.device,
+                    progress=not args.quiet,
+                    overwrite=args.overwrite,
+                    should_stop=stop.reason,
+                )
     except SceneError as exc:
         print(f"warpsph: error: {exc}", file=sys.stderr)
         return 2
@@ -184,7 +216,10 @@ class _SignalStop:
             sys.stderr.flush()
             os._exit(128 + signum)
         self.received = signal.Signals(signum).name
-        print(f"\nwarpsph: {self.received} received: finishing the step and writing a checkpoint (again to stop at once)", file=sys.stderr)
+        print(
+            f"\nwarpsph: {self.received} received: finishing the step and writing a checkpoint (again to stop at once)",
+            file=sys.stderr,
+        )
 
     def __enter__(self):
         import signal

@@ -32,7 +32,6 @@ def plot_diagnostics(records: list[dict], path, title: str = "") -> Path:
     """Write the diagnostics figure of ``records`` (dicts with 'time' and the diagnostics keys)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-
     from matplotlib.ticker import MaxNLocator
 
     path = Path(path)
@@ -45,7 +44,12 @@ def plot_diagnostics(records: list[dict], path, title: str = "") -> Path:
     axes = fig.subplots(2, 3)
 
     ax = axes[0, 0]
-    for key, label in (("kinetic_energy", "kinetic"), ("thermal_energy", "thermal"), ("gravitational_energy", "gravitational"), ("total_energy", "total")):
+    for key, label in (
+        ("kinetic_energy", "kinetic"),
+        ("thermal_energy", "thermal"),
+        ("gravitational_energy", "gravitational"),
+        ("total_energy", "total"),
+    ):
         ax.plot(t, _column(records, key), label=label)
     ax.set_title("energies [J]")
     ax.legend(fontsize=8)

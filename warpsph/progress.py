@@ -45,7 +45,11 @@ class LineProgress:
         share = min(self.fraction, 1.0)
         left = f", ~{elapsed * (1.0 - share) / share:.0f} s left" if 0 < share < 1 else ""
         postfix = f", {self.postfix}" if self.postfix else ""
-        print(f"{100 * share:3.0f}% t={self.n:.4g}/{self.total:.4g}{postfix} ({elapsed:.0f} s{left})", file=self.file, flush=True)
+        print(
+            f"{100 * share:3.0f}% t={self.n:.4g}/{self.total:.4g}{postfix} ({elapsed:.0f} s{left})",
+            file=self.file,
+            flush=True,
+        )
 
 
 def progress_bar(total: float, initial: float, file=None):
@@ -54,5 +58,11 @@ def progress_bar(total: float, initial: float, file=None):
     if getattr(file, "isatty", lambda: False)():
         from tqdm import tqdm
 
-        return tqdm(total=total, initial=initial, unit="t", file=file, bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}] {postfix}")
+        return tqdm(
+            total=total,
+            initial=initial,
+            unit="t",
+            file=file,
+            bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}] {postfix}",
+        )
     return LineProgress(total, initial, file)

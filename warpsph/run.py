@@ -17,17 +17,18 @@ from typing import Callable
 import numpy as np
 import warp as wp
 
-from warpsph.verify import diagnostics
-from .errors import Interrupted, NumericalError, OutputError, SceneError
-from .io.checkpoint import check_next_output, latest_valid, make_checkpoint, restore_checkpoint
-from .initial import build_initial
-from warpsph.integrate.choice import make_integrator
 from warpsph.config.params import CheckpointParams, IntegratorParams, Params
-from warpsph.model.force_model import ForceModel
 from warpsph.config.scene import Scene
-from warpsph.model.state import ParticleState
+from warpsph.integrate.choice import make_integrator
 from warpsph.integrate.stepper import Stepper
+from warpsph.model.force_model import ForceModel
+from warpsph.model.state import ParticleState
+from warpsph.verify import diagnostics
 from warpsph.verify.registry import verify
+
+from .errors import Interrupted, NumericalError, OutputError, SceneError
+from .initial import build_initial
+from .io.checkpoint import check_next_output, latest_valid, make_checkpoint, restore_checkpoint
 
 
 class UnstableTimeStepWarning(UserWarning):
@@ -57,7 +58,9 @@ class Simulation:
         try:
             wp.get_device(self.device)
         except (ValueError, RuntimeError, KeyError):
-            raise SceneError(f"scene.device: device '{self.device}' is not available (have: {', '.join(d.alias for d in wp.get_devices())})") from None
+            raise SceneError(
+                f"scene.device: device '{self.device}' is not available (have: {', '.join(d.alias for d in wp.get_devices())})"
+            ) from None
         # planets are relaxed (or read from the cache) on this run's device
         self.setup = build_initial(params, self.device)
         self.units = self.setup.units
@@ -144,7 +147,9 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         # a checkpoint at t_end itself (the final one, of a run whose summary could not be
         # written) is resumed too: the run only writes what it still owes, the summary
         if resume_from.time > sim.t_end * (1 + 1e-12):
-            raise SceneError(f"time.t_end: {params.time.t_end:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})")
+            raise SceneError(
+                f"time.t_end: {params.time.t_end:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})"
+            )
         restore_checkpoint(sim, resume_from)
     wp.synchronize_device(sim.device)
     t_startup = clock.perf_counter() - t_wall0
@@ -178,7 +183,9 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
             diag = sim.diagnostics_now(particles)
         bad = [name for name, value in diag.items() if isinstance(value, float) and not math.isfinite(value)]
         if bad:  # e.g. a kinetic energy beyond the float range: the run cannot be trusted
-            raise NumericalError(f"step {step}, t = {t * units.time:.6g}: {bad[0]} is {diag[bad[0]]!r} (diagnostics non-finite: {', '.join(bad)})")
+            raise NumericalError(
+                f"step {step}, t = {t * units.time:.6g}: {bad[0]} is {diag[bad[0]]!r} (diagnostics non-finite: {', '.join(bad)})"
+            )
         records.append({"time": t * units.time, **diag})
         if writer is not None:
             _guard_io(writer, lambda: writer.write(particles, t * units.time, diag))
@@ -236,7 +243,12 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         kept = f"; last good snapshot: {writer.last_snapshot}" if writer is not None and writer.last_snapshot else ""
         message = f"numerical failure at {exc}{kept}"
         if writer is not None:
-            _guard_io(writer, lambda: writer.write_summary({"status": "failed", "error": message, "steps": stepper.step, "t": stepper.t * units.time}))
+            _guard_io(
+                writer,
+                lambda: writer.write_summary(
+                    {"status": "failed", "error": message, "steps": stepper.step, "t": stepper.t * units.time}
+                ),
+            )
         raise NumericalError(message) from None
     t, step = stepper.t, stepper.step
     if reason:
@@ -246,7 +258,19 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         message = f"interrupted by {reason} at step {step}, t = {t * units.time:.6g}"
         if path is not None:
             message += f"; checkpoint {path}; continue with --resume {writer.out_dir}"
-            _guard_io(writer, lambda: writer.write_summary({"status": "interrupted", "reason": reason, "note": message, "steps": step, "t": t * units.time, "checkpoint": str(path)}))
+            _guard_io(
+                writer,
+                lambda: writer.write_summary(
+                    {
+                        "status": "interrupted",
+                        "reason": reason,
+                        "note": message,
+                        "steps": step,
+                        "t": t * units.time,
+                        "checkpoint": str(path),
+                    }
+                ),
+            )
         raise Interrupted(message, reason)
     t_stepping = stepping_before + stepper.stepping_seconds()
     t_startup += stepper.first_step_seconds
@@ -299,14 +323,20 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         summary["relative_energy_change"] = (last["total_energy"] - first["total_energy"]) / scale
         if abs(first.get("gravitational_energy", 0.0)) > 0:
             # the measure of the README and diagnostics.png: largest |E - E_0| / |E_grav,0|
-            summary["energy_error_over_grav"] = max(abs(r["total_energy"] - first["total_energy"]) for r in records) / abs(first["gravitational_energy"])
+            summary["energy_error_over_grav"] = max(
+                abs(r["total_energy"] - first["total_energy"]) for r in records
+            ) / abs(first["gravitational_energy"])
     if writer is not None:
         _guard_io(writer, lambda: writer.write_summary(summary))
         if sim.model.gravity is not None and records:
             from .plots import plot_diagnostics
 
-            _guard_io(writer, lambda: plot_diagnostics(records, writer.out_dir / "diagnostics.png", title=params.scene.name))
-    return RunResult(summary=summary, final=final, out_dir=None if writer is None else writer.out_dir, diagnostics=records)
+            _guard_io(
+                writer, lambda: plot_diagnostics(records, writer.out_dir / "diagnostics.png", title=params.scene.name)
+            )
+    return RunResult(
+        summary=summary, final=final, out_dir=None if writer is None else writer.out_dir, diagnostics=records
+    )
 
 
 def _check_fixed_dt(cfg: IntegratorParams, integ, fixed_dt, limit, units) -> None:
@@ -361,13 +391,16 @@ def _guard_io(writer, action):
         raise OutputError(f"cannot write {where}: {exc.strerror or exc}{kept}") from None
 
 
-def resume(out_dir, device: str | None = None, progress: bool = False, should_stop=None, overrides: dict | None = None) -> RunResult:
+def resume(
+    out_dir, device: str | None = None, progress: bool = False, should_stop=None, overrides: dict | None = None
+) -> RunResult:
     """Continue the run in ``out_dir`` from its newest valid checkpoint.
 
     The folder is locked first (a second resume of it is refused). ``overrides`` may change only
     the keys of :data:`warpsph.config.resume_rules.RESUME_KEYS` (e.g. a later ``time.t_end``)."""
-    from .io.lock import FolderLock
     from warpsph.config.resume_rules import resumable_scene
+
+    from .io.lock import FolderLock
 
     out_dir = Path(out_dir)
     try:
@@ -403,10 +436,14 @@ def _check_resumable(out_dir: Path, overrides: dict) -> None:
             f"python -m warpsph --resume {out_dir} --set time.t_end=LATER"
         )
     if not any((out_dir / "checkpoints").glob(PATTERN)):
-        how = "it completed before warpsph wrote a final checkpoint" if status == "completed" else (
-            "the run was stopped before its first checkpoint (checkpoints are written every "
-            "checkpoints.wall_interval, 600 s by default, or checkpoints.interval of simulated time, "
-            "on SIGINT/SIGTERM/SIGHUP and at the end)"
+        how = (
+            "it completed before warpsph wrote a final checkpoint"
+            if status == "completed"
+            else (
+                "the run was stopped before its first checkpoint (checkpoints are written every "
+                "checkpoints.wall_interval, 600 s by default, or checkpoints.interval of simulated time, "
+                "on SIGINT/SIGTERM/SIGHUP and at the end)"
+            )
         )
         raise SceneError(f"{out_dir}: no checkpoint to resume from: {how}; start the run again with --overwrite")
 

@@ -25,8 +25,8 @@ import os
 import shutil
 from pathlib import Path
 
-from warpsph.errors import SceneError
 from warpsph.config.params import Params
+from warpsph.errors import SceneError
 
 #: Host and device memory one particle needs during a run, by dimension, about 1.3x the measured
 #: peaks (module docstring) [bytes].
@@ -98,7 +98,9 @@ def check_scene(params: Params, out_dir=None) -> None:
     per_particle = BYTES_PER_PARTICLE[params.dimension]
     need = n * per_particle
     if memory is not None and need > memory:
-        raise SceneError(f"{key}: {n} particles need about {_gib(need)} of memory ({per_particle} bytes each); {_gib(memory)} is available")
+        raise SceneError(
+            f"{key}: {n} particles need about {_gib(need)} of memory ({per_particle} bytes each); {_gib(memory)} is available"
+        )
     outputs = output_count(params)
     time = params.time
     if outputs > MAX_OUTPUTS:
@@ -123,7 +125,9 @@ def _check_static_steps(params: Params) -> None:
     t_end, max_steps = params.time.t_end, params.integrator.max_steps
     dt = params.integrator.dt
     if dt != "adaptive" and t_end / dt > max_steps:
-        raise SceneError(f"integrator.dt: {dt:g} needs {t_end / dt:.3g} steps to time.t_end {t_end:g}; integrator.max_steps is {max_steps}")
+        raise SceneError(
+            f"integrator.dt: {dt:g} needs {t_end / dt:.3g} steps to time.t_end {t_end:g}; integrator.max_steps is {max_steps}"
+        )
     smoothing = params.hydro.smoothing
     if smoothing.mode != "constant" or smoothing.length is None:
         return

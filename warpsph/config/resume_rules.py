@@ -13,12 +13,18 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
-from warpsph.errors import SceneError
 from warpsph.config.scene import Scene, resolve
 from warpsph.config.yaml_safe import loads, read_text, short
+from warpsph.errors import SceneError
 
 #: Keys a resume may change (``--resume DIR --set time.t_end=...``).
-RESUME_KEYS = ("time.t_end", "checkpoints.interval", "checkpoints.wall_interval", "checkpoints.keep", "integrator.max_steps")
+RESUME_KEYS = (
+    "time.t_end",
+    "checkpoints.interval",
+    "checkpoints.wall_interval",
+    "checkpoints.keep",
+    "integrator.max_steps",
+)
 
 
 def _without_resume_keys(data: dict) -> dict:
@@ -60,10 +66,14 @@ def resumable_scene(out_dir, ckpt, overrides: dict) -> Scene:
     for key in overrides:
         if key not in RESUME_KEYS:
             shown = key if key.isprintable() and len(key) <= 80 else short(key, 80)
-            raise SceneError(f"--set {shown}: cannot change on --resume (it changes what the run computed); resumable keys: {', '.join(RESUME_KEYS)}")
+            raise SceneError(
+                f"--set {shown}: cannot change on --resume (it changes what the run computed); resumable keys: {', '.join(RESUME_KEYS)}"
+            )
     scene = Scene(on_disk, scene_path)
     if overrides:
         scene = scene.with_overrides(overrides)
     if scene["integrator"]["max_steps"] <= ckpt.step:
-        raise SceneError(f"integrator.max_steps: {scene['integrator']['max_steps']} is not beyond the checkpoint's step {ckpt.step}")
+        raise SceneError(
+            f"integrator.max_steps: {scene['integrator']['max_steps']} is not beyond the checkpoint's step {ckpt.step}"
+        )
     return scene  # the output writer rewrites OUT/scene.yaml if the overrides changed it

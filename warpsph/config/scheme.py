@@ -86,7 +86,12 @@ class HydroKicks(NamedOption):
 
 
 #: name -> (kernel id in kernels/smoothing.py, support radius / h)
-SMOOTHING_KERNELS = {"cubic_spline": (0, 2.0), "quintic_spline": (1, 3.0), "wendland_c2": (2, 2.0), "wendland_c4": (3, 2.0)}
+SMOOTHING_KERNELS = {
+    "cubic_spline": (0, 2.0),
+    "quintic_spline": (1, 3.0),
+    "wendland_c2": (2, 2.0),
+    "wendland_c4": (3, 2.0),
+}
 VISCOSITY_FORMS = ViscosityForm.choices()
 VISCOSITY_SWITCHES = ViscositySwitchKind.choices()
 CONDUCTIVITY_SIGNALS = ConductivitySignal.choices()
@@ -127,8 +132,16 @@ class HydroScheme:
         return any(p > 0.0 for p in self.period)
 
     @classmethod
-    def from_params(cls, params, particle_count: int, dimension: int, reach: bool = True, levels: int = 5,
-                    levels_above: int = 500, box=None) -> HydroScheme:
+    def from_params(
+        cls,
+        params,
+        particle_count: int,
+        dimension: int,
+        reach: bool = True,
+        levels: int = 5,
+        levels_above: int = 500,
+        box=None,
+    ) -> HydroScheme:
         """The scheme of a run (``params``: params.Params) for ``particle_count`` particles in
         ``dimension`` dimensions (the particles', which tests may choose apart from the scene's).
         ``box`` = (box_lo, period), two 3-tuples, replaces the initial conditions' periodic box

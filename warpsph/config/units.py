@@ -50,7 +50,12 @@ class Units:
     def internal_cgs_factors(self) -> dict:
         """SWIFT's /InternalCodeUnits: the units the kernels run in, in cgs."""
         scene = self.cgs_factors()
-        return {**scene, "U_M": scene["U_M"] * self.mass, "U_L": scene["U_L"] * self.length, "U_t": scene["U_t"] * self.time}
+        return {
+            **scene,
+            "U_M": scene["U_M"] * self.mass,
+            "U_L": scene["U_L"] * self.length,
+            "U_t": scene["U_t"] * self.time,
+        }
 
 
 def gravitational_units(length_m: float, mass_kg: float, G_si: float) -> Units:

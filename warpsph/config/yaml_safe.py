@@ -49,10 +49,14 @@ class _Loader(yaml.SafeLoader):
     def compose_node(self, parent, index):
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
-            raise yaml.constructor.ConstructorError(None, None, "anchors and aliases (&name, *name) are not allowed", event.start_mark)
+            raise yaml.constructor.ConstructorError(
+                None, None, "anchors and aliases (&name, *name) are not allowed", event.start_mark
+            )
         depth = getattr(self, "_depth", 0)
         if depth >= MAX_DEPTH:
-            raise yaml.constructor.ConstructorError(None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+            raise yaml.constructor.ConstructorError(
+                None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark
+            )
         self._depth = depth + 1
         try:
             return super().compose_node(parent, index)
@@ -75,7 +79,9 @@ class _Loader(yaml.SafeLoader):
     def construct_yaml_int(self, node):
         digits = sum(ch in "0123456789abcdefABCDEF" for ch in str(node.value).removeprefix("0x"))  # hex too
         if digits > MAX_INT_DIGITS:
-            raise yaml.constructor.ConstructorError(None, None, f"an integer of {digits} digits (at most {MAX_INT_DIGITS})", node.start_mark)
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of {digits} digits (at most {MAX_INT_DIGITS})", node.start_mark
+            )
         return super().construct_yaml_int(node)
 
 

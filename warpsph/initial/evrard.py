@@ -13,6 +13,7 @@ import numpy as np
 
 from warpsph.config.params import EvrardSphereParams
 from warpsph.model.state import InitialParticles
+
 from .lattice import cubic_lattice
 from .smoothing import initial_smoothing_length
 

@@ -13,6 +13,7 @@ from typing import Callable
 
 from warpsph.config.params import Params
 from warpsph.config.units import Units
+
 from .setup import Setup
 
 

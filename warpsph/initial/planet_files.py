@@ -108,11 +108,9 @@ def _check_values(path, rows: list[list[float]], linenos: list[int]) -> None:
     col = int(np.argmax(~ok[i]))
     value = data[i, col]
     if not finite[i, col]:
-        what = (f"column {col + 1} ({COLUMNS[col]}): {float(value)!r} is not finite; all values must "
-                "be finite numbers")
+        what = f"column {col + 1} ({COLUMNS[col]}): {float(value)!r} is not finite; all values must be finite numbers"
     else:
-        what = (f"column {col + 1} ({COLUMNS[col]}): {_POSITIVE[col]} {value:.6g} {_UNITS[col]} "
-                "must be > 0")
+        what = f"column {col + 1} ({COLUMNS[col]}): {_POSITIVE[col]} {value:.6g} {_UNITS[col]} must be > 0"
     raise _fail(path, linenos[i], what)
 
 
@@ -134,8 +132,12 @@ def read_lab_planet(path: str | os.PathLike) -> ParticleTable:
     if not stat.S_ISREG(info.st_mode):
         raise _fail(p, None, "not a regular file (expected a planet file: " + _FORMAT_HINT + ")")
     if info.st_size > MAX_FILE_BYTES:
-        raise _fail(p, None, f"{info.st_size} bytes; a planet file is at most {MAX_FILE_BYTES} bytes "
-                    f"(about {MAX_FILE_BYTES // BYTES_PER_ROW} particles)")
+        raise _fail(
+            p,
+            None,
+            f"{info.st_size} bytes; a planet file is at most {MAX_FILE_BYTES} bytes "
+            f"(about {MAX_FILE_BYTES // BYTES_PER_ROW} particles)",
+        )
     try:
         with open(p, "rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)  # the file may grow after the stat
@@ -146,8 +148,7 @@ def read_lab_planet(path: str | os.PathLike) -> ParticleTable:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:
-        raise _fail(p, None, "not a text file (expected whitespace-separated numbers: "
-                    + _FORMAT_HINT + ")") from None
+        raise _fail(p, None, "not a text file (expected whitespace-separated numbers: " + _FORMAT_HINT + ")") from None
 
     rows: list[list[float]] = []
     linenos: list[int] = []
@@ -170,8 +171,7 @@ def read_lab_planet(path: str | os.PathLike) -> ParticleTable:
         _check_values(p, rows, linenos)
         raise _fail(p, lineno, problem)
     if not rows:
-        raise _fail(p, None, "file is empty: no particle rows (expected one particle per line: "
-                    + _FORMAT_HINT + ")")
+        raise _fail(p, None, "file is empty: no particle rows (expected one particle per line: " + _FORMAT_HINT + ")")
     _check_values(p, rows, linenos)
     data = np.asarray(rows, dtype=np.float64)
     return ParticleTable(
@@ -194,8 +194,7 @@ def write_lab_planet(path: str | os.PathLike, table: ParticleTable) -> None:
     """
     pos = np.asarray(table.positions, dtype=np.float64)
     vel = np.asarray(table.velocities, dtype=np.float64)
-    cols = [np.asarray(a, dtype=np.float64) for a in (table.masses, table.densities,
-                                                      table.pressures)]
+    cols = [np.asarray(a, dtype=np.float64) for a in (table.masses, table.densities, table.pressures)]
     n = pos.shape[0] if pos.ndim == 2 else -1
     if pos.shape != (n, 3) or vel.shape != (n, 3) or any(c.shape != (n,) for c in cols):
         raise ValueError(

@@ -46,10 +46,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SceneError
 from warpsph.config.params import BodyParams, Params, SmoothingParams
-from warpsph.model.state import InitialParticles
 from warpsph.config.units import Units, gravitational_units
+from warpsph.model.state import InitialParticles
+
+from ..errors import SceneError
 from .setup import Setup
 from .smoothing import initial_smoothing_length
 
@@ -155,7 +156,11 @@ def _lab_body(params: Params, k: int, body: BodyParams) -> Body:
     return b
 
 
-_CGS = {"length": ("Unit length in cgs (U_L)", 100.0), "mass": ("Unit mass in cgs (U_M)", 1000.0), "time": ("Unit time in cgs (U_t)", 1.0)}
+_CGS = {
+    "length": ("Unit length in cgs (U_L)", 100.0),
+    "mass": ("Unit mass in cgs (U_M)", 1000.0),
+    "time": ("Unit time in cgs (U_t)", 1.0),
+}
 
 
 def _snapshot_body(params: Params, k: int, body: BodyParams) -> Body:
@@ -177,11 +182,15 @@ def _snapshot_body(params: Params, k: int, body: BodyParams) -> Body:
         except (TypeError, ValueError):
             raise SceneError(f"initial.bodies[{k}].file: {path}: /Units attribute {attr!r} is not a number") from None
         if not (math.isfinite(f[name]) and f[name] > 0):
-            raise SceneError(f"initial.bodies[{k}].file: {path}: /Units/@{attr}: {value!r}; a unit is a finite number > 0")
+            raise SceneError(
+                f"initial.bodies[{k}].file: {path}: /Units/@{attr}: {value!r}; a unit is a finite number > 0"
+            )
     for name in ("positions", "velocities"):
         if np.shape(snap[name])[1:] != (3,):
             dataset = "Coordinates" if name == "positions" else "Velocities"
-            raise SceneError(f"initial.bodies[{k}].file: {path}: /PartType0/{dataset}: shape {np.shape(snap[name])}; a planet needs (N, 3)")
+            raise SceneError(
+                f"initial.bodies[{k}].file: {path}: /PartType0/{dataset}: shape {np.shape(snap[name])}; a planet needs (N, 3)"
+            )
     L, M, T = f["length"], f["mass"], f["time"]
     m = np.asarray(snap["masses"], dtype=np.float64) * M
     if np.any(m <= 0):
@@ -212,8 +221,14 @@ def load_body(params: Params, k: int) -> Body:
             else:
                 loaded = _snapshot_body(params, k, body)
     except ArithmeticError as exc:  # e.g. a radius of 1e-300 m
-        what = f"mass {body.mass:.3g} kg and radius {body.radius:.3g} m" if source == "polytrope" else f"the values of {body.file}"
-        raise SceneError(f"initial.bodies[{k}]: {what} leave floating-point range ({exc.__class__.__name__} while building the body)") from None
+        what = (
+            f"mass {body.mass:.3g} kg and radius {body.radius:.3g} m"
+            if source == "polytrope"
+            else f"the values of {body.file}"
+        )
+        raise SceneError(
+            f"initial.bodies[{k}]: {what} leave floating-point range ({exc.__class__.__name__} while building the body)"
+        ) from None
     _check_body(params, k, loaded)
     return loaded
 
@@ -230,16 +245,25 @@ def _check_body(params: Params, k: int, body: Body) -> None:
     if n < MIN_BODY_PARTICLES:
         raise SceneError(f"{where}: {n} particle(s); a body needs at least {MIN_BODY_PARTICLES}")
     with np.errstate(all="ignore"):
-        arrays = {"position": body.positions, "velocity": body.velocities, "mass": body.masses, "smoothing length": body.smoothing_length}
+        arrays = {
+            "position": body.positions,
+            "velocity": body.velocities,
+            "mass": body.masses,
+            "smoothing length": body.smoothing_length,
+        }
         for name, values in arrays.items():
             if not np.all(np.isfinite(values)):
-                raise SceneError(f"{where}: a particle {name} is not finite in the centre-of-mass frame (the body's values leave floating-point range)")
+                raise SceneError(
+                    f"{where}: a particle {name} is not finite in the centre-of-mass frame (the body's values leave floating-point range)"
+                )
         distinct = len(np.unique(body.positions, axis=0))
         if distinct < n:
             raise SceneError(f"{where}: {n - distinct + 1} particles share one position; every particle needs its own")
         radius, mass = body.radius, body.mass
         u = _body_units(body, params.gravity.G) if radius > 0 and mass > 0 and math.isfinite(radius * mass) else None
-        scales = (u.length, u.mass, u.time, u.velocity, u.specific_energy, u.density, u.pressure, u.energy) if u else (0.0,)
+        scales = (
+            (u.length, u.mass, u.time, u.velocity, u.specific_energy, u.density, u.pressure, u.energy) if u else (0.0,)
+        )
         if not all(math.isfinite(f) and f > 0 and math.isfinite(1.0 / f) for f in scales):
             raise SceneError(
                 f"{where}: radius {radius:.3g} m and mass {mass:.3g} kg put the body's units out of floating-point range "
@@ -247,7 +271,9 @@ def _check_body(params: Params, k: int, body: Body) -> None:
             )
         internal = (body.positions / u.length, body.masses / u.mass, body.smoothing_length / u.length)
         if not all(np.all(np.isfinite(a)) and np.all(np.abs(a) < 1e100) for a in internal):
-            raise SceneError(f"{where}: particle values are out of floating-point range in the body's own units (length {radius:.3g} m, mass {mass:.3g} kg)")
+            raise SceneError(
+                f"{where}: particle values are out of floating-point range in the body's own units (length {radius:.3g} m, mass {mass:.3g} kg)"
+            )
 
 
 # --------------------------------------------------------------------------- relaxation + cache
@@ -364,16 +390,25 @@ def _stored_digest(path: Path, key_text: str) -> None:
             stored_key = checked.attribute(f"/{CACHE_GROUP}", "key", "s", max_bytes=1 << 16)
             stored_sum = checked.attribute(f"/{CACHE_GROUP}", "sha256", "s", max_bytes=64)
             if stored_key != key_text:
-                raise _BadCacheEntry(f"made for another body or settings ({CACHE_GROUP}/@key differs from this body's key)")
+                raise _BadCacheEntry(
+                    f"made for another body or settings ({CACHE_GROUP}/@key differs from this body's key)"
+                )
             coords = checked.dataset("/PartType0/Coordinates", "f", (None, 3))
             n = coords.shape[0]
-            planned = {name: checked.dataset(f"/PartType0/{name}", "fiu", coords.shape if name in ("Coordinates", "Velocities") else (n,)) for name in DATASETS}
+            planned = {
+                name: checked.dataset(
+                    f"/PartType0/{name}", "fiu", coords.shape if name in ("Coordinates", "Velocities") else (n,)
+                )
+                for name in DATASETS
+            }
             shift = checked.attribute("/Header", "Shift", "f", max_values=3)
             datasets = {name: checked.read(ds) for name, ds in planned.items()}
     except SceneError as exc:
         raise _BadCacheEntry(str(exc).removeprefix(f"{path}: ")) from None
     if _particle_digest(datasets, shift) != stored_sum:
-        raise _BadCacheEntry(f"its particle data do not match its checksum ({CACHE_GROUP}/@sha256): changed after it was written")
+        raise _BadCacheEntry(
+            f"its particle data do not match its checksum ({CACHE_GROUP}/@sha256): changed after it was written"
+        )
 
 
 def _read_cached(path: Path, params: Params, k: int, body: Body) -> Body:
@@ -394,8 +429,16 @@ def _read_cached(path: Path, params: Params, k: int, body: Body) -> Body:
     if not abs(float(np.sum(m)) - body.mass) <= 1e-9 * body.mass:
         raise _BadCacheEntry(f"total mass {float(np.sum(m)):.6g} kg; this body has {body.mass:.6g} kg")
     cached = Body(
-        x, np.zeros_like(x), m, np.asarray(snap["internal_energy"], dtype=np.float64),
-        np.asarray(snap["smoothing_length"], dtype=np.float64), body.entropy, body.gamma_poly, body.radius, False, body.key,
+        x,
+        np.zeros_like(x),
+        m,
+        np.asarray(snap["internal_energy"], dtype=np.float64),
+        np.asarray(snap["smoothing_length"], dtype=np.float64),
+        body.entropy,
+        body.gamma_poly,
+        body.radius,
+        False,
+        body.key,
     )
     try:
         _check_body(params, k, cached)
@@ -404,7 +447,9 @@ def _read_cached(path: Path, params: Params, k: int, body: Body) -> Body:
     return cached
 
 
-def _write_cached(path: Path, params: Params, body: Body, relaxed: InitialParticles, u: Units, digest: str, report) -> bool:
+def _write_cached(
+    path: Path, params: Params, body: Body, relaxed: InitialParticles, u: Units, digest: str, report
+) -> bool:
     """Save a relaxed body in the cache, with the key it was made for and the checksum of its
     particle data; False (with a notice) if it cannot be written."""
     from ..io.atomic import atomic_write_bytes
@@ -436,7 +481,9 @@ def _write_cached(path: Path, params: Params, body: Body, relaxed: InitialPartic
     part = layout.members["PartType0"].members
     stamp = layout.create_group(CACHE_GROUP)
     stamp.attrs["key"] = cache_key_text(params, body)
-    stamp.attrs["sha256"] = _particle_digest({name: ds.data for name, ds in part.items()}, layout.members["Header"].attrs["Shift"])
+    stamp.attrs["sha256"] = _particle_digest(
+        {name: ds.data for name, ds in part.items()}, layout.members["Header"].attrs["Shift"]
+    )
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_bytes(path, layout.image())
@@ -475,21 +522,45 @@ def relaxed_body(params: Params, k: int, body: Body, device: str, memo: dict | N
     n_dyn, n_max = relax.dynamical_times, relax.max_dynamical_times
     if n_dyn == 0 and body.internal_energy is not None:
         return body  # a lab file taken as it is (its p, rho give e)
-    criterion = SettleCriterion(n_dyn, n_max, relax.settled_kinetic_energy, relax.settled_r90_change) if n_dyn > 0 else None
+    criterion = (
+        SettleCriterion(n_dyn, n_max, relax.settled_kinetic_energy, relax.settled_r90_change) if n_dyn > 0 else None
+    )
     if n_dyn > 0:
-        _notice(f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)")
+        _notice(
+            f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)"
+        )
     relaxed, report = relax_body(
         params, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax.damping_time, device, criterion, u.length
     )
     out = Body(
-        relaxed.positions * u.length, np.zeros_like(relaxed.positions), relaxed.masses * u.mass,
-        relaxed.internal_energy * u.specific_energy, relaxed.smoothing_length * u.length,
-        body.entropy, body.gamma_poly, body.radius, False, body.key,
+        relaxed.positions * u.length,
+        np.zeros_like(relaxed.positions),
+        relaxed.masses * u.mass,
+        relaxed.internal_energy * u.specific_energy,
+        relaxed.smoothing_length * u.length,
+        body.entropy,
+        body.gamma_poly,
+        body.radius,
+        False,
+        body.key,
     )
     if report.verdict is not None:
         _notice(f"relaxed body {k} in {report.steps} steps, {report.verdict.reason}")
     if relax.cache and n_dyn > 0:
-        if _write_cached(path, params, body, relaxed, u, digest, {"steps": report.steps, "dynamical_times": report.dynamical_times, "density": report.density, "pressure": report.pressure}):
+        if _write_cached(
+            path,
+            params,
+            body,
+            relaxed,
+            u,
+            digest,
+            {
+                "steps": report.steps,
+                "dynamical_times": report.dynamical_times,
+                "density": report.density,
+                "pressure": report.pressure,
+            },
+        ):
             _notice(f"cached the relaxed body {k} as {path}")
             # Later runs start from the file, whose coordinates are stored shifted into the box
             # (SWIFT's layout) and so come back rounded in the last bit: this run starts from
@@ -544,7 +615,18 @@ def planets_setup(params, device: str | None = None) -> Setup:
         x = body.positions
         v = body.velocities + np.cross(spin, x) + velocity + np.asarray(cfg[k].velocity, dtype=np.float64)
         x = x + centre + np.asarray(cfg[k].position, dtype=np.float64)
-        placed = Body(x, v, body.masses, body.internal_energy, body.smoothing_length, body.entropy, body.gamma_poly, body.radius, False, body.key)
+        placed = Body(
+            x,
+            v,
+            body.masses,
+            body.internal_energy,
+            body.smoothing_length,
+            body.entropy,
+            body.gamma_poly,
+            body.radius,
+            False,
+            body.key,
+        )
         parts.append(_to_internal(placed, units, params.hydro.smoothing))
     n = sum(p.count for p in parts)
     particles = InitialParticles(

@@ -56,10 +56,7 @@ def _check_index(n: float) -> float:
     except (TypeError, ValueError):
         raise ValueError(f"polytropic index n must be a number, got {n!r}") from None
     if not math.isfinite(n) or n < 0.0 or n >= 5.0:
-        raise ValueError(
-            f"polytropic index n = {n!r} is not allowed: need 0 <= n < 5 "
-            "(n >= 5 has no finite surface)"
-        )
+        raise ValueError(f"polytropic index n = {n!r} is not allowed: need 0 <= n < 5 (n >= 5 has no finite surface)")
     return n
 
 
@@ -272,7 +269,7 @@ class Polytrope:
     @property
     def omega(self) -> float:
         """ω = −ξ₁² θ'(ξ₁), so that M = 4π a³ ρ_c ω (dimensionless)."""
-        return float(-self.xi1**2 * self.dtheta[-1])
+        return float(-(self.xi1**2) * self.dtheta[-1])
 
     @property
     def mean_density(self) -> float:
@@ -325,7 +322,7 @@ class Polytrope:
     def _mu_table(self):
         cache = self.__dict__.get("_mu_cache")
         if cache is None:
-            mu = -self.xi**2 * self.dtheta
+            mu = -(self.xi**2) * self.dtheta
             dmu = self.xi**2 * np.maximum(self.theta, 0.0) ** self.n
             cache = (mu, dmu)
             object.__setattr__(self, "_mu_cache", cache)
@@ -389,8 +386,17 @@ def build_polytrope(n: float, mass: float, radius: float, G: float, dxi: float =
     rho_c = M / (4.0 * math.pi * a**3 * omega)
     K = 4.0 * math.pi * g * a**2 * rho_c ** (1.0 - 1.0 / n) / (n + 1.0) if n > 0 else math.nan
     return Polytrope(
-        n=n, mass=M, radius=R, G=g, xi=xi, theta=theta, dtheta=dtheta,
-        xi1=xi1, rho_c=rho_c, K=K, a=a,
+        n=n,
+        mass=M,
+        radius=R,
+        G=g,
+        xi=xi,
+        theta=theta,
+        dtheta=dtheta,
+        xi1=xi1,
+        rho_c=rho_c,
+        K=K,
+        a=a,
     )
 
 

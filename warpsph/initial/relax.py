@@ -31,13 +31,13 @@ from typing import Any
 import numpy as np
 import warp as wp
 
-from warpsph.integrate.integrators import Leapfrog
-from warpsph.kernels import instantiate
 from warpsph.config.params import Params
-from warpsph.model.force_model import ForceModel
 from warpsph.config.preflight import check_steps
-from warpsph.model.state import InitialParticles, ParticleState
+from warpsph.integrate.integrators import Leapfrog
 from warpsph.integrate.stepper import RefitEvery, Stepper
+from warpsph.kernels import instantiate
+from warpsph.model.force_model import ForceModel
+from warpsph.model.state import InitialParticles, ParticleState
 
 
 @wp.kernel
@@ -114,7 +114,12 @@ def relax_body(
     args_const = (s(gamma_poly - 1.0), s(1.0 / (gamma - 1.0)))
 
     def set_adiabat(factor: float) -> None:
-        wp.launch(damp_and_set_adiabat, dim=state.count, inputs=[state.Y, state.density, A, *args_const, s(factor)], device=device)
+        wp.launch(
+            damp_and_set_adiabat,
+            dim=state.count,
+            inputs=[state.Y, state.density, A, *args_const, s(factor)],
+            device=device,
+        )
 
     # density of the initial positions (e does not enter it), then the energy of the adiabat
     model.rhs(state.Y, state.F)
@@ -146,7 +151,9 @@ def relax_body(
         on_step=lambda t, dt: set_adiabat(math.exp(-dt / t_damp)),
         on_output=ask_criterion if criterion is not None else None,
         refit=RefitEvery(0.1 * t_dyn),
-        should_stop=(lambda: verdict.reason if verdict is not None and verdict.stop else None) if criterion is not None else None,
+        should_stop=(lambda: verdict.reason if verdict is not None and verdict.stop else None)
+        if criterion is not None
+        else None,
         label="relaxation step",
     )
     stepper.run()
@@ -175,4 +182,6 @@ def relax_body(
         internal_energy=host["internal_energy"],
         smoothing_length=host["smoothing_length"],
     )
-    return relaxed, RelaxReport(steps, t / t_dyn if t_dyn > 0 else 0.0, rms, r50, r90, host["density"], host["pressure"], verdict)
+    return relaxed, RelaxReport(
+        steps, t / t_dyn if t_dyn > 0 else 0.0, rms, r50, r90, host["density"], host["pressure"], verdict
+    )

@@ -14,6 +14,7 @@ import numpy as np
 
 from warpsph.config.params import SedovBlastParams
 from warpsph.model.state import InitialParticles
+
 from .lattice import cubic_lattice, per_side
 from .smoothing import initial_smoothing_length
 

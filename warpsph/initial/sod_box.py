@@ -23,16 +23,19 @@ import math
 
 import numpy as np
 
-from ..errors import SceneError
 from warpsph.config.params import SodBoxParams
 from warpsph.model.state import InitialParticles
+
+from ..errors import SceneError
 from .smoothing import initial_smoothing_length
 
 
 def _count(length: float, spacing: float, what: str) -> int:
     n = length / spacing
     if abs(n - round(n)) > 1e-6 * max(1.0, n):
-        raise SceneError(f"initial.{what}: {length:g} is not a whole number of lattice spacings ({spacing:.6g}); equal masses need both lattices to tile the box (use a density ratio that is a whole cube, e.g. 8)")
+        raise SceneError(
+            f"initial.{what}: {length:g} is not a whole number of lattice spacings ({spacing:.6g}); equal masses need both lattices to tile the box (use a density ratio that is a whole cube, e.g. 8)"
+        )
     return int(round(n))
 
 
@@ -51,9 +54,14 @@ def sod_box_layout(init: SodBoxParams) -> dict:
     d_left = d_right / ratio
     across_left = _count(L, d_left, "cross_section")
     return {
-        "d_left": d_left, "d_right": d_right, "across_left": across_left, "across_right": across_right,
-        "along_left": _count(len_left, d_left, "x_range"), "along_right": _count(len_right, d_right, "x_range"),
-        "period": (2.0 * (hi - lo), L, L), "box_lo": (lo, 0.0, 0.0),
+        "d_left": d_left,
+        "d_right": d_right,
+        "across_left": across_left,
+        "across_right": across_right,
+        "along_left": _count(len_left, d_left, "x_range"),
+        "along_right": _count(len_right, d_right, "x_range"),
+        "period": (2.0 * (hi - lo), L, L),
+        "box_lo": (lo, 0.0, 0.0),
     }
 
 
@@ -91,7 +99,9 @@ def sod_box(init: SodBoxParams, gamma: float, eta: float) -> tuple[InitialPartic
         raise AssertionError("unequal lattice masses")
     h = initial_smoothing_length(eta, spacing=np.where(is_left, lay["d_left"], lay["d_right"]))
     if 2.0 * h.max() >= 0.5 * min(lay["period"]):
-        raise SceneError(f"initial.particles: the support 2h = {2.0 * h.max():.3g} must be below half the cross section ({0.5 * init.cross_section:g}); use more particles or a wider cross_section")
+        raise SceneError(
+            f"initial.particles: the support 2h = {2.0 * h.max():.3g} must be below half the cross section ({0.5 * init.cross_section:g}); use more particles or a wider cross_section"
+        )
     particles = InitialParticles(
         positions=positions,
         velocities=velocities,

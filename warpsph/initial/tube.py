@@ -32,7 +32,9 @@ def riemann_tube(init: RiemannTubeParams, gamma: float, smoothing_length: float 
     periodic = init.boundary == "periodic"
     # free ends: the lab's layout; periodic: cell-centred (each particle at the centre of its m/rho)
     offset = 0.5 if periodic else 0.0
-    x = np.concatenate([lo + dx_left * (np.arange(n_left) + offset), x0 + dx_right * (np.arange(1, n_right + 1) - offset)])
+    x = np.concatenate(
+        [lo + dx_left * (np.arange(n_left) + offset), x0 + dx_right * (np.arange(1, n_right + 1) - offset)]
+    )
     n = len(x)
     is_left = np.arange(n) < n_left
     sign = np.ones(n)

@@ -52,7 +52,13 @@ class Integrator:
         K = list(stages) + [stages[0]] * (7 - len(stages))
         c = [self.scalar(v) for v in coefficients] + [self.scalar(0.0)] * (7 - len(coefficients))
         dt = self.dt_device if dt is None else dt
-        wp.launch(ik.linear_combination, dim=self.state.count, inputs=[Y0, dt, self.scalar(dt_scale), *K, *c], outputs=[out], device=self.device)
+        wp.launch(
+            ik.linear_combination,
+            dim=self.state.count,
+            inputs=[Y0, dt, self.scalar(dt_scale), *K, *c],
+            outputs=[out],
+            device=self.device,
+        )
 
     def _copy(self, src, dst):
         wp.launch(ik.copy_rows, dim=self.state.count, inputs=[src], outputs=[dst], device=self.device)

@@ -107,7 +107,9 @@ class Stepper:
         return clock.perf_counter() - self._wall0 - self.output_seconds - self.first_step_seconds
 
     def _fail(self, what: str, step: int | None = None):
-        raise NumericalError(f"{self.label} {self.step if step is None else step}, t = {self.time_text(self.t)}: {what}")
+        raise NumericalError(
+            f"{self.label} {self.step if step is None else step}, t = {self.time_text(self.t)}: {what}"
+        )
 
     def run(self) -> str | None:
         """Step until every target is reached (returns None) or should_stop gives a reason

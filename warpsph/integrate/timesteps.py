@@ -67,6 +67,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from warpsph.config.scheme import GravitySteps
 from warpsph.errors import NumericalError
 from warpsph.integrate.integrators import Integrator
 from warpsph.kernels import hydro
@@ -74,7 +75,6 @@ from warpsph.kernels.pairs.limiter import limiter_context, limiter_kernel
 from warpsph.kernels.pairs.pair_kicks import pair_kick_context, pair_kicks_kernel
 from warpsph.kernels.pairs.structs import fill
 from warpsph.kernels.timebins import BinOptions, block_fields, timebin_kernels
-from warpsph.config.scheme import GravitySteps
 
 
 class IndividualLeapfrog(Integrator):
@@ -116,7 +116,9 @@ class IndividualLeapfrog(Integrator):
         self.block_gravity = self.has_gravity and gravity_steps in (GravitySteps.BLOCK, GravitySteps.SPLIT)
         # split: the block's gravity as two half kicks at its ends (module docstring)
         self.split_gravity = self.block_gravity and gravity_steps is GravitySteps.SPLIT
-        self.G = self._zeros() if self.block_gravity else st.F  # g of the block's start; never read without block gravity
+        self.G = (
+            self._zeros() if self.block_gravity else st.F
+        )  # g of the block's start; never read without block gravity
         self.G_new = self._zeros() if self.block_gravity else st.F  # g of the block's end
         self.dt_gravity = st.zeros() if self.block_gravity else None
         self.c_gravity = self.scalar(integrator.gravity_factor)
@@ -189,8 +191,13 @@ class IndividualLeapfrog(Integrator):
         wp.launch(k.clear_gravity, dim=st.count, inputs=[G], device=dev)
         self.model.add_gravity(G)
         wp.launch(k.add_gravity, dim=st.count, inputs=[st.F, G, st.active], device=dev)
-        wp.launch(k.gravity_time_step, dim=st.count, inputs=[st.smoothing_length, G, self.c_gravity],
-                  outputs=[self.dt_gravity], device=dev)
+        wp.launch(
+            k.gravity_time_step,
+            dim=st.count,
+            inputs=[st.smoothing_length, G, self.c_gravity],
+            outputs=[self.dt_gravity],
+            device=dev,
+        )
         self.model.reducer.min(self.dt_gravity, "dt_gravity")
 
     def _finish_launches(self):
@@ -253,7 +260,10 @@ class IndividualLeapfrog(Integrator):
             wp.launch(k.copy_gravity, dim=st.count, inputs=[self.G_new, self.G], device=dev)
         if self.limiter is not None:  # without it bin_floor stays 0 and no particle is woken
             nb, ctx, n = model.neighbour_struct(), self._limiter_context(), st.count
-            model.launcher.split("time_step_limiter", lambda part, parts, dim: wp.launch(self.limiter, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
+            model.launcher.split(
+                "time_step_limiter",
+                lambda part, parts, dim: wp.launch(self.limiter, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev),
+            )
         wp.launch(k.reopen, dim=st.count, inputs=[fields], device=dev)
         if self.pair_kicks is not None:  # the bins are final: each pair's share beyond its members' own kicks
             self._pair_kick_launches()
@@ -273,19 +283,35 @@ class IndividualLeapfrog(Integrator):
             force = model.pair_contexts(self.Y_pred)[1]
             for flag in (0, 1):
                 self._kick_ctx[flag] = fill(
-                    pair_kick_context(self.scalar), p=force.p, f=force, kick_close=self.kick_close, kick_open=self.kick_open,
-                    Y=st.Y, pending=self.pending, F=st.F, G=self.G, block_gravity=int(self.block_gravity), own=flag,
-                    ticks=self.ticks, tick_dt=self.tick_dt,
+                    pair_kick_context(self.scalar),
+                    p=force.p,
+                    f=force,
+                    kick_close=self.kick_close,
+                    kick_open=self.kick_open,
+                    Y=st.Y,
+                    pending=self.pending,
+                    F=st.F,
+                    G=self.G,
+                    block_gravity=int(self.block_gravity),
+                    own=flag,
+                    ticks=self.ticks,
+                    tick_dt=self.tick_dt,
                 )
         nb, ctx, kernel = model.neighbour_struct(), self._kick_ctx[int(own)], self.pair_kicks
-        model.launcher.split("pair_kicks", lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev))
+        model.launcher.split(
+            "pair_kicks",
+            lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev),
+        )
 
     def _limiter_context(self):
         """The limiter's struct: the particle fields of the evaluation at Y_pred, bins, outputs."""
         if self._limiter_ctx is None:
             self._limiter_ctx = fill(
-                limiter_context(self.scalar), p=self.model.pair_contexts(self.Y_pred)[0].p, time_bin=self.time_bin,
-                bin_floor=self.bin_floor, wake=self.wake,
+                limiter_context(self.scalar),
+                p=self.model.pair_contexts(self.Y_pred)[0].p,
+                time_bin=self.time_bin,
+                bin_floor=self.bin_floor,
+                wake=self.wake,
             )
         return self._limiter_ctx
 

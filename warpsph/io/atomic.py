@@ -100,7 +100,7 @@ def _write_all(fd: int, data) -> None:
     """Write every byte of ``data`` to the open file ``fd`` (os.write may write part of it)."""
     view = memoryview(data).cast("B")
     while view:
-        view = view[os.write(fd, view):]
+        view = view[os.write(fd, view) :]
 
 
 @contextlib.contextmanager
@@ -185,4 +185,3 @@ def atomic_hdf5(path: str | os.PathLike, defer: DeferredSync | None = None, **op
         f.close()
         raise
     atomic_write_bytes(path, hdf5_image(f), defer)
-

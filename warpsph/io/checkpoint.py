@@ -27,11 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SceneError
 from warpsph.config.preflight import MAX_OUTPUTS
+from warpsph.config.yaml_safe import short
 from warpsph.model.state import COLUMNS as STATE_COLUMNS
 from warpsph.model.state import ENERGY
-from warpsph.config.yaml_safe import short
+
+from ..errors import SceneError
 from .atomic import atomic_hdf5
 from .hdf5_checks import CheckedFile, check_number, check_values
 from .run_folder import numbered_files, remove_file
@@ -150,13 +151,17 @@ def read_checkpoint(path) -> Checkpoint:
     n = len(arrays["masses"])
     cells = math.prod(scalars["grid_dims"])
     if cells > max(MAX_GRID_CELLS, MAX_GRID_CELLS_PER_PARTICLE * n):
-        raise checked.fail("/Run/@grid_dims", f"{list(scalars['grid_dims'])}: {cells} cells for {n} particles; "
-                           f"at most {max(MAX_GRID_CELLS, MAX_GRID_CELLS_PER_PARTICLE * n)}")
+        raise checked.fail(
+            "/Run/@grid_dims",
+            f"{list(scalars['grid_dims'])}: {cells} cells for {n} particles; "
+            f"at most {max(MAX_GRID_CELLS, MAX_GRID_CELLS_PER_PARTICLE * n)}",
+        )
     return Checkpoint(**scalars, **arrays, path=path)
 
 
 def _run_attributes(checked: CheckedFile) -> dict:
     """The /Run attributes of a checkpoint, each of its type and range."""
+
     def number(name, kinds, low=None, low_open=False, what=""):
         value = checked.attribute("/Run", name, kinds)
         check_number(checked, f"/Run/@{name}", value, low, low_open, what)
@@ -179,7 +184,9 @@ def _run_attributes(checked: CheckedFile) -> dict:
     if len(dims) != 3 or not all(int(d) >= 1 for d in dims):
         raise checked.fail("/Run/@grid_dims", f"{[int(d) for d in dims]}; expected 3 cell counts, each >= 1")
     out["grid_dims"] = tuple(int(d) for d in dims)
-    out["records"] = _records(checked, checked.attribute("/Run", "records", "s", max_bytes=MAX_RECORDS_BYTES), out["output_index"])
+    out["records"] = _records(
+        checked, checked.attribute("/Run", "records", "s", max_bytes=MAX_RECORDS_BYTES), out["output_index"]
+    )
     return out
 
 
@@ -199,7 +206,9 @@ def _records(checked: CheckedFile, text: str, outputs: int) -> list:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise checked.fail(where, f"row {i}: {short(key)} is {short(value)}; every value is a finite number")
     if len(rows) != outputs:
-        raise checked.fail(where, f"{len(rows)} rows, but /Run/@output_index says {outputs} outputs were written (one row each)")
+        raise checked.fail(
+            where, f"{len(rows)} rows, but /Run/@output_index says {outputs} outputs were written (one row each)"
+        )
     return rows
 
 
@@ -233,8 +242,13 @@ def _state_arrays(checked: CheckedFile) -> dict:
         extra[name] = checked.read(extra[name])
         check_values(checked, f"/State/Extra/{name}", extra[name])
     return {
-        "Y": values["Y"], "F": values["F"], "smoothing_length": values["SmoothingLengths"], "masses": values["Masses"],
-        "particle_id": values["ParticleIDs"], "body": body, "extra": extra,
+        "Y": values["Y"],
+        "F": values["F"],
+        "smoothing_length": values["SmoothingLengths"],
+        "masses": values["Masses"],
+        "particle_id": values["ParticleIDs"],
+        "body": body,
+        "extra": extra,
     }
 
 
@@ -256,7 +270,9 @@ def latest_valid(folder) -> Checkpoint:
     raise SceneError(f"{folder}: no readable checkpoint ({problems[0]})")
 
 
-def make_checkpoint(sim, t: float, step: int, next_output: int, output_index: int, records: list, elapsed: float) -> Checkpoint:
+def make_checkpoint(
+    sim, t: float, step: int, next_output: int, output_index: int, records: list, elapsed: float
+) -> Checkpoint:
     """The checkpoint of a running Simulation at internal time ``t`` after ``step`` steps."""
     integ, st, model = sim.integrator, sim.state, sim.model
     return Checkpoint(
@@ -287,7 +303,9 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
     """Put a checkpoint's state into a freshly built Simulation of the same scene."""
     st, integ, model = sim.state, sim.integrator, sim.model
     if ckpt.Y.shape != tuple(st.Y.shape) or ckpt.integrator != integ.name:
-        raise SceneError(f"{ckpt.path}: does not match the scene (particles {ckpt.Y.shape[0]} vs {st.count}, integrator {ckpt.integrator} vs {integ.name})")
+        raise SceneError(
+            f"{ckpt.path}: does not match the scene (particles {ckpt.Y.shape[0]} vs {st.count}, integrator {ckpt.integrator} vs {integ.name})"
+        )
     _check_dimension(ckpt, sim.dimension)
     st.Y.assign(ckpt.Y.astype(st.numpy_type))
     st.F.assign(ckpt.F.astype(st.numpy_type))
@@ -297,7 +315,9 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
         if name not in (ckpt.extra or {}):
             raise SceneError(f"{ckpt.path}: does not match the scene (no {name} in the checkpoint)")
         if ckpt.extra[name].shape != tuple(values.shape):
-            raise SceneError(f"{ckpt.path}: /State/Extra/{name}: shape {ckpt.extra[name].shape}; the scene needs {tuple(values.shape)}")
+            raise SceneError(
+                f"{ckpt.path}: /State/Extra/{name}: shape {ckpt.extra[name].shape}; the scene needs {tuple(values.shape)}"
+            )
         values.assign(ckpt.extra[name].astype(st.numpy_type))
     model.grid.restore(ckpt.grid_dims, ckpt.grid_cell)
     model.grid_arrays()
@@ -315,7 +335,9 @@ def _check_dimension(ckpt: Checkpoint, dimension: int) -> None:
     columns = unused + [3 + c for c in unused]
     for name, rows in (("Y", ckpt.Y), ("F", ckpt.F)):
         if columns and np.any(rows[:, columns] != 0):
-            raise SceneError(f"{ckpt.path}: /State/{name}: non-zero values in columns {columns}, unused in a {dimension}-D run (must be 0)")
+            raise SceneError(
+                f"{ckpt.path}: /State/{name}: non-zero values in columns {columns}, unused in a {dimension}-D run (must be 0)"
+            )
 
 
 def check_next_output(ckpt: Checkpoint, output_times: list, scale: float) -> None:

@@ -29,7 +29,9 @@ class FolderLock:
             fcntl.flock(self.file.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             self.file.close()
-            raise SceneError(f"{folder}: another warpsph process is using this folder (it holds {self.path}); wait for it to end") from None
+            raise SceneError(
+                f"{folder}: another warpsph process is using this folder (it holds {self.path}); wait for it to end"
+            ) from None
         except OSError:  # a file system without locks (some network mounts): go on unlocked
             pass
 

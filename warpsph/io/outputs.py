@@ -32,13 +32,18 @@ import numpy as np
 
 from ..errors import OutputError
 from .atomic import DeferredSync, atomic_write_text
-from .run_folder import remove_stale_temporaries
 from .lock import FolderLock
 from .run_folder import (
-    RENDER_OUTPUTS, RUN_LAYOUT, numbered_files, read_marker, remove_file, remove_outputs, write_marker,
+    RENDER_OUTPUTS,
+    RUN_LAYOUT,
+    numbered_files,
+    read_marker,
+    remove_file,
+    remove_outputs,
+    remove_stale_temporaries,
+    write_marker,
 )
 from .snapshot import SnapshotWriter
-
 
 #: wall seconds between rewrites of frames.pvd and diagnostics.csv (see the module docstring)
 INDEX_INTERVAL_S = 1.0
@@ -234,7 +239,7 @@ class OutputWriter:
         fields = list(self.rows[0].keys())
         if not self.csv_lines:
             self.csv_lines.append(_csv_line(fields))
-        for row in self.rows[len(self.csv_lines) - 1:]:
+        for row in self.rows[len(self.csv_lines) - 1 :]:
             self.csv_lines.append(_csv_line([_csv_value(row.get(k, "")) for k in fields]))
         atomic_write_text(self.out_dir / "diagnostics.csv", "".join(self.csv_lines), self.deferred)
 

@@ -82,8 +82,15 @@ def _names(files: tuple, temporaries: tuple, temporaries_of: tuple | None = None
 
 RUN_LAYOUT = Layout(
     "run",
-    files=(r"frames\.pvd", r"summary\.json", r"diagnostics\.csv", r"diagnostics\.png", r"scene\.yaml",
-           r"movie\.(?:mp4|gif)", r"profiles\.png"),  # the last two: render's
+    files=(
+        r"frames\.pvd",
+        r"summary\.json",
+        r"diagnostics\.csv",
+        r"diagnostics\.png",
+        r"scene\.yaml",
+        r"movie\.(?:mp4|gif)",
+        r"profiles\.png",
+    ),  # the last two: render's
     folders={
         "frames": rf"frame_{_N5}\.vtp",
         "snapshots": rf"snapshot_{_N5}\.hdf5",
@@ -167,8 +174,10 @@ def _link_refusal(path: Path) -> SceneError:
         target = f" (to {os.readlink(path)})"
     except OSError:
         target = ""
-    return SceneError(f"{path}: is a symbolic link{target}; warpsph writes and removes nothing through a link "
-                      "(remove the link, or choose another folder)")
+    return SceneError(
+        f"{path}: is a symbolic link{target}; warpsph writes and removes nothing through a link "
+        "(remove the link, or choose another folder)"
+    )
 
 
 def check_folder_itself(folder: Path, what: str) -> bool:
@@ -177,8 +186,10 @@ def check_folder_itself(folder: Path, what: str) -> bool:
     if st is None:
         return False
     if stat.S_ISLNK(st.st_mode):
-        raise SceneError(f"{folder}: the {what} is a symbolic link (to {os.readlink(folder)}); give the folder "
-                         f"itself: {folder.resolve()}")
+        raise SceneError(
+            f"{folder}: the {what} is a symbolic link (to {os.readlink(folder)}); give the folder "
+            f"itself: {folder.resolve()}"
+        )
     if not stat.S_ISDIR(st.st_mode):
         raise SceneError(f"{folder}: exists and is not a folder")
     return True
@@ -228,9 +239,11 @@ def check_new_folder(folder, layout: Layout, overwrite: bool, what: str) -> None
         return
     if kind is None:
         again = "" if overwrite else " (--overwrite would not apply either)"
-        raise SceneError(f"{folder}: {what} exists and is not empty, and is not a warpsph {layout.kind} folder "
-                         f"(it has no {MARKER}; folders from before warpsph marked them have none){again}; "
-                         "choose another --out, or empty or delete the folder yourself")
+        raise SceneError(
+            f"{folder}: {what} exists and is not empty, and is not a warpsph {layout.kind} folder "
+            f"(it has no {MARKER}; folders from before warpsph marked them have none){again}; "
+            "choose another --out, or empty or delete the folder yourself"
+        )
     if not overwrite:
         raise SceneError(f"{folder}: {what} exists and is not empty (choose another --out or pass --overwrite)")
     check_no_links(folder, layout)
@@ -341,8 +354,9 @@ def _clear_points(study_fd: int, study: Path) -> list[Path]:
         if pfd is None:
             return removed
         with os.scandir(pfd) as entries:
-            names = sorted(e.name for e in entries
-                           if POINT_FOLDER.fullmatch(e.name) and e.is_dir(follow_symlinks=False))
+            names = sorted(
+                e.name for e in entries if POINT_FOLDER.fullmatch(e.name) and e.is_dir(follow_symlinks=False)
+            )
         for name in names:
             where = study / POINTS / name
             with _opened(name, dir_fd=pfd) as fd:

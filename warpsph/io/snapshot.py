@@ -52,7 +52,12 @@ DATASETS = {
     "Coordinates": ("positions", (0, 1, 0, 0, 0), 1.0, "Positions of the particles (warpsph position + Header/Shift)"),
     "Velocities": ("velocities", (0, 1, -1, 0, 0), 0.0, "Velocities of the particles"),
     "Masses": ("masses", (1, 0, 0, 0, 0), 0.0, "Masses of the particles"),
-    "SmoothingLengths": ("smoothing_length", (0, 1, 0, 0, 0), 1.0, "Smoothing lengths h of the particles (kernel support 2h for the cubic spline)"),
+    "SmoothingLengths": (
+        "smoothing_length",
+        (0, 1, 0, 0, 0),
+        1.0,
+        "Smoothing lengths h of the particles (kernel support 2h for the cubic spline)",
+    ),
     "InternalEnergies": ("internal_energy", (0, 2, -2, 0, 0), "u", "Thermal energies per unit mass of the particles"),
     "Densities": ("density", (1, -3, 0, 0, 0), -3.0, "Densities of the particles"),
     "Pressures": ("pressure", (1, -1, -2, 0, 0), "p", "Pressures of the particles"),
@@ -148,11 +153,15 @@ def _dataset(part, name, data, exponents, a_exponent, description, cgs, cache: d
     _string_attr(ds, "Lossy compression filter", "None")
     factor = float(np.prod([cgs[s] ** e for s, e in zip(_BASE, exponents)]))
     _array_attr(ds, "Conversion factor to CGS (not including cosmological corrections)", factor, np.float64)
-    _array_attr(ds, "Conversion factor to physical CGS (including cosmological corrections)", factor, np.float64)  # a = 1
+    _array_attr(
+        ds, "Conversion factor to physical CGS (including cosmological corrections)", factor, np.float64
+    )  # a = 1
     _string_attr(ds, "Description", description)
 
 
-def _run_groups(scene_data: dict, dimension: int, gamma: float, periodic: bool, internal_cgs: dict, scene_cgs: dict) -> "Layout":
+def _run_groups(
+    scene_data: dict, dimension: int, gamma: float, periodic: bool, internal_cgs: dict, scene_cgs: dict
+) -> "Layout":
     """The groups that are the same in every snapshot of a run (Code ... Parameters), in order."""
     from ..version import __version__
 
@@ -167,8 +176,12 @@ def _run_groups(scene_data: dict, dimension: int, gamma: float, periodic: bool, 
     _array_attr(cosmology, "Redshift", 0.0, np.float64)
     _array_attr(cosmology, "Scale-factor", 1.0, np.float64)
     policy = f.create_group("Policy")
-    for name, on in (("hydro", True), ("self gravity", scene_data.get("gravity") is not None),
-                     ("external gravity", False), ("cosmological integration", False)):
+    for name, on in (
+        ("hydro", True),
+        ("self gravity", scene_data.get("gravity") is not None),
+        ("external gravity", False),
+        ("cosmological integration", False),
+    ):
         _array_attr(policy, name, int(on), np.int32)
     hydro = f.create_group("HydroScheme")
     _array_attr(hydro, "Adiabatic index", gamma, np.float32)
@@ -185,7 +198,15 @@ def _run_groups(scene_data: dict, dimension: int, gamma: float, periodic: bool, 
     return f
 
 
-def snapshot_layout(particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None, cache: dict | None = None) -> "Layout":
+def snapshot_layout(
+    particles: dict,
+    time: float,
+    dimension: int,
+    units,
+    scene_data: dict,
+    diagnostics: dict | None = None,
+    cache: dict | None = None,
+) -> "Layout":
     """What one snapshot holds (groups, attributes, datasets), before it is written;
     ``particles`` holds host arrays in scene units (keys of DATASETS). ``cache`` (a dict kept
     over a run's snapshots): the parts that do not change are built once and shared."""
@@ -236,7 +257,16 @@ def snapshot_layout(particles: dict, time: float, dimension: int, units, scene_d
         _dataset(part, name, data, exponents, a_exp, description, scene_cgs, cache)
     if particles.get("body") is not None:
         key, exponents, a_exp, description = BODY_IDS
-        _dataset(part, "BodyIDs", np.asarray(particles["body"], dtype=np.int32), exponents, a_exp, description, scene_cgs, cache)
+        _dataset(
+            part,
+            "BodyIDs",
+            np.asarray(particles["body"], dtype=np.int32),
+            exponents,
+            a_exp,
+            description,
+            scene_cgs,
+            cache,
+        )
     if diagnostics:
         diag = f.create_group("Diagnostics")
         for key, value in diagnostics.items():
@@ -244,7 +274,9 @@ def snapshot_layout(particles: dict, time: float, dimension: int, units, scene_d
     return f
 
 
-def write_snapshot(path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
+def write_snapshot(
+    path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None
+) -> None:
     """Write one snapshot; ``particles`` holds host arrays in scene units (keys of DATASETS)."""
     atomic_write_bytes(path, snapshot_layout(particles, time, dimension, units, scene_data, diagnostics).image())
 
@@ -264,7 +296,16 @@ class SnapshotWriter:
         self._last: tuple[Layout, bytes, dict] | None = None
         self._cache: dict = {}  # snapshot_layout's unchanging parts
 
-    def write(self, path, particles: dict, time: float, dimension: int, units, scene_data: dict, diagnostics: dict | None = None) -> None:
+    def write(
+        self,
+        path,
+        particles: dict,
+        time: float,
+        dimension: int,
+        units,
+        scene_data: dict,
+        diagnostics: dict | None = None,
+    ) -> None:
         layout = snapshot_layout(particles, time, dimension, units, scene_data, diagnostics, self._cache)
         image = None
         if self._last is not None:
@@ -297,7 +338,12 @@ def data_offsets(image: bytes, layout: "Layout") -> dict:
                 continue
             dataset = h5py.h5d.open(gid, name.encode())
             offset, data = dataset.get_offset(), member.data
-            if offset is not None and dataset.dtype == data.dtype and data.dtype.byteorder in "<=|" and dataset.get_storage_size() == data.nbytes:
+            if (
+                offset is not None
+                and dataset.dtype == data.dtype
+                and data.dtype.byteorder in "<=|"
+                and dataset.get_storage_size() == data.nbytes
+            ):
                 offsets[here] = offset
 
     try:
@@ -381,7 +427,7 @@ class Layout:
             key = path if attribute is None else (path, attribute)
             if key in offsets:
                 data = value.tobytes() if attribute is None else _attribute_bytes(value)
-                patched[offsets[key]:offsets[key] + len(data)] = data
+                patched[offsets[key] : offsets[key] + len(data)] = data
             else:
                 through_hdf5.append((path, attribute, value))
         if not through_hdf5:
@@ -423,7 +469,7 @@ def _changes(new, old, path: tuple, out: list) -> bool:
         return True
     if type(new) is not type(old) or new.attrs.keys() != old.attrs.keys():
         return False
-    for name, value in (() if new.attrs is old.attrs else new.attrs.items()):
+    for name, value in () if new.attrs is old.attrs else new.attrs.items():
         before = old.attrs[name]
         if not _same_value(value, before):
             if not _overwritable(value, before):
@@ -477,13 +523,13 @@ def _learn_attribute_offsets(image: bytes, result: bytes, before: "Layout", chan
         places = []
         start = result.find(new)
         while start >= 0 and len(places) < 2:
-            if image[start:start + len(old)] == old:
+            if image[start : start + len(old)] == old:
                 places.append(start)
             start = result.find(new, start + 1)
         if len(places) != 1:
             return
         found[(path, attribute)] = places[0]
-        covered[places[0]:places[0] + len(new)] = True
+        covered[places[0] : places[0] + len(new)] = True
     if not np.any(changed & ~covered):
         offsets.update(found)
 
@@ -574,7 +620,11 @@ def read_snapshot(path) -> dict:
             rule, what = _RULES.get(name, (None, ""))
             check_values(checked, f"/PartType0/{name}", data, rule, what)
             if name == "Coordinates" and shift is not None:
-                data = (data - shift[: data.shape[1]].astype(data.dtype)) if data.ndim == 2 else data - data.dtype.type(shift[0])
+                data = (
+                    (data - shift[: data.shape[1]].astype(data.dtype))
+                    if data.ndim == 2
+                    else data - data.dtype.type(shift[0])
+                )
             out[key] = data
         out["body"] = None
         if body is not None:

@@ -89,7 +89,9 @@ def _positions(positions) -> np.ndarray:
     return pos
 
 
-def write_vtp(path, positions, point_data: Mapping[str, np.ndarray], time: float, defer: DeferredSync | None = None) -> None:
+def write_vtp(
+    path, positions, point_data: Mapping[str, np.ndarray], time: float, defer: DeferredSync | None = None
+) -> None:
     """Write particles as a VTK XML PolyData file (``.vtp``), atomically.
 
     Parameters

@@ -15,7 +15,9 @@ from . import instantiate
 
 
 @wp.kernel
-def gather_cell_order(grid: wp.uint64, points: wp.array(dtype=Any), order: wp.array(dtype=wp.int32), sorted_points: wp.array(dtype=Any)):
+def gather_cell_order(
+    grid: wp.uint64, points: wp.array(dtype=Any), order: wp.array(dtype=wp.int32), sorted_points: wp.array(dtype=Any)
+):
     """order[k] = the k-th particle in the grid's cell order; sorted_points[k] its position."""
     k = wp.tid()
     i = wp.hash_grid_point_id(grid, k)
@@ -145,7 +147,9 @@ def cullen_dehnen_update(
 
 
 @wp.kernel
-def bin_max_h(points: wp.array(dtype=Any), h: wp.array(dtype=Any), inv_cell: Any, n_bins: int, bin_h: wp.array(dtype=Any)):
+def bin_max_h(
+    points: wp.array(dtype=Any), h: wp.array(dtype=Any), inv_cell: Any, n_bins: int, bin_h: wp.array(dtype=Any)
+):
     """bin_h[b] = max h_i over the particles in bin b = floor(x_i / cell) mod n_bins (1-D; bin_h
     zeroed before). The max of floats is exact in any order, so the result is deterministic."""
     i = wp.tid()

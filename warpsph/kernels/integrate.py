@@ -46,7 +46,13 @@ def linear_combination(
 
 
 @wp.kernel
-def kick(Y: wp.array2d(dtype=Any), F: wp.array2d(dtype=Any), dt: wp.array(dtype=Any), dt_scale: Any, Yout: wp.array2d(dtype=Any)):
+def kick(
+    Y: wp.array2d(dtype=Any),
+    F: wp.array2d(dtype=Any),
+    dt: wp.array(dtype=Any),
+    dt_scale: Any,
+    Yout: wp.array2d(dtype=Any),
+):
     """Velocity and energy update Yout[3:7] = Y[3:7] + dt_scale dt[0] F[3:7]; positions copied
     (leapfrog K)."""
     i = wp.tid()

@@ -61,8 +61,8 @@ def courant_time_step(
 ):
     """Per-particle step limit (Monaghan 1992; docs/physics.md "Time step"):
 
-        dt_cfl   = C_cour h_i / (c_i + 1.2 (alpha c_i + beta max_j |phi_ij|))   (adiabatic c_i)
-        dt_force = C_force sqrt(h_i / |a_i|)
+    dt_cfl   = C_cour h_i / (c_i + 1.2 (alpha c_i + beta max_j |phi_ij|))   (adiabatic c_i)
+    dt_force = C_force sqrt(h_i / |a_i|)
     """
     i = wp.tid()
     hi = h[i]

@@ -36,7 +36,6 @@ struct. All kernels of one option set and precision are one Warp module, named b
 module's compilation has a fixed cost of seconds on a CPU, so a scene pays for one.
 """
 
-
 import functools
 from dataclasses import dataclass
 

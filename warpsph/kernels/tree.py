@@ -278,7 +278,10 @@ def tree_kernels(correction: bool, scalar, fixed: bool = False):
 
     @wp.kernel(module=module)
     def morton_codes(
-        points: wp.array(dtype=Any), box: wp.array(dtype=Any), keys: wp.array(dtype=wp.int64), values: wp.array(dtype=wp.int32)
+        points: wp.array(dtype=Any),
+        box: wp.array(dtype=Any),
+        keys: wp.array(dtype=wp.int64),
+        values: wp.array(dtype=wp.int32),
     ):
         """keys[i] = Morton key of particle i in the cube of side max(box extent) at box lo; values[i] = i."""
         i = wp.tid()
@@ -675,8 +678,16 @@ def tree_kernels(correction: bool, scalar, fixed: bool = False):
             potential[i] = G * pot[p]
 
     kernels = TreeKernels(
-        bbox_chunks, bbox_final, morton_codes, gather_sorted, radix_tree, node_moments, clear_groups, mark_groups,
-        sorted_zeta_over_omega, tree_gravity,
+        bbox_chunks,
+        bbox_final,
+        morton_codes,
+        gather_sorted,
+        radix_tree,
+        node_moments,
+        clear_groups,
+        mark_groups,
+        sorted_zeta_over_omega,
+        tree_gravity,
     )
     for kernel in vars(kernels).values():
         if kernel.is_generic:

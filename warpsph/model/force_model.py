@@ -34,17 +34,17 @@ import math
 import numpy as np
 import warp as wp
 
-from warpsph.model.fields import Fields, hydro_fields
+from warpsph.config.params import Params
+from warpsph.config.scheme import HydroScheme
+from warpsph.config.units import Units
 from warpsph.kernels import hydro, pairs
 from warpsph.kernels import reduce as reduce_kernels
+from warpsph.model.fields import Fields, hydro_fields
 from warpsph.model.neighbours import NeighbourGrid
 from warpsph.model.parallel import Launcher, pair_candidates
 from warpsph.model.reduction import Reducer
-from warpsph.config.params import Params
-from warpsph.config.scheme import HydroScheme
-from warpsph.terms import Term, TermSetup, wanted_terms
 from warpsph.model.state import ParticleState
-from warpsph.config.units import Units
+from warpsph.terms import Term, TermSetup, wanted_terms
 
 
 class SchemeKernels:
@@ -130,13 +130,20 @@ class ForceModel:
         self.h_max_slot = Reducer.SLOTS.index("h_max")
         # 2-D/3-D adaptive h: grouped grids per h level, for the neighbours of larger h
         self.grid = NeighbourGrid(
-            state.count, state.dimension, self.device, s, levels=scheme.levels, support=scheme.support,
-            points=state.points, h=state.smoothing_length,
+            state.count,
+            state.dimension,
+            self.device,
+            s,
+            levels=scheme.levels,
+            support=scheme.support,
+            points=state.points,
+            h=state.smoothing_length,
         )
         self.kernels = SchemeKernels(scheme, s)
         self._nb, self._nb_version, self._context_cache = None, None, {}
-        setup = TermSetup(params, scheme, state, fields, self.launcher, self.grid, dict(internal or {}),
-                          units or Units())
+        setup = TermSetup(
+            params, scheme, state, fields, self.launcher, self.grid, dict(internal or {}), units or Units()
+        )
         terms = [cls.build(setup) for cls in term_classes]
         for term in terms:
             for name, array in term.checkpoint_state().items():
@@ -213,18 +220,37 @@ class ForceModel:
             return
         if scheme.dimension > 1:
             # the density passes marked every particle with the h of each support containing it
-            wp.launch(hydro.reach_combine, dim=n, inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]],
-                      outputs=[reach], device=dev)
+            wp.launch(
+                hydro.reach_combine,
+                dim=n,
+                inputs=[st.smoothing_length, self.reach_parts, self.reach_parts.shape[0]],
+                outputs=[reach],
+                device=dev,
+            )
             return
         # 1-D: the bins' max h on one thread (an atomic max into shared bins: Warp's CPU
         # atomics are not atomic across host threads), then the reach of each particle
         wp.launch(hydro.fill_values, dim=self.bin_count, inputs=[self.bin_h, s(0.0)], device=dev)
-        wp.launch(hydro.bin_max_h, dim=n, inputs=[st.points, st.smoothing_length, s(1.0 / self.bin_cell), self.bin_count], outputs=[self.bin_h], device=dev)
+        wp.launch(
+            hydro.bin_max_h,
+            dim=n,
+            inputs=[st.points, st.smoothing_length, s(1.0 / self.bin_cell), self.bin_count],
+            outputs=[self.bin_h],
+            device=dev,
+        )
         with self.launcher.rows():
             self.launcher.row_launch(
                 hydro.neighbour_reach,
-                inputs=[st.points, st.smoothing_length, self.reducer.slots, self.h_max_slot, s(self.bin_cell), self.bin_count,
-                        s(scheme.support), self.bin_h],
+                inputs=[
+                    st.points,
+                    st.smoothing_length,
+                    self.reducer.slots,
+                    self.h_max_slot,
+                    s(self.bin_cell),
+                    self.bin_count,
+                    s(scheme.support),
+                    self.bin_h,
+                ],
                 outputs=[reach],
             )
 
@@ -261,24 +287,49 @@ class ForceModel:
             return found
         st, s, fill, f = self.state, self.state.scalar, pairs.fill, self.fields
         p = fill(
-            pairs.particles(s), points=st.points, Y=Y, mass=st.mass, h=st.smoothing_length, density=st.density,
-            pressure=st.pressure, p_over_rho2=st.p_over_rho2, sound_speed=st.sound_speed, omega=st.omega, active=st.active,
+            pairs.particles(s),
+            points=st.points,
+            Y=Y,
+            mass=st.mass,
+            h=st.smoothing_length,
+            density=st.density,
+            pressure=st.pressure,
+            p_over_rho2=st.p_over_rho2,
+            sound_speed=st.sound_speed,
+            omega=st.omega,
+            active=st.active,
         )
         solve = {}
         if self.scheme.adaptive_h:
-            solve = dict(eta=self.eta, h_min=s(0.0), h_max_allowed=s(1.0e30), tolerance=self.h_tolerance,
-                         max_iterations=self.h_iterations, iterations=f.iterations)
+            solve = dict(
+                eta=self.eta,
+                h_min=s(0.0),
+                h_max_allowed=s(1.0e30),
+                tolerance=self.h_tolerance,
+                max_iterations=self.h_iterations,
+                iterations=f.iterations,
+            )
         dens = fill(pairs.density_context(s), p=p, reach_parts=self.reach_parts, zeta=f.get("zeta"), **solve)
         force = fill(
-            pairs.force_context(s), p=p, alpha=self.alpha, beta=self.beta, visc_eps=self.visc_eps,
-            visc_c_factor=self.visc_c_factor, alpha_u=self.alpha_u, viscous_phi_max=st.viscous_phi_max,
-            alpha_particle=f.get("alpha"), div_v=f.get("div_v"), v_signal=f.get("v_signal"), halo=f.get("halo"),
+            pairs.force_context(s),
+            p=p,
+            alpha=self.alpha,
+            beta=self.beta,
+            visc_eps=self.visc_eps,
+            visc_c_factor=self.visc_c_factor,
+            alpha_u=self.alpha_u,
+            viscous_phi_max=st.viscous_phi_max,
+            alpha_particle=f.get("alpha"),
+            div_v=f.get("div_v"),
+            v_signal=f.get("v_signal"),
+            halo=f.get("halo"),
             balsara=f.balsara if self.scheme.balsara else None,
         )
         grad = None
         if self.scheme.velocity_gradients:
-            grad = fill(pairs.gradient_context(s), p=p, div_old=f.div_v_old, balsara=f.balsara,
-                        limiter=f.gradient_limiter)
+            grad = fill(
+                pairs.gradient_context(s), p=p, div_old=f.div_v_old, balsara=f.balsara, limiter=f.gradient_limiter
+            )
         found = self._context_cache[key] = (dens, force, grad)
         return found
 
@@ -293,14 +344,30 @@ class ForceModel:
         dens, force, grad = self.pair_contexts(Y)
         split = self.launcher.split
         if self.scheme.marks:
-            wp.launch(hydro.fill_values, dim=self.reach_parts_flat.shape[0], inputs=[self.reach_parts_flat, st.scalar(0.0)], device=dev)
-        split("density", lambda part, parts, dim: wp.launch(kernels.density, dim=dim, inputs=[part, parts, n, nb, dens], device=dev))
+            wp.launch(
+                hydro.fill_values,
+                dim=self.reach_parts_flat.shape[0],
+                inputs=[self.reach_parts_flat, st.scalar(0.0)],
+                device=dev,
+            )
+        split(
+            "density",
+            lambda part, parts, dim: wp.launch(kernels.density, dim=dim, inputs=[part, parts, n, nb, dens], device=dev),
+        )
         self._after_density(Y)
         if self.scheme.velocity_gradients:
-            split("gradients", lambda part, parts, dim: wp.launch(kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev))
+            split(
+                "gradients",
+                lambda part, parts, dim: wp.launch(
+                    kernels.gradients, dim=dim, inputs=[part, parts, n, nb, grad], device=dev
+                ),
+            )
         if force.F is not F:
             force.F = F
-        split("forces", lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force], device=dev))
+        split(
+            "forces",
+            lambda part, parts, dim: wp.launch(kernels.forces, dim=dim, inputs=[part, parts, n, nb, force], device=dev),
+        )
         for term in self._accumulate_all if gravity else self._accumulate_short:
             term.accumulate(F)
 
@@ -311,14 +378,25 @@ class ForceModel:
         # on one thread: split, these two short launches would save less than the hand-off costs
         if self.scheme.adaptive_h:
             self.reducer.max(st.smoothing_length, "h_max")
-        wp.launch(hydro.ideal_gas_eos, dim=n, inputs=[Y, st.density, self.gamma], outputs=[st.pressure, st.sound_speed, st.p_over_rho2], device=dev)
+        wp.launch(
+            hydro.ideal_gas_eos,
+            dim=n,
+            inputs=[Y, st.density, self.gamma],
+            outputs=[st.pressure, st.sound_speed, st.p_over_rho2],
+            device=dev,
+        )
         if self.scheme.reach:
             self._reach_launches()
         self.grid.sort_h(st.smoothing_length)
         if self.scheme.levels:
             lv = self.grid.levels
-            wp.launch(hydro.h_levels, dim=n, inputs=[st.smoothing_length, lv.caps, self.scheme.levels], outputs=[lv.groups],
-                      device=dev)
+            wp.launch(
+                hydro.h_levels,
+                dim=n,
+                inputs=[st.smoothing_length, lv.caps, self.scheme.levels],
+                outputs=[lv.groups],
+                device=dev,
+            )
             lv.build(st.points)
 
     def pairs_at(self, Y: wp.array) -> None:
@@ -362,7 +440,16 @@ class ForceModel:
         with launcher.rows():
             launcher.row_launch(
                 reduce_kernels.courant_time_step,
-                inputs=[st.smoothing_length, st.sound_speed, st.viscous_phi_max, F, self.alpha, self.beta, self.c_courant, self.c_force],
+                inputs=[
+                    st.smoothing_length,
+                    st.sound_speed,
+                    st.viscous_phi_max,
+                    F,
+                    self.alpha,
+                    self.beta,
+                    self.c_courant,
+                    self.c_force,
+                ],
                 outputs=[st.dt_limit],
             )
             launcher.row_reduce(self.reducer, st.dt_limit, reduce_kernels.OP_MIN, "dt")

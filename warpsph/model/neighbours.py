@@ -38,7 +38,17 @@ _MAX_CELLS = 1 << 24
 class NeighbourGrid:
     """Hash grid over particle positions; rebuilt from the positions before every force pass."""
 
-    def __init__(self, particle_count: int, dimension: int, device, scalar_type, levels: int = 0, support: float = 2.0, points=None, h=None):
+    def __init__(
+        self,
+        particle_count: int,
+        dimension: int,
+        device,
+        scalar_type,
+        levels: int = 0,
+        support: float = 2.0,
+        points=None,
+        h=None,
+    ):
         """``levels`` > 0 also keeps that many grouped grids for the h levels (see LevelGrids);
         ``support`` is the kernel's support radius / h. In 1-D, below CELL_ORDER_ABOVE particles
         (or when ``points``/``h``, the arrays the grid will be built from, are not given) there is
@@ -104,7 +114,9 @@ class NeighbourGrid:
         )
         if not keep:
             # headroom so that a slowly expanding box does not reallocate at every output
-            dims = tuple(min(d + max(1, d // 4), d * 2) if d > 1 else 1 for d in dims) if self.dims is not None else dims
+            dims = (
+                tuple(min(d + max(1, d // 4), d * 2) if d > 1 else 1 for d in dims) if self.dims is not None else dims
+            )
             while dims[0] * dims[1] * dims[2] > cap:
                 dims = tuple(max(1, (d + 1) // 2) for d in dims)
             self.grid = wp.HashGrid(*dims, device=self.device, dtype=self.scalar_type)
@@ -117,7 +129,11 @@ class NeighbourGrid:
         shortest = min(p for p in period if p > 0.0)
         n_cells = max(1, int(math.floor(shortest / support_radius)))
         axis0 = next(a for a, p in enumerate(period) if p == shortest)
-        if self.cell_size is not None and self.dims is not None and math.isclose(self.dims[axis0] * self.cell_size, shortest, rel_tol=1e-12):
+        if (
+            self.cell_size is not None
+            and self.dims is not None
+            and math.isclose(self.dims[axis0] * self.cell_size, shortest, rel_tol=1e-12)
+        ):
             if 0.8 < (shortest / n_cells) / self.cell_size < 1.25:
                 n_cells = int(round(shortest / self.cell_size))  # close enough: keep the cell (and the captured graphs)
         cell = shortest / n_cells
@@ -128,7 +144,9 @@ class NeighbourGrid:
             if period[axis] > 0.0:
                 multiple = period[axis] / shortest
                 if abs(multiple - round(multiple)) > 1e-9 * multiple:
-                    raise ValueError(f"periodic lengths must be whole multiples of the shortest ({shortest:g}), got {period[axis]:g} along axis {axis}")
+                    raise ValueError(
+                        f"periodic lengths must be whole multiples of the shortest ({shortest:g}), got {period[axis]:g} along axis {axis}"
+                    )
                 dims[axis] = int(round(multiple)) * n_cells
             else:
                 dims[axis] = max(1, int(math.ceil(extent[axis] / cell)) + 1)
@@ -168,7 +186,13 @@ class NeighbourGrid:
         self.grid.build(points, self.cell_size)
         if not self.cell_ordered:
             return
-        wp.launch(hydro.gather_cell_order, dim=self.particle_count, inputs=[self.id, points], outputs=[self.order, self.sorted_points], device=self.device)
+        wp.launch(
+            hydro.gather_cell_order,
+            dim=self.particle_count,
+            inputs=[self.id, points],
+            outputs=[self.order, self.sorted_points],
+            device=self.device,
+        )
         self.sorted_grid.build(self.sorted_points, self.cell_size)
 
     def sort_h(self, h: wp.array) -> None:
@@ -177,7 +201,13 @@ class NeighbourGrid:
 
         if not self.cell_ordered:
             return
-        wp.launch(hydro.gather_values, dim=self.particle_count, inputs=[self.order, h], outputs=[self.sorted_h], device=self.device)
+        wp.launch(
+            hydro.gather_values,
+            dim=self.particle_count,
+            inputs=[self.order, h],
+            outputs=[self.sorted_h],
+            device=self.device,
+        )
 
     @property
     def id(self):
@@ -234,7 +264,8 @@ class LevelGrids:
                 n_level = max(1, int(n // scale))
                 level_cell = float(cell) * n / n_level
                 level_dims = tuple(
-                    (d // n) * n_level if p else (max(1, int(math.ceil(d * cell / level_cell))) if d > 1 else 1) for d, p in zip(dims, periodic)
+                    (d // n) * n_level if p else (max(1, int(math.ceil(d * cell / level_cell))) if d > 1 else 1)
+                    for d, p in zip(dims, periodic)
                 )
             else:
                 level_cell = float(cell) * scale

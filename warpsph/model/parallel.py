@@ -32,9 +32,9 @@ from typing import NamedTuple
 
 import warp as wp
 
-from warpsph.model import reduction
 from warpsph.config.gravity_method import resolve_method
 from warpsph.kernels.split import SPLIT_BLOCK
+from warpsph.model import reduction
 
 #: Split pair loops from this many particles on, for a 1-D tube's ~21 pair candidates per
 #: particle. A split phase costs about 60 us of hand-off on this project's CPU; a density pass
@@ -93,7 +93,13 @@ class RowLaunch(NamedTuple):
             wp.launch(self.kernel, dim=n, inputs=self.inputs, outputs=self.outputs, device=device)
             return
         view = lambda x: x[first:last] if isinstance(x, wp.array) and x.shape[0] == n else x  # noqa: E731
-        wp.launch(self.kernel, dim=last - first, inputs=[view(x) for x in self.inputs], outputs=[view(x) for x in self.outputs], device=device)
+        wp.launch(
+            self.kernel,
+            dim=last - first,
+            inputs=[view(x) for x in self.inputs],
+            outputs=[view(x) for x in self.outputs],
+            device=device,
+        )
 
     def final(self) -> None:
         """Nothing after the segment."""
@@ -125,7 +131,11 @@ class Launcher:
         self.device = wp.get_device(device)
         self.count = int(count)
         if threads is None:
-            threads = available_threads() if self.device.is_cpu and self.count * candidates >= SPLIT_ABOVE * TUBE_CANDIDATES else 1
+            threads = (
+                available_threads()
+                if self.device.is_cpu and self.count * candidates >= SPLIT_ABOVE * TUBE_CANDIDATES
+                else 1
+            )
         self.parts = max(1, min(int(threads), (self.count + SPLIT_BLOCK - 1) // SPLIT_BLOCK))
         self.max_parts = self.parts
         self._pool = ThreadPoolExecutor(self.parts - 1, thread_name_prefix="warpsph") if self.parts > 1 else None

@@ -42,7 +42,12 @@ class Reducer:
 
     def final(self, op: int, slot: str) -> None:
         """Fold the slot's partials into the slot."""
-        wp.launch(rk.reduce_final, dim=1, inputs=[self.partials[slot], self.n_chunks, op, self.slots, self.SLOTS.index(slot)], device=self.device)
+        wp.launch(
+            rk.reduce_final,
+            dim=1,
+            inputs=[self.partials[slot], self.n_chunks, op, self.slots, self.SLOTS.index(slot)],
+            device=self.device,
+        )
 
     def _run(self, values: wp.array, op: int, slot: str) -> None:
         self.chunks(values, op, slot)

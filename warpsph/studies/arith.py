@@ -66,7 +66,9 @@ def _parse(text: str) -> ast.AST:
     try:
         return ast.parse(text.strip(), mode="eval").body
     except SyntaxError:
-        raise ExpressionError(f"cannot parse {text!r} (numbers, dotted keys, + - * / ** %, parentheses, {', '.join(_FUNCTIONS)})") from None
+        raise ExpressionError(
+            f"cannot parse {text!r} (numbers, dotted keys, + - * / ** %, parentheses, {', '.join(_FUNCTIONS)})"
+        ) from None
 
 
 def names(text: str) -> list[str]:
@@ -120,7 +122,12 @@ def evaluate(text: str, lookup: Callable[[str], Any]) -> float | int:
             return out
         if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
             return _UNARY[type(node.op)](value(node.operand))
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCTIONS and not node.keywords:
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and node.func.id in _FUNCTIONS
+            and not node.keywords
+        ):
             fn, arity = _FUNCTIONS[node.func.id]
             if (arity is not None and len(node.args) != arity) or not node.args:
                 raise ExpressionError(f"{node.func.id}() takes {arity or 'one or more'} argument(s)")

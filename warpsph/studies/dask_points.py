@@ -19,8 +19,8 @@ from __future__ import annotations
 import contextlib
 import logging
 
-from warpsph.errors import SceneError
 from warpsph.config.yaml_safe import cut, short
+from warpsph.errors import SceneError
 
 CONNECT_TIMEOUT_S = 10
 
@@ -42,7 +42,9 @@ def check_scheduler(address: str) -> None:
         )
     host, _, port = rest.rpartition(":")
     if scheme.lower() != "inproc" and (not host or not port.isdigit()):
-        raise SceneError(f"--scheduler {shown}: expected tcp://HOST:PORT, ws://HOST:PORT or HOST:PORT, e.g. tcp://127.0.0.1:8786")
+        raise SceneError(
+            f"--scheduler {shown}: expected tcp://HOST:PORT, ws://HOST:PORT or HOST:PORT, e.g. tcp://127.0.0.1:8786"
+        )
 
 
 @contextlib.contextmanager
@@ -55,13 +57,17 @@ def study_client(workers: int, scheduler: str | None = None):
         try:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise SceneError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler ({str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__})") from None
+            raise SceneError(
+                f"--scheduler {scheduler}: cannot connect to a Dask scheduler ({str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__})"
+            ) from None
         try:
             yield client
         finally:
             client.close()
         return
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=False, dashboard_address=None, silence_logs=logging.ERROR)
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=False, dashboard_address=None, silence_logs=logging.ERROR
+    )
     client = Client(cluster)
     try:
         yield client

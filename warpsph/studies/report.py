@@ -38,8 +38,8 @@ import statistics
 import time
 from pathlib import Path
 
-from warpsph.io.atomic import atomic_path, atomic_write_text
 from warpsph.config.params import Params
+from warpsph.io.atomic import atomic_path, atomic_write_text
 from warpsph.verify.registry import verification_of
 
 L1_METRICS = ("l1_density", "l1_velocity", "l1_pressure", "l1_internal_energy")
@@ -51,9 +51,15 @@ METRICS = L1_METRICS + ("energy_error",) + PLANET_METRICS + SPHERICAL_METRICS
 TIMES = ("startup_s", "stepping_s", "output_s", "total_s", "startup_stepping_s", "process_s")
 RUN_COLUMNS = ("particles", "steps", "rhs_evaluations", "rejected_steps") + TIMES + ("particle_updates_per_s",)
 METRIC_NAMES = {
-    "l1_density": "L1 ρ", "l1_velocity": "L1 v", "l1_pressure": "L1 p", "l1_internal_energy": "L1 e",
-    "energy_error": "energy err", "angular_momentum_error": "L err", "r90_drift": "r90 drift",
-    "shock_radius_error": "R_s err", "collapse_energy_error": "E vs 1-D",
+    "l1_density": "L1 ρ",
+    "l1_velocity": "L1 v",
+    "l1_pressure": "L1 p",
+    "l1_internal_energy": "L1 e",
+    "energy_error": "energy err",
+    "angular_momentum_error": "L err",
+    "r90_drift": "r90 drift",
+    "shock_radius_error": "R_s err",
+    "collapse_energy_error": "E vs 1-D",
 }
 # the Pareto plot's y axis: what the figure is, where the table's short name does not say it
 AXIS_LABELS = {
@@ -77,7 +83,18 @@ def metric_columns(study) -> tuple:
 
 def columns(study) -> list[str]:
     derived = [k for k in study.derived if k not in study.swept_keys]
-    return ["index", "label", "status", *study.swept_keys, *derived, *RUN_COLUMNS, *metric_columns(study), "on_front", "warnings", "message"]
+    return [
+        "index",
+        "label",
+        "status",
+        *study.swept_keys,
+        *derived,
+        *RUN_COLUMNS,
+        *metric_columns(study),
+        "on_front",
+        "warnings",
+        "message",
+    ]
 
 
 # --------------------------------------------------------------------------- one point
@@ -139,9 +156,14 @@ def spherical_metrics(summary: dict) -> dict:
         out["shock_radius_error"] = abs(sedov["shock_radius_relative_error"])
     collapse = summary.get("spherical_collapse")
     if collapse:
-        out["collapse_energy_error"] = max(
-            abs(row[q] - row[f"{q}_reference"]) for row in collapse["energies"] for q in ("kinetic", "thermal", "potential")
-        ) / collapse["energy_scale"]
+        out["collapse_energy_error"] = (
+            max(
+                abs(row[q] - row[f"{q}_reference"])
+                for row in collapse["energies"]
+                for q in ("kinetic", "thermal", "potential")
+            )
+            / collapse["energy_scale"]
+        )
     return out
 
 
@@ -158,7 +180,9 @@ def diagnostic_metrics(rows: list[dict], params: Params) -> dict:
     first = rows[0]
     e_grav0 = abs(first.get("gravitational_energy", 0.0))
     e_ref = e_grav0 if e_grav0 > 0 else abs(first["total_energy"])
-    out = {"energy_error": max(abs(r["total_energy"] - first["total_energy"]) for r in rows) / e_ref if e_ref > 0 else None}
+    out = {
+        "energy_error": max(abs(r["total_energy"] - first["total_energy"]) for r in rows) / e_ref if e_ref > 0 else None
+    }
     if params.initial.has_bodies and "r90_body0" in first:
         r90 = first["r90_body0"]
         out["r90_drift"] = max(abs(r["r90_body0"] / r90 - 1.0) for r in rows)
@@ -166,7 +190,9 @@ def diagnostic_metrics(rows: list[dict], params: Params) -> dict:
         G = params.gravity.G
         l_ref = mass * math.sqrt(G * mass * r90)
         L0 = [first[f"angular_momentum_{c}"] for c in "xyz"]
-        out["angular_momentum_error"] = max(math.dist([r[f"angular_momentum_{c}"] for c in "xyz"], L0) for r in rows) / l_ref
+        out["angular_momentum_error"] = (
+            max(math.dist([r[f"angular_momentum_{c}"] for c in "xyz"], L0) for r in rows) / l_ref
+        )
     return out
 
 
@@ -192,7 +218,11 @@ def _finite(v) -> bool:
 
 def pareto_front(rows: list[dict], metric: str, cost: str) -> list[int]:
     """Indices of the completed points not dominated in (cost, error), ordered by cost."""
-    pts = [r for r in rows if r["status"] == "completed" and _finite(r.get(metric)) and _finite(r.get(f"{cost}_s")) and r[metric] > 0]
+    pts = [
+        r
+        for r in rows
+        if r["status"] == "completed" and _finite(r.get(metric)) and _finite(r.get(f"{cost}_s")) and r[metric] > 0
+    ]
     pts.sort(key=lambda r: (r[f"{cost}_s"], r[metric]))
     front, best = [], math.inf
     for r in pts:
@@ -210,13 +240,21 @@ def knob_effects(study, rows: list[dict]) -> list[dict]:
     ascending order of numbers, else in the order the values first appear in the study."""
     metric, cost = study.metric, f"{study.cost}_s"
     by_index = {p.index: p for p in study.points}
-    done = [r for r in rows if r["status"] == "completed" and _finite(r.get(metric)) and r[metric] > 0 and _finite(r.get(cost)) and r[cost] > 0]
+    done = [
+        r
+        for r in rows
+        if r["status"] == "completed"
+        and _finite(r.get(metric))
+        and r[metric] > 0
+        and _finite(r.get(cost))
+        and r[cost] > 0
+    ]
     keys = list(study.swept_keys)
     effective = {r["index"]: {k: _effective(study, by_index[r["index"]], k) for k in keys} for r in done}
     order = {k: _value_order(study, k) for k in keys}
     groups: dict[tuple, list] = {}
     for a_i, a in enumerate(done):
-        for b in done[a_i + 1:]:
+        for b in done[a_i + 1 :]:
             ea, eb = effective[a["index"]], effective[b["index"]]
             diff = [k for k in keys if _key(ea[k]) != _key(eb[k])]
             if len(diff) != 1:
@@ -231,12 +269,16 @@ def knob_effects(study, rows: list[dict]) -> list[dict]:
     out = []
     for (k, change), vals in groups.items():
         gains = [g for _, _, g in vals if g is not None]
-        out.append({
-            "setting": k, "change": change, "pairs": len(vals),
-            "cost_ratio": statistics.median(v[0] for v in vals),
-            "error_ratio": statistics.median(v[1] for v in vals),
-            "gain": statistics.median(gains) if gains else None,
-        })
+        out.append(
+            {
+                "setting": k,
+                "change": change,
+                "pairs": len(vals),
+                "cost_ratio": statistics.median(v[0] for v in vals),
+                "error_ratio": statistics.median(v[1] for v in vals),
+                "gain": statistics.median(gains) if gains else None,
+            }
+        )
         out[-1]["verdict"] = _verdict(out[-1]["cost_ratio"], out[-1]["error_ratio"])
     out.sort(key=lambda r: (-(r["gain"] if r["gain"] is not None else -math.inf), r["setting"]))
     return out
@@ -248,14 +290,20 @@ def _verdict(cost_ratio: float, error_ratio: float) -> str:
         return what + (", costlier" if cost_ratio > 1.05 else ", cheaper" if cost_ratio < 0.95 else "")
     if error_ratio < 1:
         return "buys accuracy" if cost_ratio > 1.05 else "more accurate, no dearer"
-    return "costlier and less accurate" if cost_ratio > 1.05 else "saves time, costs accuracy" if cost_ratio < 0.95 else "less accurate"
+    return (
+        "costlier and less accurate"
+        if cost_ratio > 1.05
+        else "saves time, costs accuracy"
+        if cost_ratio < 0.95
+        else "less accurate"
+    )
 
 
 def _effective(study, point, key):
     if key in point.independent:
         return point.independent[key]
     if key.startswith("params."):
-        return point.params.get(key[len("params."):])
+        return point.params.get(key[len("params.") :])
     if key in point.overrides:
         return point.overrides[key]
     try:
@@ -318,7 +366,9 @@ def _write_csv(path: Path, cols: list[str], rows: list[dict]) -> None:
     w = csv.DictWriter(buffer, fieldnames=cols, extrasaction="ignore")
     w.writeheader()
     for r in rows:
-        w.writerow({k: (f"{v:.6e}" if isinstance(v, float) else ("" if v is None else v)) for k, v in r.items() if k in cols})
+        w.writerow(
+            {k: (f"{v:.6e}" if isinstance(v, float) else ("" if v is None else v)) for k, v in r.items() if k in cols}
+        )
     atomic_write_text(path, buffer.getvalue())
 
 
@@ -345,18 +395,34 @@ def markdown(study, rows, front, machine, started, partial=False) -> str:
     ]
     for i in front:
         r = by_index[i]
-        lines.append(f"| {i} | {r['label']} | {_fmt(r.get(cost + '_s'), 3)} | {_fmt(r.get(metric))} | {_fmt(r.get('particle_updates_per_s'), 3)} |")
+        lines.append(
+            f"| {i} | {r['label']} | {_fmt(r.get(cost + '_s'), 3)} | {_fmt(r.get(metric))} | {_fmt(r.get('particle_updates_per_s'), 3)} |"
+        )
     lines += [
         "",
         "## All points",
         "",
-        "| # | settings | status | N | steps | RHS | start-up s | stepping s | total s | updates/s | " + " | ".join(METRIC_NAMES.get(c, c) for c in mcols if c != "relative_energy_change") + " | front |",
-        "|---|---|---|---|---|---|---|---|---|---|" + "---|" * len([c for c in mcols if c != "relative_energy_change"]) + "---|",
+        "| # | settings | status | N | steps | RHS | start-up s | stepping s | total s | updates/s | "
+        + " | ".join(METRIC_NAMES.get(c, c) for c in mcols if c != "relative_energy_change")
+        + " | front |",
+        "|---|---|---|---|---|---|---|---|---|---|"
+        + "---|" * len([c for c in mcols if c != "relative_energy_change"])
+        + "---|",
     ]
     for r in rows:
         status = r["status"] if r["status"] == "completed" else f"**{r['status']}**"
-        cells = [str(r["index"]), r["label"], status, _fmt(r.get("particles")), _fmt(r.get("steps")), _fmt(r.get("rhs_evaluations")),
-                 _fmt(r.get("startup_s"), 3), _fmt(r.get("stepping_s"), 3), _fmt(r.get("total_s"), 3), _fmt(r.get("particle_updates_per_s"), 3)]
+        cells = [
+            str(r["index"]),
+            r["label"],
+            status,
+            _fmt(r.get("particles")),
+            _fmt(r.get("steps")),
+            _fmt(r.get("rhs_evaluations")),
+            _fmt(r.get("startup_s"), 3),
+            _fmt(r.get("stepping_s"), 3),
+            _fmt(r.get("total_s"), 3),
+            _fmt(r.get("particle_updates_per_s"), 3),
+        ]
         cells += [_fmt(r.get(c)) for c in mcols if c != "relative_energy_change"]
         cells.append("★" if r.get("on_front") else "")
         lines.append("| " + " | ".join(cells) + " |")
@@ -381,7 +447,9 @@ def markdown(study, rows, front, machine, started, partial=False) -> str:
             "|---|---|---|---|---|---|---|",
         ]
         for k in knobs:
-            lines.append(f"| {k['setting']} | {k['change']} | {k['pairs']} | {_fmt(k['cost_ratio'], 3)} | {_fmt(k['error_ratio'], 3)} | {_fmt(k['gain'], 2)} | {k['verdict']} |")
+            lines.append(
+                f"| {k['setting']} | {k['change']} | {k['pairs']} | {_fmt(k['cost_ratio'], 3)} | {_fmt(k['error_ratio'], 3)} | {_fmt(k['gain'], 2)} | {k['verdict']} |"
+            )
     return "\n".join(lines) + "\n"
 
 
@@ -392,7 +460,15 @@ def plot_pareto(study, rows, front, path: Path) -> Path:
 
     metric, cost = study.metric, f"{study.cost}_s"
     by_point = {p.index: p for p in study.points}
-    done = [r for r in rows if r["status"] == "completed" and _finite(r.get(metric)) and _finite(r.get(cost)) and r[metric] > 0 and r[cost] > 0]
+    done = [
+        r
+        for r in rows
+        if r["status"] == "completed"
+        and _finite(r.get(metric))
+        and _finite(r.get(cost))
+        and r[metric] > 0
+        and r[cost] > 0
+    ]
     fig = Figure(figsize=(12, 6.5), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
@@ -405,7 +481,15 @@ def plot_pareto(study, rows, front, path: Path) -> Path:
     for n, (key, pts) in enumerate(sorted(series.items())):
         if study.series:
             pts.sort(key=lambda r: _sortable(by_point[r["index"]].independent.get(study.series)))
-        ax.plot([r[cost] for r in pts], [r[metric] for r in pts], marker=markers[n % len(markers)], ms=5, lw=0.8, alpha=0.8, label=key)
+        ax.plot(
+            [r[cost] for r in pts],
+            [r[metric] for r in pts],
+            marker=markers[n % len(markers)],
+            ms=5,
+            lw=0.8,
+            alpha=0.8,
+            label=key,
+        )
     by_index = {r["index"]: r for r in done}
     fx = [by_index[i][cost] for i in front]
     fy = [by_index[i][metric] for i in front]
@@ -420,7 +504,9 @@ def plot_pareto(study, rows, front, path: Path) -> Path:
                 text = f"N={r['particles']}"  # the count the lattice made, not the one asked for
             else:
                 text = f"{_short(study.series)}={_show(by_point[r['index']].independent.get(study.series))}"
-            ax.annotate(text, (r[cost], r[metric]), textcoords="offset points", xytext=(5, -9), fontsize=6, color="0.35")
+            ax.annotate(
+                text, (r[cost], r[metric]), textcoords="offset points", xytext=(5, -9), fontsize=6, color="0.35"
+            )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(f"{study.cost} wall time [s]")

@@ -58,13 +58,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
-from warpsph.studies import arith
 from warpsph.argparsing import OneLineParser
-from warpsph.errors import OutputError, SceneError
-from warpsph.io.atomic import atomic_write_text
 from warpsph.config.preflight import check_study_size
 from warpsph.config.yaml_safe import dumps, load_file
+from warpsph.errors import OutputError, SceneError
+from warpsph.io.atomic import atomic_write_text
+from warpsph.studies import arith
 
 STUDY_KEYS = {
     "name": "short name (default: the file name)",
@@ -215,12 +214,12 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
             except arith.ExpressionError as exc:
                 fail(f"derived.{k}", str(exc))
             for ref in refs:
-                if ref.startswith("params.") and ref[len("params."):] not in params:
+                if ref.startswith("params.") and ref[len("params.") :] not in params:
                     fail(f"derived.{k}", f"'{ref}' is not declared under params (have: {', '.join(params) or 'none'})")
 
     def check_param_keys(where_key, keys):
         for k in keys:
-            if k.startswith("params.") and k[len("params."):] not in params:
+            if k.startswith("params.") and k[len("params.") :] not in params:
                 fail(where_key, f"'{k}' is not declared under params (have: {', '.join(params) or 'none'})")
 
     # the grid(s)
@@ -239,7 +238,11 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
             check_param_keys(key, grid)
             grids.append(grid)
     explicit = raw.get("points")
-    check_study_size("sweep", sum(math.prod(len(v) for v in grid.values()) for grid in grids) + (len(explicit) if isinstance(explicit, list) else 0))
+    check_study_size(
+        "sweep",
+        sum(math.prod(len(v) for v in grid.values()) for grid in grids)
+        + (len(explicit) if isinstance(explicit, list) else 0),
+    )
     point_maps = []
     for grid in grids:
         keys = list(grid)
@@ -290,7 +293,7 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
     points, seen = [], set()
     for origin, p in point_maps:
         independent = dict(p)
-        point_params = {**params, **{k[len("params."):]: v for k, v in p.items() if k.startswith("params.")}}
+        point_params = {**params, **{k[len("params.") :]: v for k, v in p.items() if k.startswith("params.")}}
         for k, v in point_params.items():
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 fail(f"{origin}.params.{k}", f"expected a number, got {v!r}")
@@ -320,9 +323,22 @@ def load_study(path, out: str | None = None, workers: int | None = None) -> Stud
         seen.add(key)
         points.append(Point(len(points), independent, derived_values, scene_overrides, point_params))
     return Study(
-        path=path, name=name, description=description, scene_path=scene_path, scene=scene, base=base,
-        params=params, derived=derived, points=points, metric=metric, cost=cost, series=series,
-        workers=workers_value, timeout_s=float(timeout), out=Path(out_value), swept_keys=swept,
+        path=path,
+        name=name,
+        description=description,
+        scene_path=scene_path,
+        scene=scene,
+        base=base,
+        params=params,
+        derived=derived,
+        points=points,
+        metric=metric,
+        cost=cost,
+        series=series,
+        workers=workers_value,
+        timeout_s=float(timeout),
+        out=Path(out_value),
+        swept_keys=swept,
     )
 
 
@@ -346,7 +362,9 @@ def _expand_list_items(scene, overrides: dict) -> dict:
             out[name] = copy.deepcopy(current)
         items = out[name]
         if not isinstance(items, list) or not index < len(items) or not isinstance(items[index], dict):
-            raise SceneError(f"{key}: '{name}' has no entry {index} (a list of {len(items) if isinstance(items, list) else 0} section(s))")
+            raise SceneError(
+                f"{key}: '{name}' has no entry {index} (a list of {len(items) if isinstance(items, list) else 0} section(s))"
+            )
         items = out[name] = copy.deepcopy(items)
         node = items[index]
         parts = rest.split(".")
@@ -363,7 +381,7 @@ def _describe(independent: dict) -> str:
 def _lookup(scene, overrides: dict, derived: dict, params: dict):
     def get(name: str):
         if name.startswith("params."):
-            return params[name[len("params."):]]
+            return params[name[len("params.") :]]
         if name in derived:
             return derived[name]
         if name in overrides:
@@ -394,7 +412,15 @@ def point_command(study: Study, point: Point, point_dir: Path, overwrite: bool =
 
 
 def _status_of(code: int) -> str:
-    return {0: "completed", 2: "refused", 3: "failed", 4: "output error", 129: "interrupted", 130: "interrupted", 143: "interrupted"}.get(code, "error")
+    return {
+        0: "completed",
+        2: "refused",
+        3: "failed",
+        4: "output error",
+        129: "interrupted",
+        130: "interrupted",
+        143: "interrupted",
+    }.get(code, "error")
 
 
 def run_point(study: Study, point: Point, point_dir: Path) -> dict:
@@ -416,23 +442,27 @@ def run_point(study: Study, point: Point, point_dir: Path) -> dict:
         env["WARPSPH_THREADS"] = str(max(1, available_threads() // study.workers))
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=study.timeout_s, stdin=subprocess.DEVNULL, env=env)
+        proc = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=study.timeout_s, stdin=subprocess.DEVNULL, env=env
+        )
         code, stderr = proc.returncode, proc.stderr
         status = _status_of(code)
     except subprocess.TimeoutExpired as exc:
         code, status = None, "timeout"
-        stderr = (exc.stderr.decode(errors="replace") if isinstance(exc.stderr, bytes) else exc.stderr or "")
+        stderr = exc.stderr.decode(errors="replace") if isinstance(exc.stderr, bytes) else exc.stderr or ""
         stderr += f"\nwarpsph study: stopped after {study.timeout_s:g} s (timeout_s)\n"
     process_s = time.perf_counter() - t0
     atomic_write_text(point_dir / "stderr.txt", stderr)
     lines = [ln.strip() for ln in stderr.splitlines() if ln.strip() and "CUDA driver" not in ln]
-    warnings_ = [ln[len("warpsph: warning: "):] for ln in lines if ln.startswith("warpsph: warning: ")]
+    warnings_ = [ln[len("warpsph: warning: ") :] for ln in lines if ln.startswith("warpsph: warning: ")]
     errors = [ln for ln in lines if not ln.startswith("warpsph: warning: ") and not ln.startswith("warpsph: relax")]
     message = "" if status == "completed" else (errors[-1] if errors else f"exit code {code}")
     if message.startswith("warpsph: "):
-        message = message[len("warpsph: "):]
+        message = message[len("warpsph: ") :]
     row = point_row(study, point, point_dir, status, message, "; ".join(warnings_), process_s)
-    atomic_write_text(point_dir / "point.json", json.dumps({"command": cmd, "exit_code": code, **row}, indent=2, default=str) + "\n")
+    atomic_write_text(
+        point_dir / "point.json", json.dumps({"command": cmd, "exit_code": code, **row}, indent=2, default=str) + "\n"
+    )
     return row
 
 
@@ -464,7 +494,10 @@ def expanded_yaml(study: Study, machine: dict | None = None, started: float | No
         "metric": study.metric,
         "cost": study.cost,
         "workers": study.workers,
-        "points": [{"index": p.index, "set": p.independent, "derived": p.derived, "overrides": p.overrides} for p in study.points],
+        "points": [
+            {"index": p.index, "set": p.independent, "derived": p.derived, "overrides": p.overrides}
+            for p in study.points
+        ],
     }
     return dumps(doc, sort_keys=False)
 
@@ -492,14 +525,24 @@ def run_study(study: Study, overwrite: bool = False, log=None, scheduler: str | 
             shown = f", {study.metric} {value:.4g}" if isinstance(value, float) else ""
             cost = row.get(f"{study.cost}_s")
             timing = f" in {cost:.3g} s ({study.cost})" if isinstance(cost, float) else ""
-            log(f"  [{len(rows)}/{n}] #{point.index} {point.label}: {row['status']}{timing}{shown}" + (f" - {row['message']}" if row["message"] else ""))
+            log(
+                f"  [{len(rows)}/{n}] #{point.index} {point.label}: {row['status']}{timing}{shown}"
+                + (f" - {row['message']}" if row["message"] else "")
+            )
             write_reports(study, _ordered(study, rows), machine, started, partial=True)
 
         interrupted = False
         try:
             # largest particle counts first (longest-processing-time order shortens the whole study)
-            run_tasks(client, run_point, study, study.points, lambda p: (study.out / "points" / f"{p.index:03d}").resolve(),
-                      lambda p: _particles(study, p), one)
+            run_tasks(
+                client,
+                run_point,
+                study,
+                study.points,
+                lambda p: (study.out / "points" / f"{p.index:03d}").resolve(),
+                lambda p: _particles(study, p),
+                one,
+            )
         except KeyboardInterrupt:
             interrupted = True
             log("warpsph study: interrupted; the points not started are cancelled")
@@ -522,7 +565,9 @@ def rewrite_reports(study: Study) -> list[dict]:
             continue
         row = json.loads(path.read_text())
         if row.get("label") != p.label:
-            raise SceneError(f"{path}: belongs to point '{row.get('label')}', not '{p.label}' (the study file changed since it ran)")
+            raise SceneError(
+                f"{path}: belongs to point '{row.get('label')}', not '{p.label}' (the study file changed since it ran)"
+            )
         row.pop("command", None)
         row.pop("exit_code", None)
         rows.append(row)
@@ -582,14 +627,26 @@ def _machine() -> dict:
 
 
 def _parser():
-    p = OneLineParser(prog="python -m warpsph study", description="Run a scene at many settings; measure wall time against accuracy.")
+    p = OneLineParser(
+        prog="python -m warpsph study", description="Run a scene at many settings; measure wall time against accuracy."
+    )
     p.add_argument("study", help="study file (YAML), e.g. scenes/studies/lab_tube.yaml")
     p.add_argument("--out", help="study folder (default: the file's out, or out/studies/NAME)")
     p.add_argument("--workers", type=int, help="points run at once (default: the file's, or the machine's cores)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="run the points on this Dask scheduler's cluster (e.g. tcp://host:8786; default: a LocalCluster of --workers workers); see docs/studies.md")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the points on this Dask scheduler's cluster (e.g. tcp://host:8786; default: a LocalCluster of --workers workers); see docs/studies.md",
+    )
     p.add_argument("--overwrite", action="store_true", help="replace the outputs of an existing study folder")
-    p.add_argument("--list", action="store_true", help="print the expanded points and exit (nothing runs, nothing is written)")
-    p.add_argument("--report", action="store_true", help="rewrite points.csv, table.md and pareto.png from the point folders of a finished study (nothing runs)")
+    p.add_argument(
+        "--list", action="store_true", help="print the expanded points and exit (nothing runs, nothing is written)"
+    )
+    p.add_argument(
+        "--report",
+        action="store_true",
+        help="rewrite points.csv, table.md and pareto.png from the point folders of a finished study (nothing runs)",
+    )
     return p
 
 
@@ -605,7 +662,9 @@ def main(argv) -> int:
         study = load_study(args.study, out=args.out, workers=args.workers)
         if args.list:
             for p in study.points:
-                extra = f"  [derived: {', '.join(f'{k}={_text(v)}' for k, v in p.derived.items())}]" if p.derived else ""
+                extra = (
+                    f"  [derived: {', '.join(f'{k}={_text(v)}' for k, v in p.derived.items())}]" if p.derived else ""
+                )
                 print(f"{p.index:3d}  {p.label}{extra}")
             return 0
         if args.report:
@@ -620,11 +679,16 @@ def main(argv) -> int:
         print(f"warpsph: error: {exc}", file=sys.stderr)
         return 4
     except OSError as exc:  # a study file (study.yaml, points/, reports) that cannot be written
-        print(f"warpsph: error: cannot write {exc.filename or args.out or 'the study folder'}: {exc.strerror or exc}", file=sys.stderr)
+        print(
+            f"warpsph: error: cannot write {exc.filename or args.out or 'the study folder'}: {exc.strerror or exc}",
+            file=sys.stderr,
+        )
         return 4
     except KeyboardInterrupt:
         print("warpsph study: interrupted (the points done so far are in the study folder)", file=sys.stderr)
         return 130
     done = sum(r["status"] == "completed" for r in rows)
-    print(f"study {study.name}: {done} of {len(rows)} point(s) completed; {study.out / 'table.md'}, {study.out / 'points.csv'}, {study.out / 'pareto.png'}")
+    print(
+        f"study {study.name}: {done} of {len(rows)} point(s) completed; {study.out / 'table.md'}, {study.out / 'points.csv'}, {study.out / 'pareto.png'}"
+    )
     return 0

@@ -54,10 +54,18 @@ def point_mass_acceleration(
 
 # both precisions in the one module of this file (compiled together, cached once)
 for _scalar, _vector in PRECISIONS:
-    wp.overload(point_mass_acceleration, {
-        "points": wp.array(dtype=_vector), "active": wp.array(dtype=_scalar), "centre": _vector, "gm": _scalar,
-        "softening2": _scalar, "F": wp.array2d(dtype=_scalar), "potential": wp.array(dtype=_scalar),
-    })
+    wp.overload(
+        point_mass_acceleration,
+        {
+            "points": wp.array(dtype=_vector),
+            "active": wp.array(dtype=_scalar),
+            "centre": _vector,
+            "gm": _scalar,
+            "softening2": _scalar,
+            "F": wp.array2d(dtype=_scalar),
+            "potential": wp.array(dtype=_scalar),
+        },
+    )
 
 
 class PointMass(Term):
@@ -84,7 +92,8 @@ class PointMass(Term):
     def accumulate(self, F):
         st = self.state
         self.launcher.row_launch(
-            point_mass_acceleration, inputs=[st.points, st.active, self.centre, self.gm, self.softening2],
+            point_mass_acceleration,
+            inputs=[st.points, st.active, self.centre, self.gm, self.softening2],
             outputs=[F, self.potential],
         )
 

@@ -27,9 +27,9 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from warpsph.model.fields import Field
 from warpsph.config.gravity_method import TREE_ABOVE, resolve_method  # noqa: F401 (TREE_ABOVE: re-exported)
 from warpsph.kernels import gravity as gk
+from warpsph.model.fields import Field
 from warpsph.terms.base import Term
 
 #: Chunk length of the bounding-box reduction (as in reduction.py).
@@ -95,25 +95,39 @@ class GravityTree:
         wp.launch(tk.morton_codes, dim=n, inputs=[points, self.box, self.keys, self.order], device=dev)
         wp.utils.radix_sort_pairs(self.keys, self.order, n)
         wp.launch(
-            tk.gather_sorted, dim=n, inputs=[self.order, points, mass, h, self.softening],
-            outputs=[self.points, self.mass, self.h], device=dev,
+            tk.gather_sorted,
+            dim=n,
+            inputs=[self.order, points, mass, h, self.softening],
+            outputs=[self.points, self.mass, self.h],
+            device=dev,
         )
         wp.launch(tk.clear_groups, dim=n, inputs=[n], outputs=[self.group_node], device=dev)
         if n > 1:
             wp.launch(
-                tk.radix_tree, dim=n - 1, inputs=[self.keys, n],
-                outputs=[self.first, self.last, self.left, self.right, self.right_of_split], device=dev,
+                tk.radix_tree,
+                dim=n - 1,
+                inputs=[self.keys, n],
+                outputs=[self.first, self.last, self.left, self.right, self.right_of_split],
+                device=dev,
             )
             # each node gathers its own range (O(N depth) in all): split over the threads
-            self.launcher.split("node_moments", lambda part, parts, dim: wp.launch(
-                tk.node_moments, dim=dim,
-                inputs=[part, parts, n - 1, self.points, self.mass, self.h, self.first, self.last, self.inv_theta2],
-                outputs=[self.node], device=dev,
-            ), count=n - 1)
+            self.launcher.split(
+                "node_moments",
+                lambda part, parts, dim: wp.launch(
+                    tk.node_moments,
+                    dim=dim,
+                    inputs=[part, parts, n - 1, self.points, self.mass, self.h, self.first, self.last, self.inv_theta2],
+                    outputs=[self.node],
+                    device=dev,
+                ),
+                count=n - 1,
+            )
             wp.launch(
-                tk.mark_groups, dim=n - 1,
+                tk.mark_groups,
+                dim=n - 1,
                 inputs=[self.first, self.last, self.left, self.right, n, self.group_size],
-                outputs=[self.group_node], device=dev,
+                outputs=[self.group_node],
+                device=dev,
             )
 
     def use_correction(self, on: bool) -> None:
@@ -127,17 +141,40 @@ class GravityTree:
 
     def sort_zeta(self, zeta, omega) -> None:
         """zeta/Omega in the tree's (sorted) order, for the correction terms of the walk."""
-        wp.launch(self.tk.sorted_zeta_over_omega, dim=self.n, inputs=[self.order, zeta, omega], outputs=[self.zeta_over_omega], device=self.device)
+        wp.launch(
+            self.tk.sorted_zeta_over_omega,
+            dim=self.n,
+            inputs=[self.order, zeta, omega],
+            outputs=[self.zeta_over_omega],
+            device=self.device,
+        )
 
     def gravity(self, G, active, F, potential) -> None:
         """Walk the groups with an active member (state.active) and add their members' gravity to F."""
         tk, n = self.tk, self.n
-        self.launcher.split("tree_gravity", lambda part, parts, dim: wp.launch(
-            tk.tree_gravity, dim=dim,
-            inputs=[part, parts, n, self.points, self.mass, self.h, self.zeta_over_omega, self.order, self.group_node,
-                    *self._tree_args(), G, active],
-            outputs=[self.acc, self.pot, F, potential], device=self.device,
-        ))
+        self.launcher.split(
+            "tree_gravity",
+            lambda part, parts, dim: wp.launch(
+                tk.tree_gravity,
+                dim=dim,
+                inputs=[
+                    part,
+                    parts,
+                    n,
+                    self.points,
+                    self.mass,
+                    self.h,
+                    self.zeta_over_omega,
+                    self.order,
+                    self.group_node,
+                    *self._tree_args(),
+                    G,
+                    active,
+                ],
+                outputs=[self.acc, self.pot, F, potential],
+                device=self.device,
+            ),
+        )
 
 
 class SelfGravity(Term):
@@ -167,12 +204,30 @@ class SelfGravity(Term):
         adaptive = setup.scheme.adaptive_h
         epsilon = setup.params.gravity.softening
         epsilon = None if epsilon == "adaptive" else epsilon / setup.internal.get("length", 1.0)
-        return cls(G, setup.state, setup.grid, adaptive_h=adaptive, config=setup.params.gravity,
-                   launcher=setup.launcher, zeta_from_density=adaptive, zeta=setup.fields.get("zeta"),
-                   softening=epsilon)
+        return cls(
+            G,
+            setup.state,
+            setup.grid,
+            adaptive_h=adaptive,
+            config=setup.params.gravity,
+            launcher=setup.launcher,
+            zeta_from_density=adaptive,
+            zeta=setup.fields.get("zeta"),
+            softening=epsilon,
+        )
 
-    def __init__(self, G: float, state, grid, adaptive_h: bool, config, launcher=None,
-                 zeta_from_density: bool = False, zeta=None, softening: float | None = None):
+    def __init__(
+        self,
+        G: float,
+        state,
+        grid,
+        adaptive_h: bool,
+        config,
+        launcher=None,
+        zeta_from_density: bool = False,
+        zeta=None,
+        softening: float | None = None,
+    ):
         """G in internal units (1 for planet scenes, see units.py); ``config`` is the run's
         gravity parameters (params.GravityParams: method, opening_angle, leaf_size, group_size);
         ``launcher`` splits the pair loops over host threads (parallel.py; default: a new one).
@@ -227,27 +282,45 @@ class SelfGravity(Term):
         st = self.state
         n = st.count
         if self.correction and not self.zeta_from_density:
-            self.launcher.split("gravity_zeta", lambda part, parts, dim: wp.launch(
-                gk.gravity_zeta,
-                dim=dim,
-                inputs=[part, parts, n, self.grid.id, st.points, st.mass, st.smoothing_length, st.density],
-                outputs=[self.zeta],
-                device=st.device,
-            ))
+            self.launcher.split(
+                "gravity_zeta",
+                lambda part, parts, dim: wp.launch(
+                    gk.gravity_zeta,
+                    dim=dim,
+                    inputs=[part, parts, n, self.grid.id, st.points, st.mass, st.smoothing_length, st.density],
+                    outputs=[self.zeta],
+                    device=st.device,
+                ),
+            )
         if self.tree is not None:
             self.tree.build(st.points, st.mass, st.smoothing_length)
             if self.correction:
                 self.tree.sort_zeta(self.zeta, st.omega)
             self.tree.gravity(self.G, st.active, F, self.potential)
             return
-        self.launcher.split("gravity_direct", lambda part, parts, dim: wp.launch(
-            self.direct,
-            dim=dim,
-            inputs=[part, parts, n, st.points, st.mass, st.smoothing_length, st.omega, self.zeta, self.G,
-                    self.softening, st.count, st.active],
-            outputs=[F, self.potential],
-            device=st.device,
-        ))
+        self.launcher.split(
+            "gravity_direct",
+            lambda part, parts, dim: wp.launch(
+                self.direct,
+                dim=dim,
+                inputs=[
+                    part,
+                    parts,
+                    n,
+                    st.points,
+                    st.mass,
+                    st.smoothing_length,
+                    st.omega,
+                    self.zeta,
+                    self.G,
+                    self.softening,
+                    st.count,
+                    st.active,
+                ],
+                outputs=[F, self.potential],
+                device=st.device,
+            ),
+        )
 
     def energy(self) -> float:
         """E_grav = 1/2 sum_i m_i potential_i of the last evaluated state (host copy)."""

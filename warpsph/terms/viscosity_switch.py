@@ -3,9 +3,10 @@ Cullen & Dehnen 2010; kernels/hydro.morris_monaghan_update, cullen_dehnen_update
 
 from __future__ import annotations
 
-from warpsph.model.fields import Field
-from ..kernels import hydro
 from warpsph.config.scheme import ViscositySwitchKind
+from warpsph.model.fields import Field
+
+from ..kernels import hydro
 from .base import Term
 
 
@@ -47,10 +48,28 @@ class ViscositySwitch(Term):
         steps, stride = (dt, 0) if self.particle_steps is None else (self.particle_steps, 1)
         if self.kind is ViscositySwitchKind.MORRIS_MONAGHAN:
             kernel = hydro.morris_monaghan_update
-            inputs = [steps, stride, self.div_v, st.sound_speed, st.smoothing_length,
-                      self.alpha_min, self.alpha_max, self.decay]
+            inputs = [
+                steps,
+                stride,
+                self.div_v,
+                st.sound_speed,
+                st.smoothing_length,
+                self.alpha_min,
+                self.alpha_max,
+                self.decay,
+            ]
         else:
             kernel = hydro.cullen_dehnen_update
-            inputs = [steps, stride, self.div_v, self.limiter, self.v_signal, st.smoothing_length,
-                      self.alpha_min, self.alpha_max, self.decay, self.support]
+            inputs = [
+                steps,
+                stride,
+                self.div_v,
+                self.limiter,
+                self.v_signal,
+                st.smoothing_length,
+                self.alpha_min,
+                self.alpha_max,
+                self.decay,
+                self.support,
+            ]
         self.launcher.row_launch(kernel, inputs=inputs, outputs=[self.alpha, self.div_v_old])

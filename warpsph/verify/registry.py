@@ -52,8 +52,12 @@ VERIFICATIONS: dict[str, Verification] = {
         Verification("riemann", _APPLIES["riemann"], "final", "l1_errors", "l1_density", _riemann),
         Verification("sedov", _APPLIES["sedov"], "final", "sedov", "shock_radius_error", _sedov),
         Verification(
-            "spherical_collapse", _APPLIES["spherical_collapse"], "outputs", "spherical_collapse",
-            "collapse_energy_error", _collapse,
+            "spherical_collapse",
+            _APPLIES["spherical_collapse"],
+            "outputs",
+            "spherical_collapse",
+            "collapse_energy_error",
+            _collapse,
         ),
     )
 }

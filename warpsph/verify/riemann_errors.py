@@ -3,8 +3,8 @@ section ``verification``): particle means over the x window, so a 3-D box is sco
 
 from __future__ import annotations
 
-from warpsph.verify.exact.riemann import GasState, RiemannSolution, l1_errors
 from warpsph.config.params import Params
+from warpsph.verify.exact.riemann import GasState, RiemannSolution, l1_errors
 
 
 def exact_solution(params: Params) -> RiemannSolution | None:
@@ -22,4 +22,13 @@ def riemann_errors(params: Params, final: dict, t: float) -> dict:
     solution = exact_solution(params)
     window = tuple(params.verification.window)
     x = final["positions"][:, 0]
-    return l1_errors(x, final["density"], final["velocities"][:, 0], final["pressure"], final["internal_energy"], solution, t, window=window)
+    return l1_errors(
+        x,
+        final["density"],
+        final["velocities"][:, 0],
+        final["pressure"],
+        final["internal_energy"],
+        solution,
+        t,
+        window=window,
+    )

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from warpsph.config.params import Params
 from warpsph.verify.exact.sedov import SedovSolution
 from warpsph.verify.exact.spherical_lagrangian import evrard_sphere
-from warpsph.config.params import Params
 
 #: radial bins per shock radius for the binned Sedov profile (shock position and peak)
 SEDOV_BINS_PER_RADIUS = 100
@@ -126,23 +126,33 @@ def collapse_energies(params: Params, records: list) -> dict:
     drift, all in units of |E_pot(0)| of the reference (2/3 G M^2 / R for Evrard's sphere)."""
     init = params.initial
     G = params.gravity.G
-    reference = evrard_sphere(params.verification.shells, init.mass, init.radius, G, init.thermal_energy, params.gas.gamma)
+    reference = evrard_sphere(
+        params.verification.shells, init.mass, init.radius, G, init.thermal_energy, params.gas.gamma
+    )
     scale = abs(reference.energies()["potential"])
     rows = []
     for rec in records:
         reference.run(rec["time"])
         ref = reference.energies()
-        rows.append({
-            "time": rec["time"],
-            "kinetic": rec["kinetic_energy"], "kinetic_reference": ref["kinetic"],
-            "thermal": rec["thermal_energy"], "thermal_reference": ref["thermal"],
-            "potential": rec["gravitational_energy"], "potential_reference": ref["potential"],
-            "total": rec["total_energy"], "total_reference": ref["total"],
-        })
+        rows.append(
+            {
+                "time": rec["time"],
+                "kinetic": rec["kinetic_energy"],
+                "kinetic_reference": ref["kinetic"],
+                "thermal": rec["thermal_energy"],
+                "thermal_reference": ref["thermal"],
+                "potential": rec["gravitational_energy"],
+                "potential_reference": ref["potential"],
+                "total": rec["total_energy"],
+                "total_reference": ref["total"],
+            }
+        )
     totals = np.array([row["total"] for row in rows])
     return {
         "energy_scale": scale,
         "total_energy_drift": float(np.max(np.abs(totals - totals[0])) / scale),
-        "reference_total_energy_drift": float(np.max(np.abs(np.array([row["total_reference"] for row in rows]) - rows[0]["total_reference"])) / scale),
+        "reference_total_energy_drift": float(
+            np.max(np.abs(np.array([row["total_reference"] for row in rows]) - rows[0]["total_reference"])) / scale
+        ),
         "energies": rows,
     }

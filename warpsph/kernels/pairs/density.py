@@ -132,8 +132,14 @@ def density_fixed_h_kernel(scheme, scalar):
 
     return pass_kernel(
         PairPass(
-            "density_fixed_h", Context, scalar, _traversal(scheme), init, end,
-            pair=_pair(scalar, KIND, DIM, False, False, False), skip=skip_inactive(scheme, scalar),
+            "density_fixed_h",
+            Context,
+            scalar,
+            _traversal(scheme),
+            init,
+            end,
+            pair=_pair(scalar, KIND, DIM, False, False, False),
+            skip=skip_inactive(scheme, scalar),
         )
     )
 
@@ -255,4 +261,8 @@ def density_adaptive_h_kernel(scheme, scalar):
             # zeta_i = (dh_i/drho_i) sum_j m_j dphi(r_ij, h_i)/dh_i, dh/drho = -h/(3 rho)
             c.zeta[i] = -hi / (scalar(3.0) * rho) * out.dphidh
 
-    return pass_kernel(PairPass("density_adaptive_h", Context, scalar, traversal, init, end, solve=solve, skip=skip_inactive(scheme, scalar)))
+    return pass_kernel(
+        PairPass(
+            "density_adaptive_h", Context, scalar, traversal, init, end, solve=solve, skip=skip_inactive(scheme, scalar)
+        )
+    )

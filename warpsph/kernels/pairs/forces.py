@@ -250,7 +250,9 @@ def forces_kernel(scheme, scalar):
                     acc.dedt += t.conduction
             if wp.static(PAIR_KICKS):
                 if c.p.active[j] == scalar(0.0):
-                    c.halo[j] = scalar(1.0)  # an inactive neighbour: it takes its share of the pair's impulse (pair_kicks.py)
+                    c.halo[j] = scalar(
+                        1.0
+                    )  # an inactive neighbour: it takes its share of the pair's impulse (pair_kicks.py)
         return acc
 
     @wp.func
@@ -284,4 +286,6 @@ def forces_kernel(scheme, scalar):
             c.v_signal[i] = sums.vsig_i
 
     traversal = Traversal.of(scheme, pair_support=True)
-    return pass_kernel(PairPass("hydro_forces", Context, scalar, traversal, init, end, pair=pair, skip=skip_inactive(scheme, scalar)))
+    return pass_kernel(
+        PairPass("hydro_forces", Context, scalar, traversal, init, end, pair=pair, skip=skip_inactive(scheme, scalar))
+    )

@@ -133,4 +133,8 @@ def velocity_gradients_kernel(scheme, scalar):
         c.limiter[i] = lim
 
     traversal = Traversal.of(scheme, pair_support=False, cell_ordered=False)
-    return pass_kernel(PairPass("velocity_gradients", Context, scalar, traversal, init, end, pair=pair, skip=skip_inactive(scheme, scalar)))
+    return pass_kernel(
+        PairPass(
+            "velocity_gradients", Context, scalar, traversal, init, end, pair=pair, skip=skip_inactive(scheme, scalar)
+        )
+    )

@@ -110,4 +110,6 @@ def limiter_kernel(scheme, scalar):
             wake_sweep(c, nb, me, int(0))
 
     # only the active particles (the limiter runs with individual time steps only)
-    return pass_kernel(PairPass("time_step_limiter", Context, scalar, traversal, init, end, pair=finest, skip=inactive(scalar)))
+    return pass_kernel(
+        PairPass("time_step_limiter", Context, scalar, traversal, init, end, pair=finest, skip=inactive(scalar))
+    )

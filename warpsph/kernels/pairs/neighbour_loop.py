@@ -49,7 +49,18 @@ def neighbour_loop(pair, cell_ordered: bool = True, levels: int = 0, periodic: b
 
     @wp.func
     def loop(
-        p: Any, nb: Any, ctx: Any, me: Any, acc: Any, i: int, xi: Any, hi: Any, radius: Any, reach_i: Any, level_i: int, support_h: Any
+        p: Any,
+        nb: Any,
+        ctx: Any,
+        me: Any,
+        acc: Any,
+        i: int,
+        xi: Any,
+        hi: Any,
+        radius: Any,
+        reach_i: Any,
+        level_i: int,
+        support_h: Any,
     ):
         if wp.static(cell_ordered):
             query = wp.hash_grid_query(nb.grid, xi, radius)
@@ -94,8 +105,9 @@ def neighbour_loop(pair, cell_ordered: bool = True, levels: int = 0, periodic: b
                 while level < wp.static(levels) and not (nb.level_cap[level - 1] < reach_i):
                     level += 1
                 if level < wp.static(levels):
-                    query = wp.hash_grid_query(nb.level_grids[level], xi, support_h * wp.min(reach_i, nb.level_cap[level]), level)
+                    query = wp.hash_grid_query(
+                        nb.level_grids[level], xi, support_h * wp.min(reach_i, nb.level_cap[level]), level
+                    )
         return acc
 
     return loop
-

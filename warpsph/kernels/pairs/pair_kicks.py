@@ -66,7 +66,9 @@ def pair_kick_context(scalar):
         kick_close: wp.array(dtype=scalar)  # c_i: half the step of i that ended at this tick (0: none)
         kick_open: wp.array(dtype=scalar)  # o_i: half the step of i that starts at this tick (0: none)
         Y: wp.array2d(dtype=scalar)  # the state rows the kicks go into (not the evaluation's)
-        pending: wp.array2d(dtype=scalar)  # owed at i's next closing kick: kicks (columns 3-6) and sum of kick x time earned (0-2)
+        pending: wp.array2d(
+            dtype=scalar
+        )  # owed at i's next closing kick: kicks (columns 3-6) and sum of kick x time earned (0-2)
         ticks: wp.array(dtype=wp.int32)  # [t_now, t_next] of the substep (the kicks are at t_next)
         tick_dt: wp.array(dtype=scalar)
         F: wp.array2d(dtype=scalar)  # each particle's derivative of its last evaluation (its own kicks)
@@ -202,4 +204,6 @@ def pair_kicks_kernel(scheme, scalar):
             k.pending[i, 6] = acc.de_later
 
     traversal = Traversal.of(scheme, pair_support=True)  # the force pass's
-    return pass_kernel(PairPass("pair_kicks", Context, scalar, traversal, init, end, pair=pair, skip=skip, centre=centre))
+    return pass_kernel(
+        PairPass("pair_kicks", Context, scalar, traversal, init, end, pair=pair, skip=skip, centre=centre)
+    )

@@ -59,6 +59,7 @@ def neighbours(scalar):
 
     return Neighbours
 
+
 def fill(struct_type, **fields):
     """A struct of ``struct_type`` with ``fields`` set; a field given as None stays unset (an
     empty array, or 0: what a scheme without that option has, and none of its kernels reads)."""

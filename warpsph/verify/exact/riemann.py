@@ -52,8 +52,7 @@ class GasState:
             value = getattr(self, name)
             if value <= 0.0:
                 raise ValueError(
-                    f"GasState {name} must be positive (or density and pressure both 0 "
-                    f"for vacuum), got {value!r}"
+                    f"GasState {name} must be positive (or density and pressure both 0 for vacuum), got {value!r}"
                 )
 
     @property
@@ -171,9 +170,7 @@ def _initial_pressure_guess(left: GasState, right: GasState, gamma: float) -> fl
     a_l, a_r = _sound_speed(left, gamma), _sound_speed(right, gamma)
     du = right.velocity - left.velocity
     p_min, p_max = sorted((left.pressure, right.pressure))
-    p_pv = 0.5 * (left.pressure + right.pressure) - 0.125 * du * (
-        left.density + right.density
-    ) * (a_l + a_r)
+    p_pv = 0.5 * (left.pressure + right.pressure) - 0.125 * du * (left.density + right.density) * (a_l + a_r)
     p_pv = max(0.0, p_pv)
     if p_max / p_min <= 2.0 and p_min <= p_pv <= p_max:
         return p_pv
@@ -186,9 +183,7 @@ def _pressure_equation(p: float, left: GasState, right: GasState, gamma: float):
     """f(p) = f_L(p) + f_R(p) + (u_R - u_L) (Toro eq. 4.5), f'(p), and the size of the terms
     summed (for judging when f is zero to rounding)."""
     f_l, f_r = _pressure_function(p, left, gamma), _pressure_function(p, right, gamma)
-    df = _pressure_function_derivative(p, left, gamma) + _pressure_function_derivative(
-        p, right, gamma
-    )
+    df = _pressure_function_derivative(p, left, gamma) + _pressure_function_derivative(p, right, gamma)
     du = right.velocity - left.velocity
     return f_l + f_r + du, df, abs(f_l) + abs(f_r) + abs(du)
 
@@ -289,9 +284,7 @@ def _shock_speed(state: GasState, p_star: float, gamma: float) -> float:
     )
 
 
-def _rarefaction_speeds(
-    state: GasState, p_star: float, u_star: float, gamma: float
-) -> tuple[float, float]:
+def _rarefaction_speeds(state: GasState, p_star: float, u_star: float, gamma: float) -> tuple[float, float]:
     """Head S_HL = u_L - a_L and tail S_TL = u* - a*_L of a left rarefaction (Toro eq. 4.55).
 
     a*_L = a_L (p*/p_L)^((gamma-1)/(2 gamma)) (Toro eq. 4.54); it is 0 for a rarefaction into
@@ -302,9 +295,7 @@ def _rarefaction_speeds(
     return state.velocity - a_k, u_star - a_star
 
 
-def _left_facing_wave(
-    state: GasState, p_star: float, u_star: float, gamma: float
-) -> _LeftFacingWave:
+def _left_facing_wave(state: GasState, p_star: float, u_star: float, gamma: float) -> _LeftFacingWave:
     is_shock = p_star > state.pressure
     if is_shock:
         shock, head, tail = _shock_speed(state, p_star, gamma), math.nan, math.nan
@@ -337,9 +328,7 @@ def _fan_state(xi: np.ndarray, state: GasState, sound_speed: float, gamma: float
     c = 2/(gamma+1) + (gamma-1)/((gamma+1) a_L) (u_L - xi). c is clipped at 0, which it reaches
     exactly at a vacuum front, so rounding cannot raise a negative base to a fractional power.
     """
-    c = 2.0 / (gamma + 1.0) + (gamma - 1.0) / ((gamma + 1.0) * sound_speed) * (
-        state.velocity - xi
-    )
+    c = 2.0 / (gamma + 1.0) + (gamma - 1.0) / ((gamma + 1.0) * sound_speed) * (state.velocity - xi)
     c = np.maximum(c, 0.0)
     rho = state.density * c ** (2.0 / (gamma - 1.0))
     u = 2.0 / (gamma + 1.0) * (sound_speed + 0.5 * (gamma - 1.0) * state.velocity + xi)
@@ -402,9 +391,7 @@ class RiemannSolution:
         if not math.isfinite(self.x0):
             raise ValueError(f"x0 must be finite, got {x0!r}")
 
-        self.vacuum = (
-            left.is_vacuum or right.is_vacuum or _generates_vacuum(left, right, self.gamma)
-        )
+        self.vacuum = left.is_vacuum or right.is_vacuum or _generates_vacuum(left, right, self.gamma)
         if self.vacuum:
             self._init_vacuum()
         else:
@@ -455,9 +442,7 @@ class RiemannSolution:
 
         on_left = xi <= self._left_edge
         if self._left_wave is not None:
-            rho[on_left], u[on_left], p[on_left] = _sample_left_facing(
-                xi[on_left], self._left_wave, self.gamma
-            )
+            rho[on_left], u[on_left], p[on_left] = _sample_left_facing(xi[on_left], self._left_wave, self.gamma)
         on_right = (xi > self._right_edge) & ~on_left
         if self._right_wave is not None:
             r_rho, r_u, r_p = _sample_left_facing(-xi[on_right], self._right_wave, self.gamma)
@@ -528,6 +513,4 @@ def l1_errors(
     if not inside.any():
         raise ValueError(f"no particle lies in the window {tuple(window)}")
     exact = solution.sample(x[inside], t)
-    return {
-        name: float(np.mean(np.abs(values[name][inside] - exact[name]))) for name in _QUANTITIES
-    }
+    return {name: float(np.mean(np.abs(values[name][inside] - exact[name]))) for name in _QUANTITIES}

@@ -82,7 +82,9 @@ class SedovSolution:
     def __init__(self, gamma: float, energy: float = 1.0, rho0: float = 1.0):
         gamma, energy, rho0 = float(gamma), float(energy), float(rho0)
         if not (1.0 < gamma < 7.0) or abs(gamma - 2.0) < 1e-6:
-            raise ValueError(f"Sedov solution: gamma must lie in (1, 7) and differ from 2 (the singular case), got {gamma!r}")
+            raise ValueError(
+                f"Sedov solution: gamma must lie in (1, 7) and differ from 2 (the singular case), got {gamma!r}"
+            )
         if not (energy > 0.0 and rho0 > 0.0 and math.isfinite(energy) and math.isfinite(rho0)):
             raise ValueError(f"Sedov solution: energy and rho0 must be positive and finite, got {energy!r}, {rho0!r}")
         self.gamma, self.energy, self.rho0 = gamma, energy, rho0
@@ -93,7 +95,7 @@ class SedovSolution:
         # lambda^3 ~ delta^(-3 alpha2) is below 1e-30 here for every gamma in (1, 7)
         self._log_delta_min = math.log(self._delta_shock) - 30.0 * math.log(10.0) / (-3.0 * self._k.alpha2)
         self.alpha = self._energy_integral()
-        self.xi0 = self.alpha ** -0.2
+        self.xi0 = self.alpha**-0.2
 
     # ------------------------------------------------------------------ self-similar profiles
 
@@ -107,7 +109,7 @@ class SedovSolution:
         x2 = k.b * k.c * delta  # b (c V - 1) with c V0 = 1
         x3 = k.d * (1.0 - k.e * V)
         x4 = k.b * (1.0 - k.c * V / self.gamma)
-        lam = x1 ** -k.alpha0 * x2 ** -k.alpha2 * x3 ** -k.alpha1
+        lam = x1**-k.alpha0 * x2**-k.alpha2 * x3**-k.alpha1
         f = x1 * lam
         g = x2**k.alpha3 * x3**k.alpha4 * x4**k.alpha5
         h = x1 ** (3.0 * k.alpha0) * x3 ** (k.alpha4 - 2.0 * k.alpha1) * x4 ** (1.0 + k.alpha5)
@@ -133,7 +135,9 @@ class SedovSolution:
             lam, f, g, h = self._similarity(delta)
             return (g * f * f + h) * lam**3 * self._dlnlambda_dlndelta(delta)
 
-        value, _ = quad(integrand, self._log_delta_min, math.log(self._delta_shock), epsabs=0.0, epsrel=1e-10, limit=400)
+        value, _ = quad(
+            integrand, self._log_delta_min, math.log(self._delta_shock), epsabs=0.0, epsrel=1e-10, limit=400
+        )
         return 32.0 * math.pi / 25.0 / (gam * gam - 1.0) * value
 
     # ------------------------------------------------------------------ physical profiles

@@ -85,11 +85,15 @@ class SphericalLagrangian:
         self.energy = np.asarray(self.energy, dtype=float).copy()
         n = len(self.shell_masses)
         if self.radii.shape != (n + 1,) or self.velocities.shape != (n + 1,) or self.energy.shape != (n,):
-            raise ValueError("SphericalLagrangian: radii and velocities need N + 1 entries, energy N (N = number of shells)")
+            raise ValueError(
+                "SphericalLagrangian: radii and velocities need N + 1 entries, energy N (N = number of shells)"
+            )
         if self.radii[0] != 0.0 or np.any(np.diff(self.radii) <= 0.0):
             raise ValueError("SphericalLagrangian: radii must start at 0 and increase")
         # node masses (the centre node has half the first shell) and the mass inside each node
-        self.node_masses = 0.5 * (np.concatenate([[0.0], self.shell_masses]) + np.concatenate([self.shell_masses, [0.0]]))
+        self.node_masses = 0.5 * (
+            np.concatenate([[0.0], self.shell_masses]) + np.concatenate([self.shell_masses, [0.0]])
+        )
         self.enclosed = np.concatenate([[0.0], np.cumsum(self.shell_masses)])
         self.density = self._density(self.radii)
         self.pressure = (self.gamma - 1.0) * self.density * self.energy
@@ -106,7 +110,9 @@ class SphericalLagrangian:
         # only where the shell's volume shrinks (d/dt of r^3 across it < 0) as well: a shell whose
         # outer node is slower can still expand (spherical divergence), and q would then cool it
         compress = (du < 0.0) & (np.diff(radii**2 * velocities) < 0.0)
-        return np.where(compress, density * (self.c_quadratic**2 * du * du + self.c_linear * sound_speed * np.abs(du)), 0.0)
+        return np.where(
+            compress, density * (self.c_quadratic**2 * du * du + self.c_linear * sound_speed * np.abs(du)), 0.0
+        )
 
     def _acceleration(self, radii, total_pressure):
         """Node accelerations: pressure + viscosity gradient and G M_i / r_i^2 inward; 0 at the centre."""
@@ -138,8 +144,16 @@ class SphericalLagrangian:
         """Kinetic (nodes), thermal (shells), potential (W = -sum G m_i M_i / r_i) and total."""
         kinetic = 0.5 * float(np.sum(self.node_masses * self.velocities**2))
         thermal = float(np.sum(self.shell_masses * self.energy))
-        potential = -self.G * float(np.sum(self.node_masses[1:] * self.enclosed[1:] / self.radii[1:])) if self.G else 0.0
-        return {"time": self.t, "kinetic": kinetic, "thermal": thermal, "potential": potential, "total": kinetic + thermal + potential}
+        potential = (
+            -self.G * float(np.sum(self.node_masses[1:] * self.enclosed[1:] / self.radii[1:])) if self.G else 0.0
+        )
+        return {
+            "time": self.t,
+            "kinetic": kinetic,
+            "thermal": thermal,
+            "potential": potential,
+            "total": kinetic + thermal + potential,
+        }
 
     def profiles(self) -> dict:
         """Shell-centred radius (mass-weighted cube mean), density, velocity, pressure, entropy p / rho^gamma."""
@@ -155,7 +169,9 @@ class SphericalLagrangian:
 
     # ------------------------------------------------------------------ time loop
 
-    def run(self, t_end: float, record_every: float | None = None, max_steps: int = 10_000_000) -> "SphericalLagrangian":
+    def run(
+        self, t_end: float, record_every: float | None = None, max_steps: int = 10_000_000
+    ) -> "SphericalLagrangian":
         """Advance to t_end (landing on it exactly), recording energies every ``record_every``."""
         if not self.history:
             self.history.append(self.energies())
@@ -168,7 +184,9 @@ class SphericalLagrangian:
             self._step(dt)
             steps += 1
             if steps > max_steps:
-                raise RuntimeError(f"SphericalLagrangian: more than {max_steps} steps before t = {t_end:g} (at t = {self.t:g})")
+                raise RuntimeError(
+                    f"SphericalLagrangian: more than {max_steps} steps before t = {t_end:g} (at t = {self.t:g})"
+                )
             if next_record is not None and self.t >= next_record * (1.0 - 1e-12):
                 self.history.append(self.energies())
                 next_record += record_every
@@ -212,16 +230,29 @@ class SphericalLagrangian:
             if change <= COMPATIBLE_TOLERANCE * float(np.max(np.abs(u_new))):
                 break
         else:
-            raise RuntimeError(f"SphericalLagrangian: the energy update did not converge at t = {self.t + dt:g}; use a smaller courant")
+            raise RuntimeError(
+                f"SphericalLagrangian: the energy update did not converge at t = {self.t + dt:g}; use a smaller courant"
+            )
         if np.any(e_new < 0.0):
-            raise RuntimeError(f"SphericalLagrangian: negative internal energy at t = {self.t + dt:g}; use a smaller courant")
+            raise RuntimeError(
+                f"SphericalLagrangian: negative internal energy at t = {self.t + dt:g}; use a smaller courant"
+            )
         self.radii, self.density, self.energy, self.viscosity = radii_new, rho_new, e_new, q
         self.pressure = (g - 1.0) * rho_new * e_new
         self.velocities = u_new
         self.t += dt
 
 
-def evrard_sphere(shells: int, mass: float = 1.0, radius: float = 1.0, G: float = 1.0, u0: float = 0.05, gamma: float = 5.0 / 3.0, spacing: float = 0.5, **options) -> SphericalLagrangian:
+def evrard_sphere(
+    shells: int,
+    mass: float = 1.0,
+    radius: float = 1.0,
+    G: float = 1.0,
+    u0: float = 0.05,
+    gamma: float = 5.0 / 3.0,
+    spacing: float = 0.5,
+    **options,
+) -> SphericalLagrangian:
     """Evrard (1988): rho = M / (2 pi R^2 r) out to R, at rest, e = u0 G M / R. M(<r) = M r^2 / R^2;
     nodes at r_i = R (i / N)^spacing: 0.5 (the default) gives equal-mass shells, 1 equal-width
     ones (the centre finer, the envelope coarser in mass; their energies converge more slowly,
@@ -238,10 +269,14 @@ def evrard_sphere(shells: int, mass: float = 1.0, radius: float = 1.0, G: float 
     )
 
 
-def uniform_sphere(shells: int, radius: float, density: float = 1.0, energy=None, G: float = 0.0, gamma: float = 5.0 / 3.0, **options) -> SphericalLagrangian:
+def uniform_sphere(
+    shells: int, radius: float, density: float = 1.0, energy=None, G: float = 0.0, gamma: float = 5.0 / 3.0, **options
+) -> SphericalLagrangian:
     """A uniform sphere at rest on shells of equal width; ``energy``: per-shell specific energy
     (an array of N), default 0 (cold)."""
     radii = np.linspace(0.0, radius, shells + 1)
     masses = density * FOUR_PI / 3.0 * np.diff(radii**3)
     e = np.zeros(shells) if energy is None else np.asarray(energy, dtype=float)
-    return SphericalLagrangian(radii=radii, velocities=np.zeros(shells + 1), shell_masses=masses, energy=e, gamma=gamma, G=G, **options)
+    return SphericalLagrangian(
+        radii=radii, velocities=np.zeros(shells + 1), shell_masses=masses, energy=e, gamma=gamma, G=G, **options
+    )
