@@ -57,7 +57,8 @@ def _format_summary(summary: dict, out_dir) -> str:
         else "particle updates/s not measured (no step after the first)"
     )
     lines = [
-        f"{summary['scene']}: {summary['particles']} particles, {summary['steps']} steps ({summary['integrator']}, {summary['precision']}, {summary['device']}) to t = {summary['t_end']:.6g}",
+        f"{summary['scene']}: {summary['particles']} particles, {summary['steps']} steps "
+        f"({summary['integrator']}, {summary['precision']}, {summary['device']}) to t = {summary['t_end']:.6g}",
         f"  wall time {wall['total']:.2f} s (start-up {wall['startup']:.2f} s, stepping {wall['stepping']:.2f} s"
         f"{' since t = 0, the runs before the resume included' if summary.get('resumed_from') else ''}, "
         f"output {wall['output']:.2f} s); {rate_text}",

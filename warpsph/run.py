@@ -59,7 +59,8 @@ class Simulation:
             wp.get_device(self.device)
         except (ValueError, RuntimeError, KeyError):
             raise SceneError(
-                f"scene.device: device '{self.device}' is not available (have: {', '.join(d.alias for d in wp.get_devices())})"
+                f"scene.device: device '{self.device}' is not available "
+                f"(have: {', '.join(d.alias for d in wp.get_devices())})"
             ) from None
         # planets are relaxed (or read from the cache) on this run's device
         self.setup = build_initial(params, self.device)
@@ -148,7 +149,8 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         # written) is resumed too: the run only writes what it still owes, the summary
         if resume_from.time > sim.t_end * (1 + 1e-12):
             raise SceneError(
-                f"time.t_end: {params.time.t_end:g} is not after the checkpoint's time {resume_from.time * units.time:g} ({resume_from.path})"
+                f"time.t_end: {params.time.t_end:g} is not after the checkpoint's "
+                f"time {resume_from.time * units.time:g} ({resume_from.path})"
             )
         restore_checkpoint(sim, resume_from)
     wp.synchronize_device(sim.device)
@@ -184,7 +186,8 @@ def _run(scene, out_dir, device, progress, overwrite, should_stop, resume_from, 
         bad = [name for name, value in diag.items() if isinstance(value, float) and not math.isfinite(value)]
         if bad:  # e.g. a kinetic energy beyond the float range: the run cannot be trusted
             raise NumericalError(
-                f"step {step}, t = {t * units.time:.6g}: {bad[0]} is {diag[bad[0]]!r} (diagnostics non-finite: {', '.join(bad)})"
+                f"step {step}, t = {t * units.time:.6g}: {bad[0]} is {diag[bad[0]]!r} (diagnostics "
+                f"non-finite: {', '.join(bad)})"
             )
         records.append({"time": t * units.time, **diag})
         if writer is not None:

@@ -99,7 +99,8 @@ def check_scene(params: Params, out_dir=None) -> None:
     need = n * per_particle
     if memory is not None and need > memory:
         raise SceneError(
-            f"{key}: {n} particles need about {_gib(need)} of memory ({per_particle} bytes each); {_gib(memory)} is available"
+            f"{key}: {n} particles need about {_gib(need)} of memory ({per_particle} bytes each); {_gib(memory)} is "
+            "available"
         )
     outputs = output_count(params)
     time = params.time
@@ -126,7 +127,8 @@ def _check_static_steps(params: Params) -> None:
     dt = params.integrator.dt
     if dt != "adaptive" and t_end / dt > max_steps:
         raise SceneError(
-            f"integrator.dt: {dt:g} needs {t_end / dt:.3g} steps to time.t_end {t_end:g}; integrator.max_steps is {max_steps}"
+            f"integrator.dt: {dt:g} needs {t_end / dt:.3g} steps to time.t_end {t_end:g}; "
+            f"integrator.max_steps is {max_steps}"
         )
     smoothing = params.hydro.smoothing
     if smoothing.mode != "constant" or smoothing.length is None:
@@ -166,9 +168,10 @@ def check_time_bins(t_end: float, dt_limit: float, bins: int, spare_bins: int, m
     blocks = t_end / (DT_GROWTH * block)
     if blocks > max_steps:
         raise SceneError(
-            f"integrator.time_bins: {bins} bins give blocks of at most 2^{bins - spare_bins} x the smallest step limit at t = 0 "
-            f"({dt_limit:.3g}) = {block:.3g} (of t_end {t_end:.3g}); even {DT_GROWTH:g} times larger that is {blocks:.3g} blocks, "
-            f"more than integrator.max_steps {max_steps} (raise integrator.time_bins or integrator.max_steps)"
+            f"integrator.time_bins: {bins} bins give blocks of at most 2^{bins - spare_bins} x the smallest step "
+            f"limit at t = 0 ({dt_limit:.3g}) = {block:.3g} (of t_end {t_end:.3g}); "
+            f"even {DT_GROWTH:g} times larger that is {blocks:.3g} blocks, more than "
+            f"integrator.max_steps {max_steps} (raise integrator.time_bins or integrator.max_steps)"
         )
 
 

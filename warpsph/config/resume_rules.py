@@ -60,14 +60,15 @@ def resumable_scene(out_dir, ckpt, overrides: dict) -> Scene:
     differs = first_difference(_without_resume_keys(on_disk), _without_resume_keys(run_data))
     if differs:
         raise SceneError(
-            f"{scene_path}: {differs} differs from the run's checkpoint {Path(ckpt.path).name} (edited after the run started?); "
-            f"restore it: a resume may change only {', '.join(RESUME_KEYS)}, with --set"
+            f"{scene_path}: {differs} differs from the run's checkpoint {Path(ckpt.path).name} (edited after the "
+            f"run started?); restore it: a resume may change only {', '.join(RESUME_KEYS)}, with --set"
         )
     for key in overrides:
         if key not in RESUME_KEYS:
             shown = key if key.isprintable() and len(key) <= 80 else short(key, 80)
             raise SceneError(
-                f"--set {shown}: cannot change on --resume (it changes what the run computed); resumable keys: {', '.join(RESUME_KEYS)}"
+                f"--set {shown}: cannot change on --resume (it changes what the run computed); "
+                f"resumable keys: {', '.join(RESUME_KEYS)}"
             )
     scene = Scene(on_disk, scene_path)
     if overrides:

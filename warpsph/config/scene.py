@@ -128,8 +128,9 @@ SCHEMA = Section(
                         "boundary": Key(
                             "choice",
                             "free",
-                            "tube ends: free (no boundary particles, as in the report), or periodic: the tube and its mirror image "
-                            "about x_hi in a periodic box of length 2 (x_hi - x_lo): two interfaces, no ends, 2 x particles in all, placed cell-centred",
+                            "tube ends: free (no boundary particles, as in the report), or periodic: "
+                            "the tube and its mirror image about x_hi in a periodic box of length 2 (x_hi - x_lo): "
+                            "two interfaces, no ends, 2 x particles in all, placed cell-centred",
                             choices=("free", "periodic"),
                         ),
                         "left": _state_section(1.0, 1.0),
@@ -156,7 +157,8 @@ SCHEMA = Section(
                         "relative_speed": Key(
                             "float",
                             None,
-                            "approach speed [m/s] at the start; default sqrt(2 G M / separation), the parabolic approach that meets at the mutual escape speed",
+                            "approach speed [m/s] at the start; default sqrt(2 G M / separation), "
+                            "the parabolic approach that meets at the mutual escape speed",
                             nullable=True,
                             ge=0.0,
                         ),
@@ -165,13 +167,15 @@ SCHEMA = Section(
                                 "dynamical_times": Key(
                                     "float",
                                     5.0,
-                                    "least damped relaxation length in t_dyn = sqrt(R^3/GM) (polytrope and lab_file sources; 0 = none); it goes on until settled (below), up to max_dynamical_times",
+                                    "least damped relaxation length in t_dyn = sqrt(R^3/GM) (polytrope and lab_file "
+                                    "sources; 0 = none); it goes on until settled (below), up to max_dynamical_times",
                                     ge=0.0,
                                 ),
                                 "max_dynamical_times": Key(
                                     "float",
                                     30.0,
-                                    "cap on the relaxation length in t_dyn (>= dynamical_times; equal to it: a fixed length)",
+                                    "cap on the relaxation length in t_dyn (>= dynamical_times; equal to it: "
+                                    "a fixed length)",
                                     ge=0.0,
                                 ),
                                 "settled_kinetic_energy": Key(
@@ -183,7 +187,8 @@ SCHEMA = Section(
                                 "settled_r90_change": Key(
                                     "float",
                                     1.0e-3,
-                                    "... and r90 changes by less than this fraction per t_dyn over the last two t_dyn (warpsph/initial/relax_criterion.py)",
+                                    "... and r90 changes by less than this fraction per t_dyn over the last two "
+                                    "t_dyn (warpsph/initial/relax_criterion.py)",
                                     ge=0.0,
                                 ),
                                 "damping_time": Key(
@@ -196,7 +201,8 @@ SCHEMA = Section(
                                 "cache_dir": Key(
                                     "str",
                                     None,
-                                    "folder of relaxed planets (relative to the scene file); default $WARPSPH_CACHE_DIR or ~/.cache/warpsph/relaxed",
+                                    "folder of relaxed planets (relative to the scene file); "
+                                    "default $WARPSPH_CACHE_DIR or ~/.cache/warpsph/relaxed",
                                     nullable=True,
                                 ),
                             }
@@ -235,7 +241,8 @@ SCHEMA = Section(
                         "jitter": Key(
                             "float",
                             0.15,
-                            "random displacement of each lattice point, up to this fraction of its spacing per axis (the bare lattice stalls the rarefaction)",
+                            "random displacement of each lattice point, up to this fraction of its spacing per axis "
+                            "(the bare lattice stalls the rarefaction)",
                             ge=0.0,
                             le=0.5,
                         ),
@@ -243,7 +250,8 @@ SCHEMA = Section(
                         "left": _state_section(1.0, 1.0),
                         "right": _state_section(0.125, 0.1),
                     },
-                    doc="Riemann problem in a periodic 3-D box, equal masses on two cubic lattices (initial/sod_box.py)",
+                    doc="Riemann problem in a periodic 3-D box, equal masses on two cubic lattices "
+                    "(initial/sod_box.py)",
                 ),
                 "evrard_sphere": Section(
                     {
@@ -264,7 +272,8 @@ SCHEMA = Section(
                 "kernel": Key(
                     "choice",
                     "cubic_spline",
-                    "smoothing kernel: cubic_spline (M4, eq. 1, support 2h), quintic_spline (M6, support 3h), wendland_c2 or wendland_c4 (support 2h)",
+                    "smoothing kernel: cubic_spline (M4, eq. 1, support 2h), quintic_spline (M6, support 3h), "
+                    "wendland_c2 or wendland_c4 (support 2h)",
                     choices=("cubic_spline", "quintic_spline", "wendland_c2", "wendland_c4"),
                 ),
                 "smoothing": Section(
@@ -272,7 +281,8 @@ SCHEMA = Section(
                         "mode": Key(
                             "choice",
                             None,
-                            "constant h, or adaptive h = eta (m/rho)^(1/d) with grad-h terms; default constant for tubes, adaptive for planets",
+                            "constant h, or adaptive h = eta (m/rho)^(1/d) with grad-h terms; "
+                            "default constant for tubes, adaptive for planets",
                             choices=("constant", "adaptive"),
                             nullable=True,
                         ),
@@ -291,9 +301,9 @@ SCHEMA = Section(
                         "fast": Key(
                             "bool",
                             False,
-                            "adaptive: a converged h keeps the rho and Omega of its own pass (no extra pass at the new h, which "
-                            "differs by less than the tolerance); one neighbour pass fewer per evaluation, "
-                            "results differ from false at the tolerance's level",
+                            "adaptive: a converged h keeps the rho and Omega of its own pass (no extra pass at the "
+                            "new h, which differs by less than the tolerance); one neighbour pass fewer per "
+                            "evaluation, results differ from false at the tolerance's level",
                         ),
                     }
                 ),
@@ -308,7 +318,8 @@ SCHEMA = Section(
                         "beta": Key(
                             "float",
                             2.0,
-                            "Monaghan beta_Pi, quadratic term (10) (signal_velocity form: v_sig = c_i + c_j - beta w_ij); with a switch scaled by alpha_ij/alpha",
+                            "Monaghan beta_Pi, quadratic term (10) (signal_velocity form: "
+                            "v_sig = c_i + c_j - beta w_ij); with a switch scaled by alpha_ij/alpha",
                             ge=0.0,
                         ),
                         "epsilon": Key("float", 0.1, "phi = eps h_ij in eq. (11)", gt=0.0),
@@ -321,26 +332,30 @@ SCHEMA = Section(
                         "form": Key(
                             "choice",
                             "monaghan",
-                            "monaghan: eqs. (10)-(12); signal_velocity: Pi = -alpha v_sig w / (2 rhobar), w = v_ij.r_hat, v_sig = c_i + c_j - beta w (Monaghan 1997, GADGET-2)",
+                            "monaghan: eqs. (10)-(12); signal_velocity: Pi = -alpha v_sig w / (2 rhobar), "
+                            "w = v_ij.r_hat, v_sig = c_i + c_j - beta w (Monaghan 1997, GADGET-2)",
                             choices=("monaghan", "signal_velocity"),
                         ),
                         "switch": Key(
                             "choice",
                             "none",
-                            "per-particle time-dependent alpha: none, morris_monaghan (1997, bounded source of Rosswog et al. 2000) or cullen_dehnen (2010)",
+                            "per-particle time-dependent alpha: none, morris_monaghan (1997, "
+                            "bounded source of Rosswog et al. 2000) or cullen_dehnen (2010)",
                             choices=("none", "morris_monaghan", "cullen_dehnen"),
                         ),
                         "alpha_min": Key("float", 0.1, "switch: the floor alpha decays to away from shocks", ge=0.0),
                         "decay": Key(
                             "float",
                             0.1,
-                            "switch: decay rate, tau = h / (decay c) (Morris & Monaghan) or h / (decay v_sig) (Cullen & Dehnen)",
+                            "switch: decay rate, tau = h / (decay c) (Morris & Monaghan) or h / (decay v_sig) "
+                            "(Cullen & Dehnen)",
                             gt=0.0,
                         ),
                         "balsara": Key(
                             "bool",
                             False,
-                            "multiply Pi by the Balsara (1995) factor |div v| / (|div v| + |curl v| + 1e-4 c/h) (identically 1 in 1-D)",
+                            "multiply Pi by the Balsara (1995) factor |div v| / (|div v| + |curl v| + 1e-4 c/h) "
+                            "(identically 1 in 1-D)",
                         ),
                     }
                 ),
@@ -355,7 +370,8 @@ SCHEMA = Section(
                         "signal": Key(
                             "choice",
                             "pressure",
-                            "v_sig^u: pressure sqrt(|p_i - p_j| / rhobar) (Price 2008), or velocity |v_ij . r_hat| (Wadsley et al. 2008; for gravity)",
+                            "v_sig^u: pressure sqrt(|p_i - p_j| / rhobar) (Price 2008), "
+                            "or velocity |v_ij . r_hat| (Wadsley et al. 2008; for gravity)",
                             choices=("pressure", "velocity"),
                         ),
                     },
@@ -381,45 +397,58 @@ SCHEMA = Section(
                 "max_steps": Key(
                     "int",
                     10_000_000,
-                    "stop with an error after this many steps (also refused before the run when the step limit cannot reach t_end within them)",
+                    "stop with an error after this many steps (also refused before the run when the step limit "
+                    "cannot reach t_end within them)",
                     ge=1,
                     le=10**12,
                 ),
                 "timesteps": Key(
                     "choice",
                     "global",
-                    "global: one dt for all particles; individual: power-of-two time bins per particle (leapfrog; docs/timesteps.md)",
+                    "global: one dt for all particles; individual: power-of-two time bins per particle (leapfrog; "
+                    "docs/timesteps.md)",
                     choices=("global", "individual"),
                 ),
                 "time_bins": Key(
                     "int",
                     12,
-                    "individual time steps: bins dt_block/2^k, k = 0 .. time_bins (the finest step is dt_block/2^time_bins)",
+                    "individual time steps: bins dt_block/2^k, k = 0 .. time_bins (the finest step is "
+                    "dt_block/2^time_bins)",
                     ge=2,
                     le=24,
                 ),
                 "limiter": Key(
                     "bool",
                     True,
-                    "individual time steps: the time-step limiter with wake-up (neighbours at most 2 bins apart); false only to show what it prevents",
+                    "individual time steps: the time-step limiter with wake-up (neighbours at most 2 bins apart); "
+                    "false only to show what it prevents",
                 ),
                 "gravity_factor": Key(
                     "float",
                     0.25,
-                    "individual time steps with gravity once per block: C_grav of the block limit T <= C_grav sqrt(h_i/|g_i|) (larger: fewer gravity evaluations, larger errors; docs/timesteps.md)",
+                    "individual time steps with gravity once per block: C_grav of the block limit T <= C_grav "
+                    "sqrt(h_i/|g_i|) (larger: fewer gravity evaluations, larger errors; docs/timesteps.md)",
                     gt=0.0,
                     le=1.0,
                 ),
                 "hydro_kicks": Key(
                     "choice",
                     "particle",
-                    "individual time steps: particle: each particle kicks with its own summed force on its own steps (GADGET-2, SWIFT); pairwise: each pair's hydrodynamic impulse is shared, equal and opposite, over the pair's own interval (momentum conserved to round-off, angular momentum far better; 1.4-1.5x the cost of particle kicks) (docs/timesteps.md)",
+                    "individual time steps: particle: each particle kicks with its own summed force on its own "
+                    "steps (GADGET-2, SWIFT); pairwise: each pair's hydrodynamic impulse is shared, "
+                    "equal and opposite, over the pair's own interval (momentum conserved to round-off, "
+                    "angular momentum far better; 1.4-1.5x the cost of particle kicks) (docs/timesteps.md)",
                     choices=("particle", "pairwise"),
                 ),
                 "gravity_steps": Key(
                     "choice",
                     "block",
-                    "individual time steps with self-gravity: block: gravity for all particles once per block, held through the block on each particle's own kicks (its momentum exchanged exactly); split (with hydro_kicks: pairwise): once per block, given as two half kicks at the block's ends with the hydrodynamics on the bins in between (multiple time stepping: its angular momentum exchanged exactly too, the balance of pressure and gravity less well kept); particle: for the active particles at every substep (docs/timesteps.md)",
+                    "individual time steps with self-gravity: block: gravity for all particles once per block, "
+                    "held through the block on each particle's own kicks (its momentum exchanged exactly); "
+                    "split (with hydro_kicks: pairwise): once per block, given as two half kicks at the block's "
+                    "ends with the hydrodynamics on the bins in between (multiple time stepping: "
+                    "its angular momentum exchanged exactly too, the balance of pressure and gravity less well "
+                    "kept); particle: for the active particles at every substep (docs/timesteps.md)",
                     choices=("block", "split", "particle"),
                 ),
             }
@@ -457,14 +486,16 @@ SCHEMA = Section(
                 "method": Key(
                     "choice",
                     "direct",
-                    "direct: O(N^2) sum (exact, the reference); tree: Barnes-Hut radix tree with quadrupoles, softened pairs exact; "
-                    "auto: tree from 1000 particles on (above the measured CPU break-even, about 600), direct below. Default direct: exact, momentum to round-off",
+                    "direct: O(N^2) sum (exact, the reference); tree: Barnes-Hut radix tree with quadrupoles, "
+                    "softened pairs exact; auto: tree from 1000 particles on (above the measured CPU break-even, "
+                    "about 600), direct below. Default direct: exact, momentum to round-off",
                     choices=("auto", "direct", "tree"),
                 ),
                 "opening_angle": Key(
                     "float",
                     0.5,
-                    "tree: opening angle theta, a node is used whole beyond b_max/theta of its centre of mass (median force error 5e-4 at 0.5, 2e-3 at 0.7)",
+                    "tree: opening angle theta, a node is used whole beyond b_max/theta of its centre of mass "
+                    "(median force error 5e-4 at 0.5, 2e-3 at 0.7)",
                     gt=0.0,
                     le=1.0,
                 ),
@@ -477,7 +508,8 @@ SCHEMA = Section(
                 "group_size": Key(
                     "int",
                     16,
-                    "tree: particles per shared walk (tree nodes of at most this many); 1 = a walk per particle (most parallel, for GPUs)",
+                    "tree: particles per shared walk (tree nodes of at most this many); "
+                    "1 = a walk per particle (most parallel, for GPUs)",
                     ge=1,
                     le=1024,
                 ),
@@ -728,7 +760,8 @@ def _check_scene(data: dict) -> None:
     if hydro["kernel"] != "cubic_spline" and data["gravity"] is not None:
         _fail(
             "hydro.kernel",
-            f"{hydro['kernel']} is for scenes without gravity (the softened gravity, eqs. 15-16, and its correction use the cubic spline); use cubic_spline",
+            f"{hydro['kernel']} is for scenes without gravity (the softened gravity, eqs. 15-16, "
+            "and its correction use the cubic spline); use cubic_spline",
         )
     if visc["switch"] != "none" and not visc["alpha_min"] < visc["alpha"]:
         _fail(
@@ -741,7 +774,8 @@ def _check_scene(data: dict) -> None:
         if not factor * smoothing["length"] < hi - lo:
             _fail(
                 "hydro.smoothing.length",
-                f"the support {factor:g}h must be shorter than half the periodic box ({hi - lo:g}), got h = {smoothing['length']:g}",
+                f"the support {factor:g}h must be shorter than half the periodic box ({hi - lo:g}), "
+                f"got h = {smoothing['length']:g}",
             )
     integ = data["integrator"]
     if integ["method"] == "rk45" and integ["dt"] != "adaptive":
@@ -757,22 +791,26 @@ def _check_scene(data: dict) -> None:
     if integ["hydro_kicks"] == "pairwise" and integ["timesteps"] == "global":
         _fail(
             "integrator.hydro_kicks",
-            "hydro_kicks acts on individual time steps (integrator.timesteps: individual); a global step kicks every pair at once",
+            "hydro_kicks acts on individual time steps (integrator.timesteps: individual); "
+            "a global step kicks every pair at once",
         )
     if integ["hydro_kicks"] == "pairwise" and integ["gravity_steps"] == "particle" and data["gravity"] is not None:
         _fail(
             "integrator.hydro_kicks",
-            "pairwise kicks take gravity once per block (gravity_steps: block or split); gravity for the active particles at every substep goes with hydro_kicks: particle",
+            "pairwise kicks take gravity once per block (gravity_steps: block or split); "
+            "gravity for the active particles at every substep goes with hydro_kicks: particle",
         )
     if integ["gravity_steps"] in ("particle", "split") and (integ["timesteps"] == "global" or data["gravity"] is None):
         _fail(
             "integrator.gravity_steps",
-            "gravity_steps acts on individual time steps (integrator.timesteps: individual) of a scene with a gravity section",
+            "gravity_steps acts on individual time steps (integrator.timesteps: individual) "
+            "of a scene with a gravity section",
         )
     if integ["gravity_steps"] == "split" and integ["hydro_kicks"] != "pairwise":
         _fail(
             "integrator.gravity_steps",
-            "split gravity goes with integrator.hydro_kicks: pairwise (with each particle's own kicks it keeps no angular momentum and loses the balance: use gravity_steps: block)",
+            "split gravity goes with integrator.hydro_kicks: pairwise (with each particle's own kicks it keeps no "
+            "angular momentum and loses the balance: use gravity_steps: block)",
         )
     if integ["timesteps"] == "individual":
         if integ["method"] != "leapfrog":
@@ -783,7 +821,8 @@ def _check_scene(data: dict) -> None:
         if integ["dt"] != "adaptive":
             _fail(
                 "integrator.timesteps",
-                "individual time steps choose each particle's step from its own limit; remove integrator.dt or use timesteps: global",
+                "individual time steps choose each particle's step from its own limit; "
+                "remove integrator.dt or use timesteps: global",
             )
     if data["render"] is not None:
         _check_image_size("render.size", data["render"]["size"])
@@ -792,7 +831,8 @@ def _check_scene(data: dict) -> None:
         if init["kind"] not in applies:
             _fail(
                 "verification.exact",
-                f"{data['verification']['exact']} applies to initial.kind {' or '.join(applies)} only, got {init['kind']}",
+                f"{data['verification']['exact']} applies to initial.kind {' or '.join(applies)} only, "
+                f"got {init['kind']}",
             )
     if init["kind"] == "sod_box":
         lo, hi = init["x_range"]
@@ -802,7 +842,9 @@ def _check_scene(data: dict) -> None:
         if abs(multiple - round(multiple)) > 1e-9 * multiple:
             _fail(
                 "initial.cross_section",
-                f"the box length along x, 2 (x_hi - x_lo) = {2.0 * (hi - lo):g}, must be a whole multiple of it (the neighbour grid wraps with the box), got {init['cross_section']:g}",
+                f"the box length along x, 2 (x_hi - x_lo) = {2.0 * (hi - lo):g}, "
+                "must be a whole multiple of it (the neighbour grid wraps with the box), "
+                f"got {init['cross_section']:g}",
             )
         if data["gravity"] is not None:
             _fail("gravity", "self-gravity is not available in a periodic box (initial.kind sod_box)")
@@ -853,7 +895,8 @@ def _check_scene(data: dict) -> None:
         if relax["max_dynamical_times"] < relax["dynamical_times"]:
             _fail(
                 "initial.relax.max_dynamical_times",
-                f"must be >= initial.relax.dynamical_times ({relax['dynamical_times']:g}), got {relax['max_dynamical_times']:g}",
+                f"must be >= initial.relax.dynamical_times ({relax['dynamical_times']:g}), "
+                f"got {relax['max_dynamical_times']:g}",
             )
         if len(bodies) == 2 and init["separation"] is None:
             _fail("initial.separation", "required for two bodies (centre distance, > 0)")

@@ -189,7 +189,8 @@ def _snapshot_body(params: Params, k: int, body: BodyParams) -> Body:
         if np.shape(snap[name])[1:] != (3,):
             dataset = "Coordinates" if name == "positions" else "Velocities"
             raise SceneError(
-                f"initial.bodies[{k}].file: {path}: /PartType0/{dataset}: shape {np.shape(snap[name])}; a planet needs (N, 3)"
+                f"initial.bodies[{k}].file: {path}: /PartType0/{dataset}: shape {np.shape(snap[name])}; "
+                "a planet needs (N, 3)"
             )
     L, M, T = f["length"], f["mass"], f["time"]
     m = np.asarray(snap["masses"], dtype=np.float64) * M
@@ -254,7 +255,8 @@ def _check_body(params: Params, k: int, body: Body) -> None:
         for name, values in arrays.items():
             if not np.all(np.isfinite(values)):
                 raise SceneError(
-                    f"{where}: a particle {name} is not finite in the centre-of-mass frame (the body's values leave floating-point range)"
+                    f"{where}: a particle {name} is not finite in the centre-of-mass frame (the body's values leave "
+                    "floating-point range)"
                 )
         distinct = len(np.unique(body.positions, axis=0))
         if distinct < n:
@@ -266,13 +268,14 @@ def _check_body(params: Params, k: int, body: Body) -> None:
         )
         if not all(math.isfinite(f) and f > 0 and math.isfinite(1.0 / f) for f in scales):
             raise SceneError(
-                f"{where}: radius {radius:.3g} m and mass {mass:.3g} kg put the body's units out of floating-point range "
-                "(its dynamical time, energy or pressure scale is 0 or infinite)"
+                f"{where}: radius {radius:.3g} m and mass {mass:.3g} kg put the body's units out of floating-point "
+                "range (its dynamical time, energy or pressure scale is 0 or infinite)"
             )
         internal = (body.positions / u.length, body.masses / u.mass, body.smoothing_length / u.length)
         if not all(np.all(np.isfinite(a)) and np.all(np.abs(a) < 1e100) for a in internal):
             raise SceneError(
-                f"{where}: particle values are out of floating-point range in the body's own units (length {radius:.3g} m, mass {mass:.3g} kg)"
+                f"{where}: particle values are out of floating-point range in the body's own units "
+                f"(length {radius:.3g} m, mass {mass:.3g} kg)"
             )
 
 
@@ -527,7 +530,8 @@ def relaxed_body(params: Params, k: int, body: Body, device: str, memo: dict | N
     )
     if n_dyn > 0:
         _notice(
-            f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, until settled)"
+            f"relaxing body {k} ({len(body.masses)} particles, {n_dyn:g} to {n_max:g} t_dyn of {u.time:.4g} s, "
+            "until settled)"
         )
     relaxed, report = relax_body(
         params, particles, entropy, body.gamma_poly, t_dyn, n_dyn, relax.damping_time, device, criterion, u.length
@@ -585,8 +589,8 @@ def _placement(params: Params, bodies: list[Body]) -> list[tuple[np.ndarray, np.
     contact = bodies[0].extent + bodies[1].extent
     if not d > contact:
         raise SceneError(
-            f"initial.separation: {d:g} m puts the bodies in contact at the start "
-            f"(their particles reach out to {bodies[0].extent:.4g} m and {bodies[1].extent:.4g} m); use more than {contact:.4g} m"
+            f"initial.separation: {d:g} m puts the bodies in contact at the start (their particles reach out "
+            f"to {bodies[0].extent:.4g} m and {bodies[1].extent:.4g} m); use more than {contact:.4g} m"
         )
     M0, M1 = bodies[0].mass, bodies[1].mass
     M = M0 + M1

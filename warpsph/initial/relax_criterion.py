@@ -11,8 +11,9 @@ runs at least ``min_dynamical_times`` and then stops at the first whole t_dyn wh
 r90's change per t_dyn taken over the last two t_dyn: r90 of a few hundred particles on shells
 moves in steps of a few 1e-3 as particles cross it, which a one-t_dyn difference mistakes for
 growth or calm; over two t_dyn the lab file's steady expansion (1 % per t_dyn at 5 t_dyn) stands
-out from a polytrope's jitter. Or it stops at ``max_dynamical_times`` (the cap, reported as not settled). t_dyn = sqrt(R^3 / (G M)); in the
-body's own units (G = M = R = 1, see warpsph/initial/planets.py) E_kin is already in G M^2 / R.
+out from a polytrope's jitter. Or it stops at ``max_dynamical_times`` (the cap, reported as not settled).
+t_dyn = sqrt(R^3 / (G M)); in the body's own units (G = M = R = 1, see warpsph/initial/planets.py) E_kin is already
+in G M^2 / R.
 
 The rule knows nothing of the time loop: it is handed (t / t_dyn, E_kin, r90) after each whole t_dyn
 and answers with a Verdict; ``relax.relax_body`` calls it.
@@ -43,7 +44,10 @@ class SettleCriterion:
         two_back = self.history[-2][2] if len(self.history) >= 2 else None
         change = abs(r90 - two_back) / (2.0 * r90) if two_back is not None else float("inf")
         self.history.append((t_dyn_elapsed, kinetic_energy, r90, change))
-        figures = f"E_kin {kinetic_energy:.2e} G M^2/R (< {self.kinetic_tolerance:g}), r90 changing {change:.2e} per t_dyn over the last 2 t_dyn (< {self.r90_tolerance:g})"
+        figures = (
+            f"E_kin {kinetic_energy:.2e} G M^2/R (< {self.kinetic_tolerance:g}), "
+            f"r90 changing {change:.2e} per t_dyn over the last 2 t_dyn (< {self.r90_tolerance:g})"
+        )
         settled = kinetic_energy < self.kinetic_tolerance and change < self.r90_tolerance
         at = f"{t_dyn_elapsed:g} t_dyn"
         if settled and t_dyn_elapsed >= self.min_dynamical_times * (1.0 - 1e-9):

@@ -34,7 +34,8 @@ def _count(length: float, spacing: float, what: str) -> int:
     n = length / spacing
     if abs(n - round(n)) > 1e-6 * max(1.0, n):
         raise SceneError(
-            f"initial.{what}: {length:g} is not a whole number of lattice spacings ({spacing:.6g}); equal masses need both lattices to tile the box (use a density ratio that is a whole cube, e.g. 8)"
+            f"initial.{what}: {length:g} is not a whole number of lattice spacings ({spacing:.6g}); "
+            "equal masses need both lattices to tile the box (use a density ratio that is a whole cube, e.g. 8)"
         )
     return int(round(n))
 
@@ -100,7 +101,8 @@ def sod_box(init: SodBoxParams, gamma: float, eta: float) -> tuple[InitialPartic
     h = initial_smoothing_length(eta, spacing=np.where(is_left, lay["d_left"], lay["d_right"]))
     if 2.0 * h.max() >= 0.5 * min(lay["period"]):
         raise SceneError(
-            f"initial.particles: the support 2h = {2.0 * h.max():.3g} must be below half the cross section ({0.5 * init.cross_section:g}); use more particles or a wider cross_section"
+            f"initial.particles: the support 2h = {2.0 * h.max():.3g} must be below half the cross section "
+            f"({0.5 * init.cross_section:g}); use more particles or a wider cross_section"
         )
     particles = InitialParticles(
         positions=positions,

@@ -198,5 +198,8 @@ def describe_bad_state(state) -> str:
     neg = Y[:, 6] < 0
     if neg.any():
         first = int(state.particle_id[np.argmax(neg)])
-        return f"internal_energy is negative for {int(neg.sum())} particle(s) (first: particle_id {first}, e = {Y[np.argmax(neg), 6]:.3e})"
+        return (
+            f"internal_energy is negative for {int(neg.sum())} particle(s) (first: particle_id {first}, "
+            f"e = {Y[np.argmax(neg), 6]:.3e})"
+        )
     return "a non-finite value appeared"

@@ -11,8 +11,8 @@ and restored into a Simulation (make_checkpoint, restore_checkpoint).
                   switch); absent when the scene has none
 
 Written atomically (temporary file, fsync, rename) so that a crash mid-write leaves the previous
-checkpoint intact; old ones are pruned to the newest ``keep`` (warpsph's exact names only). Reading checks every attribute and
-dataset (io/hdf5_checks.py; docs/robustness.md, "What is validated on read"). ``latest_valid``
+checkpoint intact; old ones are pruned to the newest ``keep`` (warpsph's exact names only). Reading checks every
+attribute and dataset (io/hdf5_checks.py; docs/robustness.md, "What is validated on read"). ``latest_valid``
 skips files that are not readable warpsph checkpoints (a truncated or foreign file) and takes the
 newest good one, but refuses a warpsph checkpoint whose contents break a rule.
 """
@@ -304,7 +304,8 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
     st, integ, model = sim.state, sim.integrator, sim.model
     if ckpt.Y.shape != tuple(st.Y.shape) or ckpt.integrator != integ.name:
         raise SceneError(
-            f"{ckpt.path}: does not match the scene (particles {ckpt.Y.shape[0]} vs {st.count}, integrator {ckpt.integrator} vs {integ.name})"
+            f"{ckpt.path}: does not match the scene (particles {ckpt.Y.shape[0]} vs {st.count}, "
+            f"integrator {ckpt.integrator} vs {integ.name})"
         )
     _check_dimension(ckpt, sim.dimension)
     st.Y.assign(ckpt.Y.astype(st.numpy_type))
@@ -316,7 +317,8 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
             raise SceneError(f"{ckpt.path}: does not match the scene (no {name} in the checkpoint)")
         if ckpt.extra[name].shape != tuple(values.shape):
             raise SceneError(
-                f"{ckpt.path}: /State/Extra/{name}: shape {ckpt.extra[name].shape}; the scene needs {tuple(values.shape)}"
+                f"{ckpt.path}: /State/Extra/{name}: shape {ckpt.extra[name].shape}; "
+                f"the scene needs {tuple(values.shape)}"
             )
         values.assign(ckpt.extra[name].astype(st.numpy_type))
     model.grid.restore(ckpt.grid_dims, ckpt.grid_cell)
@@ -336,7 +338,8 @@ def _check_dimension(ckpt: Checkpoint, dimension: int) -> None:
     for name, rows in (("Y", ckpt.Y), ("F", ckpt.F)):
         if columns and np.any(rows[:, columns] != 0):
             raise SceneError(
-                f"{ckpt.path}: /State/{name}: non-zero values in columns {columns}, unused in a {dimension}-D run (must be 0)"
+                f"{ckpt.path}: /State/{name}: non-zero values in columns {columns}, "
+                f"unused in a {dimension}-D run (must be 0)"
             )
 
 

@@ -207,8 +207,8 @@ class CheckedFile:
         if limit is not None and self.declared > limit:
             raise self.fail(
                 dataset.name,
-                f"declares {math.prod(dataset.shape)} values ({self.declared / 2**30:.3g} GiB with the other datasets read), "
-                f"more than the {limit / 2**30:.3g} GiB of memory available; refused before reading",
+                f"declares {math.prod(dataset.shape)} values ({self.declared / 2**30:.3g} GiB with the other "
+                f"datasets read), more than the {limit / 2**30:.3g} GiB of memory available; refused before reading",
             )
         try:
             return dataset[()]

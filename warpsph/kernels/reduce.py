@@ -92,8 +92,8 @@ def error_ratio_sq(
 ):
     """sum over the active components of particle i of (h E / (atol + rtol max(|y0|, |y1|)))^2.
 
-    with h = dt_scale dt[0]. E is the embedded error combination sum_s (b_s - bhat_s) K_s; active components are the first
-    `dim` positions and velocities and the energy, as in scipy's RMS norm over its state vector.
+    with h = dt_scale dt[0]. E is the embedded error combination sum_s (b_s - bhat_s) K_s; active components are the
+    first `dim` positions and velocities and the energy, as in scipy's RMS norm over its state vector.
     """
     i = wp.tid()
     step = dt_scale * dt[0]

@@ -145,7 +145,8 @@ class NeighbourGrid:
                 multiple = period[axis] / shortest
                 if abs(multiple - round(multiple)) > 1e-9 * multiple:
                     raise ValueError(
-                        f"periodic lengths must be whole multiples of the shortest ({shortest:g}), got {period[axis]:g} along axis {axis}"
+                        f"periodic lengths must be whole multiples of the shortest ({shortest:g}), "
+                        f"got {period[axis]:g} along axis {axis}"
                     )
                 dims[axis] = int(round(multiple)) * n_cells
             else:

@@ -41,8 +41,8 @@ class ParticleState:
     F  [N, 7]  their time derivatives (v, a, de/dt)
     mass, smoothing_length, density, pressure, p_over_rho2 (p/rho^2), sound_speed (adiabatic),
     omega (grad-h factor),
-    viscous_phi_max (max_j -phi_ij of approaching pairs, for the CFL limit), dt_limit (per-particle step limit), scratch,
-    active (1 where a force evaluation updates the particle: all of them, except on the
+    viscous_phi_max (max_j -phi_ij of approaching pairs, for the CFL limit), dt_limit (per-particle step limit),
+    scratch, active (1 where a force evaluation updates the particle: all of them, except on the
     substeps of individual time steps, integrators.IndividualLeapfrog).
     Host-only: particle_id, body.
     """

@@ -58,7 +58,8 @@ def study_client(workers: int, scheduler: str | None = None):
             client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError, ValueError) as exc:
             raise SceneError(
-                f"--scheduler {scheduler}: cannot connect to a Dask scheduler ({str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__})"
+                f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
+                f"({str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__})"
             ) from None
         try:
             yield client

@@ -381,10 +381,12 @@ def markdown(study, rows, front, machine, started, partial=False) -> str:
         "",
         f"{study.description}".strip(),
         "",
-        f"Scene `{study.scene_path.name}`; {len(rows)} point(s); accuracy `{metric}`, cost `{cost}` wall time [s]. "
-        f"Machine: {machine.get('processor')}, {machine.get('cores')} cores, {machine.get('platform')}, "
-        f"Python {machine.get('python')}, Warp {machine.get('warp')}; {study.workers} point(s) at once; "
-        f"load average at start {_fmt(machine.get('load_at_start'), 3)}; started {time.strftime('%Y-%m-%d %H:%M', time.localtime(started))}.",
+        f"Scene `{study.scene_path.name}`; {len(rows)} point(s); accuracy `{metric}`, "
+        f"cost `{cost}` wall time [s]. Machine: {machine.get('processor')}, {machine.get('cores')} "
+        f"cores, {machine.get('platform')}, Python {machine.get('python')}, "
+        f"Warp {machine.get('warp')}; {study.workers} point(s) at once; load average at "
+        f"start {_fmt(machine.get('load_at_start'), 3)}; "
+        f"started {time.strftime('%Y-%m-%d %H:%M', time.localtime(started))}.",
         "",
         "## Pareto front",
         "",
@@ -396,7 +398,8 @@ def markdown(study, rows, front, machine, started, partial=False) -> str:
     for i in front:
         r = by_index[i]
         lines.append(
-            f"| {i} | {r['label']} | {_fmt(r.get(cost + '_s'), 3)} | {_fmt(r.get(metric))} | {_fmt(r.get('particle_updates_per_s'), 3)} |"
+            f"| {i} | {r['label']} | {_fmt(r.get(cost + '_s'), 3)} | {_fmt(r.get(metric))} "
+            f"| {_fmt(r.get('particle_updates_per_s'), 3)} |"
         )
     lines += [
         "",
@@ -440,15 +443,17 @@ def markdown(study, rows, front, machine, started, partial=False) -> str:
             "",
             "## Knobs: accuracy bought per second",
             "",
-            f"Pairs of completed points that differ in one setting (derived keys follow it). gain = decades of {METRIC_NAMES.get(metric, metric)} "
-            f"reduction per decade of extra {cost} time (median over pairs); ≤ 0: the cheaper setting is at least as accurate.",
+            "Pairs of completed points that differ in one setting (derived keys follow it). gain = decades "
+            f"of {METRIC_NAMES.get(metric, metric)} reduction per decade of extra {cost} time (median over pairs); "
+            "≤ 0: the cheaper setting is at least as accurate.",
             "",
             "| setting | change | pairs | cost × | error × | gain | verdict |",
             "|---|---|---|---|---|---|---|",
         ]
         for k in knobs:
             lines.append(
-                f"| {k['setting']} | {k['change']} | {k['pairs']} | {_fmt(k['cost_ratio'], 3)} | {_fmt(k['error_ratio'], 3)} | {_fmt(k['gain'], 2)} | {k['verdict']} |"
+                f"| {k['setting']} | {k['change']} | {k['pairs']} | {_fmt(k['cost_ratio'], 3)} "
+                f"| {_fmt(k['error_ratio'], 3)} | {_fmt(k['gain'], 2)} | {k['verdict']} |"
             )
     return "\n".join(lines) + "\n"
 

@@ -363,7 +363,8 @@ def _expand_list_items(scene, overrides: dict) -> dict:
         items = out[name]
         if not isinstance(items, list) or not index < len(items) or not isinstance(items[index], dict):
             raise SceneError(
-                f"{key}: '{name}' has no entry {index} (a list of {len(items) if isinstance(items, list) else 0} section(s))"
+                f"{key}: '{name}' has no entry {index} (a list of {len(items) if isinstance(items, list) else 0} "
+                "section(s))"
             )
         items = out[name] = copy.deepcopy(items)
         node = items[index]
@@ -636,7 +637,8 @@ def _parser():
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
-        help="run the points on this Dask scheduler's cluster (e.g. tcp://host:8786; default: a LocalCluster of --workers workers); see docs/studies.md",
+        help="run the points on this Dask scheduler's cluster (e.g. tcp://host:8786; default: "
+        "a LocalCluster of --workers workers); see docs/studies.md",
     )
     p.add_argument("--overwrite", action="store_true", help="replace the outputs of an existing study folder")
     p.add_argument(
@@ -689,6 +691,7 @@ def main(argv) -> int:
         return 130
     done = sum(r["status"] == "completed" for r in rows)
     print(
-        f"study {study.name}: {done} of {len(rows)} point(s) completed; {study.out / 'table.md'}, {study.out / 'points.csv'}, {study.out / 'pareto.png'}"
+        f"study {study.name}: {done} of {len(rows)} point(s) "
+        f"completed; {study.out / 'table.md'}, {study.out / 'points.csv'}, {study.out / 'pareto.png'}"
     )
     return 0
