@@ -2,8 +2,8 @@
 
 With no options (and no ``render`` section in OUT_DIR/scene.yaml) a 3-D run gives SPH maps of
 every frame (OUT_DIR/maps/map_NNNNN.hdf5), the movie OUT_DIR/movie.mp4 drawn from them, and
-stills (OUT_DIR/stills/); a 1-D run gives the profile figure OUT_DIR/profiles.png. What is made: each of movie / stills that is asked for
-(a flag, or the scene's render.movie / render.stills; a flag wins over the scene for its own key);
+stills (OUT_DIR/stills/); a 1-D run gives the profile figure OUT_DIR/profiles.png. What is made: each of movie / stills
+that is asked for (a flag, or the scene's render.movie / render.stills; a flag wins over the scene for its own key);
 when only one of them is asked for, the other is off; when neither is, both are made. The map
 files are made unless --no-maps, or a movie or stills flag is given without --maps.
 Exit codes: 0 done, 2 bad arguments / nothing to render / a file would be overwritten.

@@ -11,8 +11,8 @@ first pixel axis.
 
 project_particles -- line-of-sight projection, Sigma(R) = sum_j w_j W_2(|R - R_j|, h_j) with
     W_2(R, h) = F(R/h) / h^2 the line-of-sight integral of the 3-D cubic spline (F is tabulated
-    in ``table`` at equal steps of q^2 on [0, 4], the support q < 2; see render/maps.py). Normalised exactly (Borrow & Kelly
-    2021, as swiftsimio's renormalised backend): a particle whose support spans fewer than
+    in ``table`` at equal steps of q^2 on [0, 4], the support q < 2; see render/maps.py). Normalised exactly (Borrow &
+    Kelly 2021, as swiftsimio's renormalised backend): a particle whose support spans fewer than
     ``renormalise_below`` pixels has its pixel-centre weights divided by their sum over every
     pixel of the infinite grid, so it puts exactly w_j into the image (less what lies outside
     the field); a particle whose support holds no pixel centre puts all of w_j into the pixel

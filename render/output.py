@@ -231,7 +231,8 @@ class RunOutput:
         for name, values in data.items():
             if values.shape[:1] != (len(points),):
                 raise RenderError(
-                    f"{path}: point array {name!r} has shape {values.shape}; expected one value per point ({len(points)})"
+                    f"{path}: point array {name!r} has shape {values.shape}; expected one value per point "
+                    f"({len(points)})"
                 )
         return Frame(float(time), points, data, tuple(names))
 
@@ -374,7 +375,8 @@ def _check_frame_size(path: Path) -> None:
     size, limit = os.stat(path).st_size, available_memory_bytes()
     if limit is not None and size > limit:
         raise RenderError(
-            f"{path}: {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB of memory available; refused before reading"
+            f"{path}: {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB of memory available; "
+            "refused before reading"
         )
 
 

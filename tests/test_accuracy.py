@@ -450,8 +450,8 @@ def lattice_density_error(kernel, eta=1.2, n=200):
 
 def test_quintic_kernel_removes_the_lattice_density_bias():
     """A uniform lattice at eta = 1.2: the cubic spline's density is 1.76e-3 high, the quintic's
-    3.8e-5 (required: below a tenth of the cubic's; Wendland C2 3.0e-3, C4 4.4e-3). With eta = 1.0 the cubic spline is exact
-    (its lattice sum is a partition of unity), the reason sod_best uses eta 1.0."""
+    3.8e-5 (required: below a tenth of the cubic's; Wendland C2 3.0e-3, C4 4.4e-3). With eta = 1.0 the cubic spline is
+    exact (its lattice sum is a partition of unity), the reason sod_best uses eta 1.0."""
     cubic, quintic = lattice_density_error("cubic_spline"), lattice_density_error("quintic_spline")
     assert 1e-3 < cubic < 3e-3 and quintic < 0.1 * cubic, (cubic, quintic)
     assert lattice_density_error("cubic_spline", eta=1.0) < 1e-12

@@ -1,5 +1,5 @@
-"""The registries of initial-condition kinds (params.py's initial dataclasses, initial/kinds.py's builders), verifications
-(verify/registry.py) and output formats (io/outputs.py): each covers exactly the choices the
+"""The registries of initial-condition kinds (params.py's initial dataclasses, initial/kinds.py's builders),
+verifications (verify/registry.py) and output formats (io/outputs.py): each covers exactly the choices the
 schema allows, and what an entry says agrees with what the code does with that scene."""
 
 from __future__ import annotations

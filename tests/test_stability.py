@@ -323,8 +323,10 @@ def test_float32_planet_in_si_units_against_float64(planet_cache):
     dx = np.abs(r32.final["positions"] - r64.final["positions"]).max() / r90
     drho = np.abs(r32.final["density"] / r64.final["density"] - 1).max()
     print(
-        f"\nfloat32 - float64: positions {dx:.2e} r90, densities {drho:.2e}; energy error {m32['energy_error']:.2e} vs {m64['energy_error']:.2e}; "
-        f"L error {m32['angular_momentum_error']:.2e} vs {m64['angular_momentum_error']:.2e}; steps {r32.summary['steps']} vs {r64.summary['steps']}"
+        f"\nfloat32 - float64: positions {dx:.2e} r90, densities {drho:.2e}; "
+        f"energy error {m32['energy_error']:.2e} vs {m64['energy_error']:.2e}; "
+        f"L error {m32['angular_momentum_error']:.2e} vs {m64['angular_momentum_error']:.2e}; "
+        f"steps {r32.summary['steps']} vs {r64.summary['steps']}"
     )
     assert m32["energy_error"] <= 2 * m64["energy_error"] + 1e-6
     assert m32["angular_momentum_error"] <= 2 * m64["angular_momentum_error"] + 1e-6

@@ -316,7 +316,8 @@ def test_pairwise_kicks_conserve_momentum_in_a_3d_shock_tube(tmp_path):
 def test_energy_error_against_the_global_run(collision_runs):
     """Second order: halving the Courant and force factors cuts the energy error by about 4
     (at least 2.5 asserted, first order would give 2); at the scene's factors the individual
-    steps' error stays within the same order as the global run's (measured 5x, with gravity once per block and with particle gravity; bound 20x)."""
+    steps' error stays within the same order as the global run's (measured 5x, with gravity once per block and with
+    particle gravity; bound 20x)."""
     _, e_global = _drifts(collision_runs["global", 0.3])
     _, e_coarse = _drifts(collision_runs["individual", 0.3])
     _, e_fine = _drifts(collision_runs["individual", 0.15])

@@ -131,8 +131,8 @@ def test_softened_pairs_are_exact():
     """1. Every pair within 2 max(h_i, h_j) (h >= 1.01 in a unit ball): nothing may be
     approximated even at theta = 1, where the opening angle alone would accept most nodes.
     2. Two clumps 3 apart, one particle in each with h = 3 (R = r/h about 1 for the other clump,
-    where the softened force is 37 % below Newton's): as a sink it must see the far clump through exact pairs (its own h opens the nodes),
-    as a source it must be seen exactly by the far clump (the node h_max opens its node)."""
+    where the softened force is 37 % below Newton's): as a sink it must see the far clump through exact pairs (its own h
+    opens the nodes), as a source it must be seen exactly by the far clump (the node h_max opens its node)."""
     rng = np.random.default_rng(3)
     n = 400
     x = rng.standard_normal((n, 3))

@@ -62,8 +62,8 @@ def periodic_box_model(n=2400, seed=1):
 def test_triply_periodic_sums_equal_brute_force_minimum_image():
     """The hash grid (dims_a x cell = P_a on every axis) and the level grids find every
     neighbour across each face of the box: density equals the brute-force minimum-image sum over
-    all particles to 1e-12 (600 of them checked; h from the adaptive iteration), some of those pairs cross the y and z faces, and total
-    momentum and energy rates vanish to 1e-13 of the sums of magnitudes (a pair found from one
+    all particles to 1e-12 (600 of them checked; h from the adaptive iteration), some of those pairs cross the y and z
+    faces, and total momentum and energy rates vanish to 1e-13 of the sums of magnitudes (a pair found from one
     side only would break both)."""
     model, state, period = periodic_box_model()
     assert model.scheme.levels > 0 and model.grid.cell_ordered
