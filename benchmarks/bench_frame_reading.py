@@ -63,7 +63,8 @@ def main() -> None:
     for k, v in med.items():
         print(f"  {k:10s} {v:7.3f} s  ({1e3 * v / n:6.2f} ms per frame)")
     print(
-        f"  snapshots / vtk = {med['snapshots'] / med['vtk']:.2f}; arrays equal: {same}; largest position difference {worst:.3g}"
+        f"  snapshots / vtk = {med['snapshots'] / med['vtk']:.2f}; arrays equal: {same}; "
+        f"largest position difference {worst:.3g}"
     )
 
 

@@ -4,7 +4,8 @@
                                        [--skip-collisions] [--repeat 5]
     python benchmarks/bench_gravity.py --tree [--tree-sizes 10000,100000] [--thetas 0.3,0.5,0.7,1.0]
     python benchmarks/bench_gravity.py --break-even [--break-even-sizes 300,600,1000,2000,5000]
-    python benchmarks/bench_gravity.py --step [--step-particles 50000] [--steps 2] [--step-gravity tree] [--step-threads 2,1]
+    python benchmarks/bench_gravity.py --step [--step-particles 50000] [--steps 2] [--step-gravity tree]
+                                       [--step-threads 2,1]
                                        [--step-set hydro.smoothing.fast=true]
 
 1. Pair interactions per second of the direct-sum gravity kernel (kernels/gravity.py), adaptive
@@ -166,7 +167,8 @@ def tree_table(sizes, thetas, sample: int, device: str, repeat: int) -> None:
 
     print("tree against direct sum (float64, planet-like clump, adaptive softening + correction; leaf 8, group 16)")
     print(
-        "zeta (the correction's neighbour sum) comes from the density pass in a simulation and is not timed here; the direct row includes its hash-grid pass"
+        "zeta (the correction's neighbour sum) comes from the density pass in a simulation and is not timed here; "
+        "the direct row includes its hash-grid pass"
     )
     print("| N | method | theta | median rel. error | 99 % | s / evaluation | build | walk |")
     print("|---|---|---|---|---|---|---|---|")
@@ -309,7 +311,8 @@ def collision_step(n: int, steps: int, device: str, method: str, threads_list, s
         t_grav = _seconds(lambda: grav.accumulate(st.F), device, 1)
         first = first or per_step
         print(
-            f"| {2 * n} | {model.launcher.parts} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} | {t_grav:.3g} | {iterations:.2f} | {first / per_step:.2f} |",
+            f"| {2 * n} | {model.launcher.parts} | {per_step:.3g} | {t_rhs:.3g} | {t_rhs - t_grav:.3g} "
+            f"| {t_grav:.3g} | {iterations:.2f} | {first / per_step:.2f} |",
             flush=True,
         )
 
@@ -350,7 +353,8 @@ def main() -> int:
     wp.config.quiet = True
     wp.init()
     print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; device {args.device}; warp {wp.__version__}"
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; device {args.device}; "
+        f"warp {wp.__version__}"
     )
     print()
     if args.tree or args.break_even or args.step:
@@ -387,14 +391,16 @@ def main() -> int:
     print()
     print("scenes/collision.yaml (float64), 2 x N particles; set-up includes relaxing the planet (5 t_dyn)")
     print(
-        f"{'N/planet':>8} {'t_end s':>8} {'total s':>8} {'setup s':>8} {'step s':>8} {'out s':>6} {'steps':>6} {'max|dE|/|Eg|':>12}"
+        f"{'N/planet':>8} {'t_end s':>8} {'total s':>8} {'setup s':>8} {'step s':>8} {'out s':>6} {'steps':>6} "
+        f"{'max|dE|/|Eg|':>12}"
     )
     with tempfile.TemporaryDirectory() as tmp_cache:
         cache = args.cache_dir or tmp_cache
         for n in (int(v) for v in args.collisions.split(",")):
             r = collision_time(n, args.device, cache, args.t_end)
             print(
-                f"{n:8d} {r['t_end']:8.0f} {r['total']:8.1f} {r['startup']:8.1f} {r['stepping']:8.1f} {r['output']:6.1f} {r['steps']:6d} {r['dE']:12.2e}",
+                f"{n:8d} {r['t_end']:8.0f} {r['total']:8.1f} {r['startup']:8.1f} {r['stepping']:8.1f} "
+                f"{r['output']:6.1f} {r['steps']:6d} {r['dE']:12.2e}",
                 flush=True,
             )
     return 0

@@ -75,14 +75,16 @@ def main() -> None:
             simulated += dt
             elapsed += w
         print(
-            f"| {b} | {dt * t_unit:.1f} | {integ.substeps - substeps} | {(integ.particle_evaluations - before) / n:.2f} | {w:.1f} |",
+            f"| {b} | {dt * t_unit:.1f} | {integ.substeps - substeps} "
+            f"| {(integ.particle_evaluations - before) / n:.2f} | {w:.1f} |",
             flush=True,
         )
     if elapsed > 0.0:
         rate = elapsed / (simulated * t_unit)  # wall s per simulated s
         t_end = scene["time"]["t_end"]
         print(
-            f"\nblocks 1..{args.blocks - 1}: {rate:.3g} wall s per simulated s; to t_end = {t_end:g} s: {rate * t_end / 3600:.1f} h "
+            f"\nblocks 1..{args.blocks - 1}: {rate:.3g} wall s per simulated s; "
+            f"to t_end = {t_end:g} s: {rate * t_end / 3600:.1f} h "
             f"({(integ.particle_evaluations - evaluations) / n:.1f} evaluations per particle so far)"
         )
     if args.relax_steps:
@@ -107,8 +109,9 @@ def main() -> None:
         w = time.perf_counter() - wall
         t_dyn = 1.0  # internal time unit of a planet: sqrt(R^3 / (G M)), the relaxation's t_dyn
         print(
-            f"relaxation, one planet, global steps: {w / args.relax_steps:.2f} s per step, {span / args.relax_steps:.3g} t_dyn per step; "
-            f"5 t_dyn: {5 * t_dyn / (span / args.relax_steps) * w / args.relax_steps / 60:.0f} min"
+            f"relaxation, one planet, global steps: {w / args.relax_steps:.2f} s per "
+            f"step, {span / args.relax_steps:.3g} t_dyn per step; 5 "
+            f"t_dyn: {5 * t_dyn / (span / args.relax_steps) * w / args.relax_steps / 60:.0f} min"
         )
 
 

@@ -1,6 +1,7 @@
 """Where a block of the collision goes, kernel by kernel (one thread, no captured graphs).
 
-    python benchmarks/bench_kernels.py [--particles 3000] [--blocks 2] [--timesteps individual|global] [--gravity direct|tree]
+    python benchmarks/bench_kernels.py [--particles 3000] [--blocks 2] [--timesteps individual|global]
+                                       [--gravity direct|tree]
 
 Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) for ``--blocks``
 steps of the time loop (blocks with individual steps) with WARPSPH_THREADS=1 and
@@ -74,7 +75,8 @@ def main() -> None:
     )
     total = sum(seconds.values())
     print(
-        f"2 x {args.particles}, {args.timesteps} steps, {args.blocks} blocks: {wall:.2f} s, {per_particle:.2f} force evaluations per particle; launches {total:.2f} s"
+        f"2 x {args.particles}, {args.timesteps} steps, {args.blocks} blocks: {wall:.2f} s, {per_particle:.2f} "
+        f"force evaluations per particle; launches {total:.2f} s"
     )
     print("| kernel | calls | s | share of the launches |")
     print("|---|---|---|---|")

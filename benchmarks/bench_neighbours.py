@@ -184,7 +184,8 @@ def main() -> int:
         return (time.perf_counter() - t0) / args.repeat
 
     print(
-        f"scenes/collision.yaml initial state, {N} particles, one thread, query 2 h_i; grid cell {grid.cell_size / np.median(st.smoothing_length.numpy()):.2f} median h"
+        f"scenes/collision.yaml initial state, {N} particles, one thread, query 2 h_i; "
+        f"grid cell {grid.cell_size / np.median(st.smoothing_length.numpy()):.2f} median h"
     )
     print("| enumeration | s / pass | candidates / particle | inside / particle | ns / candidate |")
     print("|---|---|---|---|---|")

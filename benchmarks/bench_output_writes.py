@@ -44,7 +44,9 @@ def median(write):
     return sorted(times)[count // 2] * 1e3
 
 print(json.dumps({
-    "frame": median(lambda i: vtk.write_vtp(f"{folder}/frame_{i:05d}.vtp", positions, point_data, 0.1 * i, defer=defer)),
+    "frame": median(
+        lambda i: vtk.write_vtp(f"{folder}/frame_{i:05d}.vtp", positions, point_data, 0.1 * i, defer=defer)
+    ),
     "atomic write, 30 kB": median(lambda i: atomic.atomic_write_bytes(f"{folder}/snapshot_{i:05d}.hdf5", data, defer)),
 }))
 """
@@ -73,7 +75,8 @@ def main() -> int:
                 raise SystemExit(proc.stderr[-2000:])
             results[label].append(json.loads(proc.stdout.strip().splitlines()[-1]))
     print(
-        f"(load average {os.getloadavg()[0]:.1f}; median ms of {args.count} writes per process, best of {args.repeats})\n"
+        f"(load average {os.getloadavg()[0]:.1f}; median ms of {args.count} writes per process, "
+        f"best of {args.repeats})\n"
     )
     kinds = list(results["this"][0])
     print("| write | " + " | ".join(trees) + (" | before / this |" if "before" in trees else " |"))

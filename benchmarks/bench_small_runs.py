@@ -96,8 +96,8 @@ def part_tube(repeats: int, workdir: Path, trees: dict) -> dict:
         best = min(runs_of_tree, key=lambda s: s["wall_time_s"]["total"])
         w = best["wall_time_s"]
         print(
-            f"warpsph ({label}), its own split (best run): start-up {w['startup']:.3f} s, stepping {w['stepping']:.3f} s, "
-            f"output {w['output']:.3f} s, run total {w['total']:.3f} s"
+            f"warpsph ({label}), its own split (best run): start-up {w['startup']:.3f} s, "
+            f"stepping {w['stepping']:.3f} s, output {w['output']:.3f} s, run total {w['total']:.3f} s"
         )
     print()
     return summaries
@@ -111,7 +111,8 @@ def part_outputs(summaries: dict) -> None:
         n_out = round(runs_of_tree[0]["t_end"] / 0.005) + 1
         per = [s["wall_time_s"]["output"] / n_out * 1e3 for s in runs_of_tree]
         print(
-            f"| warpsph ({label}) | {n_out} | {min(per) * n_out / 1e3:.3f} | {min(per):.2f} | {', '.join(f'{p:.1f}' for p in per)} |"
+            f"| warpsph ({label}) | {n_out} | {min(per) * n_out / 1e3:.3f} | {min(per):.2f} "
+            f"| {', '.join(f'{p:.1f}' for p in per)} |"
         )
     print()
 
@@ -120,10 +121,9 @@ def part_threads(repeats: int, t_end: float, trees: dict) -> None:
     print(f"## Both cores on the tube: sod_best.yaml, 6400 particles per interface (12 800), t_end {t_end}\n")
     print(f"({load()})\n")
     code = (
-        "import json, warpsph; "
-        f"s = warpsph.load_scene('scenes/sod_best.yaml', {{'initial.particles': 6400, 'hydro.smoothing.length': {0.01 * 400 / 6400!r}, "
-        f"'time.t_end': {t_end!r}, 'time.output_interval': {t_end!r}}}); "
-        "r = warpsph.run(s); print(json.dumps(r.summary))"
+        "import json, warpsph; s = warpsph.load_scene('scenes/sod_best.yaml', {'initial.particles': 6400, "
+        f"'hydro.smoothing.length': {0.01 * 400 / 6400!r}, 'time.t_end': {t_end!r}, "
+        f"'time.output_interval': {t_end!r}}}); r = warpsph.run(s); print(json.dumps(r.summary))"
     )
     stepping = {(label, threads): [] for label in trees for threads in ("1", "default")}
     for _ in range(repeats):
@@ -160,7 +160,8 @@ def part_collision(workdir: Path, trees: dict) -> None:
     print("## scenes/collision.yaml (2 x 300 particles, direct gravity, movie): whole process\n")
     print(f"({load()})\n")
     print(
-        "| code | process wall s | CPU s | start-up s | stepping s | steps | ms per step | output s | after the run (plot, movie) s | movie |"
+        "| code | process wall s | CPU s | start-up s | stepping s | steps | ms per step | output s | after the run "
+        "(plot, movie) s | movie |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for label, tree in trees.items():
@@ -172,8 +173,9 @@ def part_collision(workdir: Path, trees: dict) -> None:
         w = s["wall_time_s"]
         movie = (out / "movie.mp4").is_file() and len(list((out / "stills").glob("*.png")))
         print(
-            f"| warpsph ({label}) | {wall:.1f} | {cpu:.1f} | {w['startup']:.2f} | {w['stepping']:.2f} | {s['steps']} | "
-            f"{w['stepping'] / s['steps'] * 1e3:.2f} | {w['output']:.2f} | {wall - w['total']:.1f} | {'yes' if movie else 'no'} |"
+            f"| warpsph ({label}) | {wall:.1f} | {cpu:.1f} | {w['startup']:.2f} | {w['stepping']:.2f} "
+            f"| {s['steps']} | {w['stepping'] / s['steps'] * 1e3:.2f} | {w['output']:.2f} | {wall - w['total']:.1f} "
+            f"| {'yes' if movie else 'no'} |"
         )
         sys.stdout.flush()
     print()

@@ -53,7 +53,8 @@ from warpsph.run import Simulation
 
 scene_name, steps, warm = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 if scene_name == "tube":
-    scene = warpsph.load_scene("scenes/sod_best.yaml", {"initial.particles": 6400, "hydro.smoothing.length": 0.01 * 400 / 6400,
+    scene = warpsph.load_scene("scenes/sod_best.yaml", {"initial.particles": 6400,
+                                                        "hydro.smoothing.length": 0.01 * 400 / 6400,
                                                         "time.t_end": 0.02, "time.output_interval": 0.02})
 else:
     scene = warpsph.load_scene("scenes/collision.yaml")
@@ -248,16 +249,19 @@ def main() -> int:
     if args.outputs:
         trees = {"now": ROOT} if args.before is None else {"before": args.before.resolve(), "now": ROOT}
         print(
-            f"(load average {os.getloadavg()[0]:.1f}; lab tube, scenes/sod.yaml: CPU ms per output, best of {args.repeats} runs)\n"
+            f"(load average {os.getloadavg()[0]:.1f}; lab tube, scenes/sod.yaml: CPU ms per output, "
+            f"best of {args.repeats} runs)\n"
         )
         print(
-            "| code | outputs | first | each later one (median) | mean over the run | + host copy and diagnostics | per output in all |"
+            "| code | outputs | first | each later one (median) | mean over the run | + host copy and diagnostics | "
+            "per output in all |"
         )
         print("|---|---|---|---|---|---|---|")
         for label, tree in trees.items():
             o = outputs(tree, args.repeats)
             print(
-                f"| {label} | {o['count']} | {o['first']:.1f} | {o['rest']:.2f} | {o['mean']:.2f} | {o['prep']:.2f} | {o['mean'] + o['prep']:.2f} |"
+                f"| {label} | {o['count']} | {o['first']:.1f} | {o['rest']:.2f} | {o['mean']:.2f} | {o['prep']:.2f} "
+                f"| {o['mean'] + o['prep']:.2f} |"
             )
         return 0
     trees = {"now": ROOT} if args.before is None else {"before": args.before.resolve(), "now": ROOT}
@@ -266,7 +270,8 @@ def main() -> int:
         f"(load average {os.getloadavg()[0]:.1f}; CPU ms per step, best of {args.repeats} runs of {args.steps} steps)\n"
     )
     print(
-        "| scene | code | one thread | serial | split, sum of parts | split segments | two threads, critical path | serial share | speed-up bound |"
+        "| scene | code | one thread | serial | split, sum of parts | split segments | two threads, "
+        "critical path | serial share | speed-up bound |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     for scene in scenes:
@@ -278,8 +283,8 @@ def main() -> int:
             path = (best["serial"] + best["split_max"]) * 1e3 + best["segments"] * args.handoff * 1e-3
             serial = best["serial"] * 1e3
             print(
-                f"| {scene} | {label} | {one:.2f} | {serial:.2f} | {best['split_sum'] * 1e3:.2f} | {best['segments']:.0f} | "
-                f"{path:.2f} | {serial / one:.0%} | {one / path:.2f}x |"
+                f"| {scene} | {label} | {one:.2f} | {serial:.2f} | {best['split_sum'] * 1e3:.2f} "
+                f"| {best['segments']:.0f} | {path:.2f} | {serial / one:.0%} | {one / path:.2f}x |"
             )
     return 0
 

@@ -1,6 +1,7 @@
 """Individual against global time steps on the same collision, side by side in one process.
 
-    python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12] [--courant C] [--keep DIR] [--modes ...]
+    python benchmarks/bench_timesteps.py [--particles 3000] [--t-end 3000] [--time-bins 12] [--courant C] [--keep DIR]
+                                         [--modes ...]
     python benchmarks/bench_timesteps.py --bins [--particles 3000]
     python benchmarks/bench_timesteps.py --sedov [--particles 8000]
 
@@ -8,10 +9,10 @@ Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) 
 seconds (3000 s: first contact of the shipped impact) once per ``--modes`` entry (default:
 ``integrator.timesteps: global`` then ``individual``; ``individual-particle-gravity`` is
 individual steps with ``integrator.gravity_steps: particle``, ``individual-gravity-factor-0.5`` and ``-1.0``
-with ``integrator.gravity_factor`` 0.5 and 1.0, ``individual-pairwise`` with ``integrator.hydro_kicks: pairwise``, ``individual-pairwise-split``
-with that and ``integrator.gravity_steps: split``), without frames, movie or stills, and prints for each: blocks (time-loop
-steps), substeps, force evaluations per particle per unit simulated time, the energy error
-|dE|/|E_grav|, and the stepping and whole-run wall times; then the global / individual ratios.
+with ``integrator.gravity_factor`` 0.5 and 1.0, ``individual-pairwise`` with ``integrator.hydro_kicks: pairwise``,
+``individual-pairwise-split`` with that and ``integrator.gravity_steps: split``), without frames, movie or stills, and
+prints for each: blocks (time-loop steps), substeps, force evaluations per particle per unit simulated time, the energy
+error |dE|/|E_grav|, and the stepping and whole-run wall times; then the global / individual ratios.
 The relaxation runs before both (its cache is shared), so the runs differ only in their steps.
 
 ``--bins`` instead prints, for one relaxed body, the quantiles of the particles' step limits at
@@ -114,17 +115,20 @@ def bin_occupancy(particles: int, bins: int) -> None:
     block = integ.dt_next
     integ.step(block)
     print(
-        f"block {block:.3g} = {block / limits.min():.0f} x the smallest limit; particles per bin 0, 1, ...: {np.bincount(integ.time_bin.numpy()).tolist()}"
+        f"block {block:.3g} = {block / limits.min():.0f} x the smallest limit; particles per bin 0, 1, "
+        f"...: {np.bincount(integ.time_bin.numpy()).tolist()}"
     )
     print(
-        f"force evaluations per particle in the block: individual {integ.particle_evaluations / particles - 1:.2f}, global {block / limits.min():.0f}"
+        f"force evaluations per particle in the block: individual {integ.particle_evaluations / particles - 1:.2f}, "
+        f"global {block / limits.min():.0f}"
     )
 
 
 def sedov(particles: int, bins: int) -> None:
     print(f"Sedov blast, {particles} particles, viscosity switch off, time_bins {bins}")
     print(
-        "| timesteps | limiter | force evaluations / particle | abs(dE)/E | shock radius error | E_kin / exact | stepping s |"
+        "| timesteps | limiter | force evaluations / particle | abs(dE)/E | shock radius error | E_kin / exact | "
+        "stepping s |"
     )
     print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
@@ -145,8 +149,9 @@ def sedov(particles: int, bins: int) -> None:
             sd = s["sedov"]
             evals = s.get("force_evaluations_per_particle", s["rhs_evaluations"])
             print(
-                f"| {mode} | {'–' if mode == 'global' else 'on' if limiter else 'off'} | {evals:.3g} | {abs(s['relative_energy_change']):.2e} | "
-                f"{sd['shock_radius_relative_error']:+.2%} | {sd['kinetic_energy'] / sd['kinetic_energy_exact']:.3f} | {s['wall_time_s']['stepping']:.1f} |",
+                f"| {mode} | {'–' if mode == 'global' else 'on' if limiter else 'off'} | {evals:.3g} "
+                f"| {abs(s['relative_energy_change']):.2e} | {sd['shock_radius_relative_error']:+.2%} "
+                f"| {sd['kinetic_energy'] / sd['kinetic_energy_exact']:.3f} | {s['wall_time_s']['stepping']:.1f} |",
                 flush=True,
             )
 
@@ -177,7 +182,8 @@ def main() -> None:
         nargs="+",
         choices=tuple(MODES),
         default=["global", "individual"],
-        help="runs to make (individual: gravity once per block; individual-particle-gravity: gravity for the active particles at every substep)",
+        help="runs to make (individual: gravity once per block; individual-particle-gravity: "
+        "gravity for the active particles at every substep)",
     )
     args = ap.parse_args()
     if args.bins:
@@ -217,19 +223,22 @@ def main() -> None:
             print(f"{mode}: {rows[mode]}", flush=True)
     print(f"\n2 x {args.particles} collision to t = {args.t_end:g} s, time_bins {args.time_bins}")
     print(
-        "| timesteps | steps (blocks) | substeps | force evaluations / particle / s | gravity evaluations / particle / s | max abs(dE)/abs(E_grav) | max abs(dL) / (M R v_esc) | stepping s | run s |"
+        "| timesteps | steps (blocks) | substeps | force evaluations / particle / s | gravity evaluations / "
+        "particle / s | max abs(dE)/abs(E_grav) | max abs(dL) / (M R v_esc) | stepping s | run s |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     for mode, r in rows.items():
         print(
-            f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['gravity_evals']:.4g} | {r['dE']:.2e} | {r['dL']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |"
+            f"| {mode} | {r['blocks']} | {r['substeps']} | {r['evals']:.4g} | {r['gravity_evals']:.4g} "
+            f"| {r['dE']:.2e} | {r['dL']:.2e} | {r['stepping']:.1f} | {r['total']:.1f} |"
         )
     if "global" in rows:
         g = rows["global"]
         for mode, i in rows.items():
             if mode != "global":
                 print(
-                    f"\nglobal / {mode}: force evaluations {g['evals'] / i['evals']:.2f}x, stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x"
+                    f"\nglobal / {mode}: force evaluations {g['evals'] / i['evals']:.2f}x, "
+                    f"stepping {g['stepping'] / i['stepping']:.2f}x, end to end {g['total'] / i['total']:.2f}x"
                 )
 
 

@@ -82,14 +82,16 @@ def part1(sizes, baseline_max: int) -> None:
             base = {"wall": per_call * nfev, "nfev": int(nfev), "l1": float("nan")}
             base_note = " est."
         print(
-            f"| {n} | dense numpy + scipy RK45{base_note} | {base['wall']:.3g} | {base['nfev']} evals | {base['l1']:.4g} | 1 |"
+            f"| {n} | dense numpy + scipy RK45{base_note} | {base['wall']:.3g} | {base['nfev']} evals "
+            f"| {base['l1']:.4g} | 1 |"
         )
         for label, extra in SETTINGS.items():
             run_warpsph(n, extra)  # warm-up: compiles/loads kernels
             s = run_warpsph(n, extra, repeats=3 if n <= 1600 else 1)
             wall = s["wall_time_s"]["total"]
             print(
-                f"| {n} | {label} | {wall:.3g} (stepping {s['wall_time_s']['stepping']:.3g}) | {s['steps']} / {s['rhs_evaluations']} | {s['l1_errors']['density']:.4g} | {base['wall'] / wall:.1f}x |"
+                f"| {n} | {label} | {wall:.3g} (stepping {s['wall_time_s']['stepping']:.3g}) | {s['steps']} "
+                f"/ {s['rhs_evaluations']} | {s['l1_errors']['density']:.4g} | {base['wall'] / wall:.1f}x |"
             )
         sys.stdout.flush()
 

@@ -1,6 +1,7 @@
 """Linear and angular momentum of the collision, block by block, with individual time steps.
 
-    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300] [--gravity-steps block|split|particle] [--hydro-kicks particle|pairwise]
+    python benchmarks/momentum_drift.py [--blocks 40] [--second-body 300] [--gravity-steps block|split|particle]
+                                        [--hydro-kicks particle|pairwise]
 
 Runs scenes/collision.yaml with ``integrator.timesteps: individual``, body 0 with 300 particles
 and body 1 with ``--second-body`` particles, for ``--blocks`` blocks (every particle is
@@ -77,7 +78,8 @@ def main() -> None:
         if block % 5 == 0:
             P, L, _ = momenta()
             print(
-                f"| {block} | {t * sim.units.time:.0f} | {np.bincount(integ.time_bin.numpy()).tolist()} | {np.abs(P - P0).max() / p_scale:.2e} | {np.abs(L - L0).max() / np.abs(L0).max():.2e} |",
+                f"| {block} | {t * sim.units.time:.0f} | {np.bincount(integ.time_bin.numpy()).tolist()} "
+                f"| {np.abs(P - P0).max() / p_scale:.2e} | {np.abs(L - L0).max() / np.abs(L0).max():.2e} |",
                 flush=True,
             )
 

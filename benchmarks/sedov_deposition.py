@@ -48,13 +48,15 @@ def main() -> None:
     point = np.where(np.arange(args.shells) < 3, 1.0, 0.0)
     e = blast(args.shells, point)
     print(
-        f"exact: E_kin {kinetic_exact:.4f}; point deposition on {args.shells} shells: E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%})"
+        f"exact: E_kin {kinetic_exact:.4f}; point deposition on {args.shells} shells: "
+        f"E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%})"
     )
     for n in args.per_side:
         h0 = ETA / n
         e = blast(args.shells, cubic_spline_3d(centres, h0))
         print(
-            f"{n}^3 lattice (h0 = {h0:.4f}, deposition radius 2 h0 = {2 * h0:.3f}): E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%}), E_th {e['thermal']:.4f}"
+            f"{n}^3 lattice (h0 = {h0:.4f}, deposition radius 2 h0 = {2 * h0:.3f}): "
+            f"E_kin {e['kinetic']:.4f} ({e['kinetic'] / kinetic_exact - 1:+.1%}), E_th {e['thermal']:.4f}"
         )
 
 

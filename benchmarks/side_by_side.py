@@ -37,14 +37,18 @@ ROWS = {
         ("scene sod_classic.yaml wall s", "scene_time(ROOT / 'scenes' / 'sod_classic.yaml', {})"),
         (
             "scene planet.yaml (150 particles, 2 t_dyn) wall s",
-            "scene_time(ROOT / 'scenes' / 'planet.yaml', {'initial.bodies': [{'particles': 150}], 'time.t_end': 3500.0, 'time.output_interval': 3500.0})",
+            "scene_time(ROOT / 'scenes' / 'planet.yaml', {'initial.bodies': [{'particles': 150}], 'time.t_end': "
+            "3500.0, 'time.output_interval': 3500.0})",
         ),
     ],
 }
 
 
 def _measure(checkout: Path, expression: str) -> float:
-    code = f"import sys; sys.path.insert(0, {str(checkout / 'benchmarks')!r}); from run import *; print(repr(float({expression})))"
+    code = (
+        f"import sys; sys.path.insert(0, {str(checkout / 'benchmarks')!r}); from run import *; "
+        f"print(repr(float({expression})))"
+    )
     env = dict(os.environ, PYTHONPATH=str(checkout), WARP_CACHE_PATH=str(checkout / ".warp_cache"))
     out = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True, cwd=checkout
