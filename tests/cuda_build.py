@@ -66,6 +66,15 @@ VARIANTS = (
     (" [individual, pairwise]", {"integrator.timesteps": "individual", "integrator.hydro_kicks": "pairwise"}, True),
     (" [float32]", {"scene.precision": "float32"}, False),
 )
+#: options whose kernels no shipped scene uses, built on one scene each (scene file -> variants):
+#: a fixed gravitational softening makes its own direct-sum and tree modules (and a density
+#: kernel without the zeta sum)
+OPTION_VARIANTS = {
+    "planet.yaml": (
+        (" [fixed softening]", {"gravity.softening": 1.0e6}, False),
+        (" [fixed softening, tree]", {"gravity.softening": 1.0e6, "gravity.method": "tree"}, False),
+    ),
+}
 #: planets: a relaxation of zero length builds and evaluates the same force model; nothing cached
 NO_RELAXATION = {"initial.relax.dynamical_times": 0.0, "initial.relax.cache": False}
 
@@ -148,7 +157,8 @@ def scene_variants(paths: list[Path], variants: bool = True):
             continue
         base = warpsph.load_scene(path)
         extra = NO_RELAXATION if base["initial"]["kind"] == "planets" else {}
-        for suffix, switches, leapfrog_only in VARIANTS if variants else VARIANTS[:1]:
+        chosen = VARIANTS + OPTION_VARIANTS.get(path.name, ()) if variants else VARIANTS[:1]
+        for suffix, switches, leapfrog_only in chosen:
             if leapfrog_only and base["integrator"]["method"] != "leapfrog":
                 continue  # individual time steps are leapfrog's
             if switches and all(base[k.split(".")[0]][k.split(".")[1]] == v for k, v in switches.items()):
