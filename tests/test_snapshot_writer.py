@@ -111,3 +111,42 @@ def test_outputs_are_synced_before_the_checkpoint_and_summary(tmp_path, monkeypa
     # and the index files list every output at the end
     assert (out / "diagnostics.csv").read_text().count("\n") == 1 + len(list((out / "snapshots").glob("*.hdf5")))
     assert (out / "frames.pvd").read_text().count("<DataSet") == len(list((out / "frames").glob("*.vtp")))
+
+
+def test_a_box_periodic_along_every_axis_is_the_snapshots_box(tmp_path):
+    """The 3-D Sod box (periodic in x, y and z) writes its own box: BoxSize = the periods,
+    Shift = -box_lo, periodic, so that every Coordinate lies in [0, BoxSize) as SWIFT's do; the
+    positions read back are warpsph's."""
+    import h5py
+
+    from warpsph.config.params import Params
+    from warpsph.config.units import Units
+    from warpsph.initial import build_initial
+    from warpsph.io.snapshot import snapshot_box
+
+    scene = warpsph.load_scene(SCENES / "sod_3d.yaml")
+    params = Params.from_scene(scene)
+    particles = build_initial(params).particles
+    box_lo, period = params.initial.periodic_box()
+    box, shift, periodic = snapshot_box(scene.data, particles.positions)
+    assert periodic and np.array_equal(box, period) and np.array_equal(shift, -np.array(box_lo))
+    n = particles.count
+    data = {
+        "positions": particles.positions,
+        "velocities": particles.velocities,
+        "masses": particles.masses,
+        "internal_energy": particles.internal_energy,
+        "smoothing_length": particles.smoothing_length,
+        "density": np.ones(n),
+        "pressure": np.ones(n),
+        "particle_id": particles.particle_id,
+        "body": None,
+    }
+    path = tmp_path / "snapshot_00000.hdf5"
+    write_snapshot(path, data, 0.0, 3, Units(), scene.data)
+    with h5py.File(path, "r") as f:
+        x = f["PartType0/Coordinates"][...]
+        assert np.array_equal(f["Header"].attrs["BoxSize"], period)
+        assert f["Parameters"].attrs["InitialConditions:periodic"] == b"1"
+    assert np.all((x >= 0.0) & (x < np.array(period)))
+    np.testing.assert_array_equal(read_snapshot(path)["positions"], particles.positions)

@@ -343,8 +343,7 @@ class Params:
                 continue
             section = data[f.name]
             if f.name == "initial":
-                body = {k: v for k, v in section.items() if k != "kind"}
-                values[f.name] = _build(INITIAL_PARAMS[section["kind"]], body, "initial")
+                values[f.name] = initial_params(section)
             else:
                 values[f.name] = None if section is None else _build(_section_type(cls, f.name), section, f.name)
         return cls(**values, base_dir=base)
@@ -352,6 +351,12 @@ class Params:
     @property
     def dimension(self) -> int:
         return self.initial.dimension
+
+
+def initial_params(section: dict) -> InitialParams:
+    """The dataclass of a resolved ``initial`` section (its ``kind`` picks the class)."""
+    body = {k: v for k, v in section.items() if k != "kind"}
+    return _build(INITIAL_PARAMS[section["kind"]], body, "initial")
 
 
 def _section_type(cls, name: str) -> type:

@@ -23,7 +23,8 @@ The layout follows SWIFT's single-file snapshots (src/common_io.c, src/single_io
 Values are in the scene's units. SWIFT's particles live in the box [0, BoxSize); ours are centred
 elsewhere (a tube on [x_lo, x_hi], planets around the origin), so Coordinates are written shifted by
 Header/Shift, as SWIFT writes initial conditions it shifted: warpsph position = Coordinates - Shift.
-The box: for a periodic tube its period 2 (x_hi - x_lo) starting at x_lo; for a free tube the tube
+The box: for a periodic tube its period 2 (x_hi - x_lo) starting at x_lo; for a box periodic along
+every axis (the 3-D Sod box) that box, its periods starting at box_lo; for a free tube the tube
 (widened to hold every particle); for planets a cube centred on the origin, twice as wide as the
 farthest particle is from it. SmoothingLengths are warpsph's h (kernel support 2h for the cubic spline).
 
@@ -38,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config.params import initial_params
 from ..errors import SceneError
 from .atomic import DeferredSync, atomic_write_bytes, hdf5_image, memory_hdf5, memory_name
 
@@ -105,12 +107,15 @@ def _flatten(prefix: str, node, out: dict) -> None:
 
 
 def snapshot_box(scene_data: dict, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-    """(BoxSize[3], Shift[3], periodic) of a snapshot in scene units; see the module docstring."""
-    init = scene_data.get("initial") or {}
+    """(BoxSize[3], Shift[3], periodic) of a snapshot in scene units; see the module docstring.
+    ``scene_data``: the resolved scene (a relaxed-planet cache entry records no initial section)."""
+    section = scene_data.get("initial")
+    init = initial_params(section) if section is not None else None
     x = np.asarray(positions, dtype=np.float64).reshape(len(positions), -1)
-    if init.get("kind") == "riemann_tube":
-        lo, hi = (float(v) for v in init["x_range"])
-        periodic = init.get("boundary", "free") == "periodic"
+    box_lo, period = init.periodic_box() if init is not None else ((0.0,) * 3, (0.0,) * 3)
+    if init is not None and init.dimension == 1:
+        lo, hi = (float(v) for v in init.x_range)
+        periodic = period[0] > 0.0
         if periodic:
             start, length = lo, 2.0 * (hi - lo)
         else:
@@ -118,6 +123,8 @@ def snapshot_box(scene_data: dict, positions: np.ndarray) -> tuple[np.ndarray, n
             length = max(hi, float(x[:, 0].max())) - start if len(x) else hi - lo
         # the unused dimensions get the same length, so the box is never empty in any direction
         return np.full(3, length), np.array([-start, 0.0, 0.0]), periodic
+    if all(p > 0.0 for p in period):  # periodic along every axis (the 3-D Sod box): the box itself
+        return np.array(period, dtype=np.float64), -np.array(box_lo, dtype=np.float64), True
     reach = float(np.max(np.abs(x))) if len(x) else 1.0
     side = 4.0 * reach if reach > 0 else 1.0
     return np.full(3, side), np.full(3, side / 2.0), False
