@@ -136,10 +136,11 @@ def is_study(path: Path) -> bool:
 def study_points(path: Path):
     """(label, scene) for each point of a study file, as the study runs it."""
     import warpsph
+    from warpsph.config.params import Params
     from warpsph.studies.study import load_study
 
     study = load_study(path)
-    extra = NO_RELAXATION if study.kind == "planets" else {}
+    extra = NO_RELAXATION if Params.from_scene(study.scene).initial.has_bodies else {}
     for point in study.points:
         scene = warpsph.load_scene(study.scene_path, {**point.overrides, **extra})
         yield f"{path.parent.name}/{path.name} {point.label}", scene

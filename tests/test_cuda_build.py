@@ -188,3 +188,16 @@ def test_the_check_covers_every_module_a_run_of_the_scene_loads(scene):
     loaded, found = lists
     assert loaded and loaded <= found, sorted(loaded - found)
     assert any(name.startswith("pair_pass__hydro_forces") for name in loaded)  # the generated force kernel
+
+
+def test_the_scenes_and_study_points_it_builds_are_enumerated():
+    """Every shipped scene, its variants and every point of every shipped study load as the check
+    sets them up (planets without a relaxation): the enumeration itself, without the builds."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    import cuda_build
+
+    paths = sorted((ROOT / "scenes").glob("*.yaml")) + sorted((ROOT / "scenes" / "studies").glob("*.yaml"))
+    labels = [label for label, scene in cuda_build.scene_variants(paths) if scene is not None]
+    for path in paths:
+        assert any(label.startswith(path.name) or f"/{path.name} " in label for label in labels), path.name
+    assert any("[fixed softening, tree]" in label for label in labels)
