@@ -587,3 +587,61 @@ def test_the_high_resolution_scene_runs_at_a_small_particle_count(tmp_path):
     assert res["summary"]["integrator"] == "leapfrog-individual"
     assert len(res["snapshots"]) == 3 and not (out / "frames.pvd").exists()
     assert res["summary"]["energy_error_over_grav"] < 1e-4
+
+
+def _hot_centre_blocks(monkeypatch, capacity, blocks=3):
+    """The hot-centre planet of the wake-up tests, ``blocks`` blocks with the limiter's pair list
+    of capacity ``capacity`` (0: the limiter queries the grid): the final Y, and after each
+    substep the time bins, the wake-up requests and the pair counts of the active particles."""
+    import warpsph.config.scheme as scheme_module
+    from warpsph.run import Simulation
+
+    monkeypatch.setattr(scheme_module, "PAIR_LIST_CAPACITY", capacity)
+    sim = Simulation(planet(**{"integrator.timesteps": "individual"}))
+    st, integ = sim.state, sim.integrator
+    assert sim.model.scheme.pair_list == capacity
+    Y = st.Y.numpy()
+    r = np.linalg.norm(Y[:, :3] - np.average(Y[:, :3], axis=0, weights=st.mass.numpy()), axis=1)
+    Y[r < np.quantile(r, 0.05), 6] *= 30.0
+    st.Y.assign(Y)
+    integ.start()
+    seen = {"bins": [], "wake": [], "counts": []}
+    replay = integ.graphs.run
+
+    def recorded(name, launches):
+        replay(name, launches)
+        if name == "substep":
+            active = st.active.numpy() > 0
+            seen["bins"].append(integ.time_bin.numpy().copy())
+            seen["wake"].append(integ.wake.numpy().copy())
+            if capacity:
+                seen["counts"].append(sim.model.fields.pair_count.numpy()[active])
+
+    integ.graphs.run = recorded
+    for _ in range(blocks):
+        integ.step(integ.dt_next)
+    return st.Y.numpy(), seen
+
+
+def test_the_limiters_pair_list_changes_no_bit(monkeypatch):
+    """The limiter walking the force pass's pair list (kernels/pairs/pair_list.py) gives the grid
+    sweep's results bit for bit: Y, every substep's time bins and wake-up requests, on the
+    hot-centre planet whose cold particles are woken; with the capacity as shipped (the list
+    used) and with capacity 4 (every particle's pairs overflow: the grid fallback)."""
+    from warpsph.config.scheme import PAIR_LIST_CAPACITY
+
+    Y_grid, grid = _hot_centre_blocks(monkeypatch, 0)
+    assert len(grid["bins"]) > 3 and any(np.any(w >= 0) for w in grid["wake"])
+    for capacity in (PAIR_LIST_CAPACITY, 4):
+        Y, listed = _hot_centre_blocks(monkeypatch, capacity)
+        counts = np.concatenate(listed["counts"])
+        if capacity == 4:
+            assert np.all(counts > capacity), counts.min()
+        else:
+            assert np.all(counts <= capacity) and counts.min() > 0, (counts.min(), counts.max())
+        assert np.array_equal(Y, Y_grid)
+        assert len(listed["bins"]) == len(grid["bins"])
+        for a, b in zip(listed["bins"], grid["bins"]):
+            assert np.array_equal(a, b)
+        for a, b in zip(listed["wake"], grid["wake"]):
+            assert np.array_equal(a, b)

@@ -92,6 +92,13 @@ SMOOTHING_KERNELS = {
     "wendland_c2": (2, 2.0),
     "wendland_c4": (3, 2.0),
 }
+#: individual time steps with the limiter: the force pass lists the pairs of each active particle,
+#: up to this many (kernels/pairs/pair_list.py), and the limiter walks the list instead of the
+#: grid; a particle with more pairs falls back to the grid. Measured with individual steps: the
+#: Evrard sphere (10 000 particles) and the planets of a collision have about 60 pairs per particle
+#: and at most ~100 (CHECK)
+PAIR_LIST_CAPACITY = 128
+
 VISCOSITY_FORMS = ViscosityForm.choices()
 VISCOSITY_SWITCHES = ViscositySwitchKind.choices()
 CONDUCTIVITY_SIGNALS = ConductivitySignal.choices()
@@ -125,6 +132,7 @@ class HydroScheme:
     zeta: bool  # the density pass sums the adaptive-softening zeta (self-gravity, adaptive h and softening)
     individual: bool  # individual time steps: the pair kernels evaluate only the active particles
     pair_kicks: bool = False  # individual time steps with pairwise hydrodynamic kicks (kernels/pairs/pair_kicks.py)
+    pair_list: int = 0  # capacity of the force pass's pair list for the limiter (kernels/pairs/pair_list.py); 0: none
 
     @property
     def periodic(self) -> bool:
@@ -190,4 +198,5 @@ class HydroScheme:
             zeta=params.gravity is not None and adaptive and params.gravity.softening == "adaptive",
             individual=individual,
             pair_kicks=individual and HydroKicks.named(integ.hydro_kicks) is HydroKicks.PAIRWISE,
+            pair_list=PAIR_LIST_CAPACITY if individual and integ.limiter else 0,
         )

@@ -312,6 +312,8 @@ class IndividualLeapfrog(Integrator):
                 time_bin=self.time_bin,
                 bin_floor=self.bin_floor,
                 wake=self.wake,
+                pair_list=self.model.fields.get("pair_list"),
+                pair_count=self.model.fields.get("pair_count"),
             )
         return self._limiter_ctx
 

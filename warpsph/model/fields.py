@@ -108,7 +108,8 @@ def hydro_fields(scheme) -> list[Field]:
     individual steps predict h from the last one). reach: per-particle neighbour reach.
     iterations: the h solver's count. Individual time steps: halo (the inactive neighbours of
     active particles, pairwise kicks) and step_done (the step each particle finished at a
-    substep)."""
+    substep) and, with the limiter, the force pass's pair list (kernels/pairs/pair_list.py: not
+    checkpointed, each substep's force pass rewrites it before the limiter reads it)."""
     individual, gradients = scheme.individual, scheme.velocity_gradients
     switch = scheme.switch != 0
     out = []
@@ -129,4 +130,7 @@ def hydro_fields(scheme) -> list[Field]:
     if individual:
         out.append(Field("halo"))
         out.append(Field("step_done"))
+    if scheme.pair_list:
+        out.append(Field("pair_list", dtype=INT, columns=scheme.pair_list))
+        out.append(Field("pair_count", dtype=INT))
     return out

@@ -323,6 +323,8 @@ class ForceModel:
             div_v=f.get("div_v"),
             v_signal=f.get("v_signal"),
             halo=f.get("halo"),
+            pair_list=f.get("pair_list"),
+            pair_count=f.get("pair_count"),
             balsara=f.balsara if self.scheme.balsara else None,
         )
         grad = None

@@ -14,7 +14,8 @@ Pairs interact where r < support max(h_i, h_j); the query reaches support h_max 
 scalar), or support reach_i with the reach bound, or the h levels (neighbour_loop.py).
 Gather form: thread i writes only row F[i], so the result does not depend on thread order.
 (With pairwise kicks it also sets halo_j = 1 for its inactive neighbours: every writer writes
-the same value, so the marks do not depend on thread order either.)
+the same value, so the marks do not depend on thread order either. With the pair list of the
+limiter, pair_list.py, it records the j of row i in pair_list[i] and their count in pair_count[i].)
 """
 
 import functools
@@ -23,6 +24,7 @@ import warp as wp
 
 from ..smoothing import kernel_grad_w_k, kernel_norm, kernel_shape_df_over_R, support_factor
 from .conductivity import conductivity_term
+from .pair_list import record_pair
 from .pass_kernel import PairPass, Traversal, pass_kernel, skip_inactive
 from .structs import neighbours, particles, vector_type
 from .viscosity import viscosity_term
@@ -48,6 +50,8 @@ def force_context(scalar):
         div_v: wp.array(dtype=scalar)  # out (switch): div v_i
         v_signal: wp.array(dtype=scalar)  # out (switch): v_signal_i
         halo: wp.array(dtype=scalar)  # out (pairwise kicks): 1 for an inactive particle an active one met
+        pair_list: wp.array2d(dtype=wp.int32)  # out (pair list, pair_list.py): the j of each active i
+        pair_count: wp.array(dtype=wp.int32)  # out (pair list): how many pairs i has (above capacity: incomplete)
         F: wp.array2d(dtype=scalar)  # out: the rows F[i] = dY_i/dt (x', v', e')
 
     return ForceContext
@@ -93,6 +97,24 @@ def _sums(scalar):
         vsig_i: scalar
 
     return ForceSums
+
+
+@functools.cache
+def _listed_sums(scalar):
+    """The sums of a scheme with the pair list (pair_list.py): ForceSums and the pair count, so
+    that schemes without the list carry no counter."""
+    vec = vector_type(scalar)
+
+    @wp.struct
+    class ListedForceSums:
+        acc: vec
+        dedt: scalar
+        max_phi: scalar
+        div_sum: scalar
+        vsig_i: scalar
+        listed: int
+
+    return ListedForceSums
 
 
 @functools.cache
@@ -228,7 +250,9 @@ def forces_kernel(scheme, scalar):
     SWITCH, COND = scheme.switch != 0, scheme.conductivity
     DIV_V = SWITCH or scheme.individual  # individual time steps: div v_i predicts h of inactive particles
     PAIR_KICKS = scheme.pair_kicks
-    Particle, Sums, Context = _particle_i(scalar), _sums(scalar), force_context(scalar)
+    LIST = scheme.pair_list  # capacity of the pair list (pair_list.py), 0: none
+    Particle, Context = _particle_i(scalar), force_context(scalar)
+    Sums = _listed_sums(scalar) if LIST else _sums(scalar)
     vec = vector_type(scalar)
     terms, particle_i = force_pair_terms(scheme, scalar)
 
@@ -253,6 +277,8 @@ def forces_kernel(scheme, scalar):
                     c.halo[j] = scalar(
                         1.0
                     )  # an inactive neighbour: it takes its share of the pair's impulse (pair_kicks.py)
+            if wp.static(LIST > 0):
+                acc.listed = record_pair(c.pair_list, me.i, acc.listed, j, LIST)
         return acc
 
     @wp.func
@@ -265,6 +291,8 @@ def forces_kernel(scheme, scalar):
         sums.max_phi = zero
         sums.div_sum = zero
         sums.vsig_i = c.p.sound_speed[i]
+        if wp.static(LIST > 0):
+            sums.listed = 0
         return me, sums
 
     @wp.func
@@ -284,6 +312,8 @@ def forces_kernel(scheme, scalar):
             c.div_v[i] = -sums.div_sum / (c.p.omega[i] * me.rhoi)
         if wp.static(SWITCH):
             c.v_signal[i] = sums.vsig_i
+        if wp.static(LIST > 0):
+            c.pair_count[i] = sums.listed
 
     traversal = Traversal.of(scheme, pair_support=True)
     return pass_kernel(

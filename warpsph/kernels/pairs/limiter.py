@@ -16,6 +16,9 @@ inactive neighbour whose step is that much longer than i's new one (a cold parti
 shock) is woken: its current step is cut to end at the next tick of bin wake_j
 (timebins.wake_up). wake_j is an atomic max over the i that reach j, so the result does not
 depend on thread order.
+
+With the pair list (``HydroScheme.pair_list``, pair_list.py) both passes walk the pairs the force
+pass of the substep recorded for i instead of querying the grid (the grid where they did not fit).
 """
 
 import functools
@@ -23,6 +26,7 @@ import functools
 import warp as wp
 
 from ..smoothing import support_factor
+from .pair_list import listed_sweep
 from .pass_kernel import PairPass, Traversal, inactive, pass_kernel, sweep_function
 from .structs import neighbours, particles
 
@@ -42,6 +46,8 @@ def limiter_context(scalar):
         time_bin: wp.array(dtype=wp.int32)  # k_j (active: the tentative new bin)
         bin_floor: wp.array(dtype=wp.int32)  # out: floor_i of the active particles
         wake: wp.array(dtype=wp.int32)  # out: the bin an inactive j is woken into (-1: none)
+        pair_list: wp.array2d(dtype=wp.int32)  # the force pass's pairs of each active i (pair_list.py)
+        pair_count: wp.array(dtype=wp.int32)
 
     return LimiterContext
 
@@ -87,7 +93,10 @@ def limiter_kernel(scheme, scalar):
         return acc
 
     traversal = Traversal.of(scheme, pair_support=True)  # the pairs and query of the force pass
-    wake_sweep = sweep_function(wake, traversal)
+    LIST = scheme.pair_list
+    # with the pair list the force pass's pairs of i, and the grid where they did not fit
+    first_sweep = listed_sweep(finest, traversal, LIST) if LIST else None
+    wake_sweep = listed_sweep(wake, traversal, LIST) if LIST else sweep_function(wake, traversal)
 
     @wp.func
     def init(c: Context, i: int, part: int):
@@ -111,5 +120,7 @@ def limiter_kernel(scheme, scalar):
 
     # only the active particles (the limiter runs with individual time steps only)
     return pass_kernel(
-        PairPass("time_step_limiter", Context, scalar, traversal, init, end, pair=finest, skip=inactive(scalar))
+        PairPass(
+            "time_step_limiter", Context, scalar, traversal, init, end, finest, solve=first_sweep, skip=inactive(scalar)
+        )
     )
