@@ -95,8 +95,8 @@ SMOOTHING_KERNELS = {
 #: individual time steps with the limiter: the force pass lists the pairs of each active particle,
 #: up to this many (kernels/pairs/pair_list.py), and the limiter walks the list instead of the
 #: grid; a particle with more pairs falls back to the grid. Measured with individual steps: the
-#: Evrard sphere (10 000 particles) and the planets of a collision have about 60 pairs per particle
-#: and at most ~100 (CHECK)
+#: Evrard sphere at 10 000 particles (t = 0 .. 0.1) has 60 pairs per update on average, at most 83;
+#: the 2 x 3000 collision (t = 0 .. 1000 s) 73, at most 92
 PAIR_LIST_CAPACITY = 128
 
 VISCOSITY_FORMS = ViscosityForm.choices()
