@@ -40,7 +40,8 @@ from warpsph.config.units import Units
 from warpsph.kernels import hydro, pairs
 from warpsph.kernels import reduce as reduce_kernels
 from warpsph.model.fields import Fields, hydro_fields
-from warpsph.model.neighbours import NeighbourGrid
+from warpsph.model.grid_cell import cheapest_cell_h
+from warpsph.model.neighbours import LevelGrids, NeighbourGrid
 from warpsph.model.parallel import Launcher, pair_candidates
 from warpsph.model.reduction import Reducer
 from warpsph.model.state import ParticleState
@@ -72,10 +73,8 @@ class ForceModel:
     #: 2-D/3-D adaptive h: the hash-grid cell is the support of this quantile of h (measured on
     #: the 2 x 50 000 collision, benchmarks/bench_gravity.py --step; see the README)
     CELL_QUANTILE = 0.5
-    #: ... with individual time steps, which have no reach marks (only the active particles run
-    #: the density pass): the first query of the force loop then goes out to the cap of i's h
-    #: level, so the levels start near the smallest h (the cap is at most 2 h_i)
-    CELL_QUANTILE_INDIVIDUAL = 0.02
+    #: (with individual time steps, which have no reach marks, the cell is the quantile of h
+    #: that minimises the first queries' modelled cost: grid_cell.cheapest_cell_h)
     #: 2-D/3-D adaptive h: h levels (factors of 2 from the cell's h; the last is open-ended)
     LEVELS = 5
     #: ... from this many particles on; below, the reach marks and the level grids' builds cost
@@ -178,12 +177,17 @@ class ForceModel:
         # surface) cells sized to h_max would make the many small-h particles scan thousands of
         # candidates; with the reach bound (adaptive h) the pair loops query only as far as the
         # particles around them reach, so the cell follows a typical h instead:
-        # the median in a periodic box, the CELL_QUANTILE of h in 2-D and 3-D.
+        # the median in a periodic box, the CELL_QUANTILE of h in 2-D and 3-D (with individual
+        # steps the cheapest quantile by grid_cell.py's cost model).
         scheme = self.scheme
         if scheme.periodic:
             h_cell = float(np.median(h))
-        elif scheme.reach and scheme.dimension > 1:
-            h_cell = float(np.quantile(h, self.CELL_QUANTILE if scheme.marks else self.CELL_QUANTILE_INDIVIDUAL))
+        elif scheme.reach and scheme.dimension > 1 and scheme.marks:
+            h_cell = float(np.quantile(h, self.CELL_QUANTILE))
+        elif scheme.reach and scheme.dimension > 1:  # individual steps: no marks (grid_cell.py)
+            h_cell = cheapest_cell_h(
+                h, scheme.levels, LevelGrids.factor, float(self.eta), scheme.support, scheme.dimension
+            )
         else:
             h_cell = h_max
         self.grid.fit(positions, scheme.support * h_cell, period=scheme.period)
