@@ -1,6 +1,7 @@
 """What scenes/collision_hires.yaml costs on this machine: the first blocks, timed, extrapolated.
 
     python benchmarks/bench_hires.py [--blocks 3] [--particles 50000] [--device cpu|cuda:0] [--unrelaxed]
+                                     [--global-steps K] [--set KEY=VALUE ...]
 
 Sets up the scene (the relaxed planets come from the cache; ``--unrelaxed`` skips the relaxation
 and starts from the bare polytropes, which is what one can afford to time on a CPU when no
@@ -12,6 +13,9 @@ assumes the rate of the first blocks: the impact shortens the shocked gas's step
 merged body is denser than either planet, so the real run is slower than this, not faster.
 The relaxation's own cost (a global-step run of 5-6 t_dyn per planet, done once) is separate:
 with ``--relax-steps K`` the first K global steps of one planet's relaxation are timed too.
+With ``--global-steps K`` the same collision is then set up again with ``integrator.timesteps:
+global`` and K global steps after the first are timed and extrapolated the same way, so the two
+estimates come from one process, one after the other.
 """
 
 from __future__ import annotations
@@ -34,6 +38,13 @@ def main() -> None:
     ap.add_argument("--particles", type=int, default=50000, help="particles per planet")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--unrelaxed", action="store_true", help="start from the bare polytropes (no relaxation, no cache)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene override (repeatable)")
+    ap.add_argument(
+        "--global-steps",
+        type=int,
+        default=0,
+        help="also time this many global steps of the same collision and extrapolate them to t_end",
+    )
     ap.add_argument(
         "--relax-steps",
         type=int,
@@ -51,6 +62,9 @@ def main() -> None:
                 "initial.relax.cache": False,
             }
         )
+    from warpsph.config.scene import parse_override
+
+    over.update(parse_override(item) for item in args.set)
     scene = warpsph.load_scene(ROOT / "scenes" / "collision_hires.yaml", over)
     wall = time.perf_counter()
     sim = Simulation(scene)
@@ -86,6 +100,24 @@ def main() -> None:
             f"\nblocks 1..{args.blocks - 1}: {rate:.3g} wall s per simulated s; "
             f"to t_end = {t_end:g} s: {rate * t_end / 3600:.1f} h "
             f"({(integ.particle_evaluations - evaluations) / n:.1f} evaluations per particle so far)"
+        )
+    if args.global_steps:
+        gsim = Simulation(
+            warpsph.load_scene(ROOT / "scenes" / "collision_hires.yaml", {**over, "integrator.timesteps": "global"})
+        )
+        gint = gsim.integrator
+        gint.start()
+        gint.step(gint.dt_next)  # loads the kernels
+        wall, span = time.perf_counter(), 0.0
+        for _ in range(args.global_steps):
+            span += gint.dt_next
+            gint.step(gint.dt_next)
+        w = time.perf_counter() - wall
+        t_end = scene["time"]["t_end"]
+        rate = w / (span * t_unit)
+        print(
+            f"global steps: {w / args.global_steps:.2f} s per step of {span * t_unit / args.global_steps:.1f} "
+            f"simulated s: {rate:.3g} wall s per simulated s; to t_end = {t_end:g} s: {rate * t_end / 3600:.1f} h"
         )
     if args.relax_steps:
         planet = warpsph.load_scene(

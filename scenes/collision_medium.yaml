@@ -1,22 +1,23 @@
 # The shipped collision (scenes/collision.yaml: the same two lab planets, separation, impact
 # parameter and speed) at 2 x 3000 particles instead of 2 x 300: h is 2.2x smaller, so the
 # planets are round, layered bodies and the impact's tidal arms and the merged body's spiral show;
-# the resolution that runs on a 2-core CPU in about half an hour (collision_hires.yaml,
-# 2 x 50 000, needs a GPU or about 28 h here).
+# the resolution that runs on a 2-core CPU in about 12 minutes (collision_hires.yaml,
+# 2 x 50 000, needs a GPU or many hours here).
 # The planet is relaxed once (global steps, at least 5 t_dyn and until settled: 11 t_dyn here;
-# cached in ~/.cache/warpsph/relaxed, both bodies use it), then the collision runs with global
-# steps and the direct gravity sum: energy to 1e-5 of |E_grav|, momentum and angular momentum to
-# round-off through the merger. Individual steps (--set integrator.timesteps=individual
-# --set integrator.hydro_kicks=pairwise --set integrator.gravity_steps=split) evaluate 2/3 as
-# often but save only 13 % of the stepping time on 2 cores here, for 30x the energy error and an
-# angular momentum error of 3e-6 M R v_esc (docs/timesteps.md, "The medium-resolution scene").
-# Run time measured on a 2-core CPU with nothing else running, empty caches: 34 min in all
-# (3.2 min start-up: kernel compilation and the relaxation; 29 min stepping; 1 min for the
-# maps, the movie and the stills). It leaves about 0.75 GB in OUT (the maps 0.65 GB).
+# cached in ~/.cache/warpsph/relaxed, both bodies use it), then the collision runs with
+# individual time steps and the direct gravity sum. Measured on 2 cores, one run after the
+# other (docs/timesteps.md, "The medium-resolution scene"): stepping 617 s against 1726 s with
+# global steps (2.8x), energy to 2.0e-4 of |E_grav| (global: 1.1e-5), the merged body's r50
+# within 0.35 % of the global run's, momentum to 1.4e-7 M v_esc. Angular momentum drifts by
+# 7e-5 M R v_esc (1e-4 of the collision's own); global steps keep it to round-off:
+# --set integrator.timesteps=global (29 min of stepping).
+# Run time measured on a 2-core CPU with nothing else running: 11 min in all with the kernels and
+# the relaxed planet cached (10.3 min stepping; 0.6 min for the maps, the movie and the stills);
+# with empty caches the start-up (kernel compilation and the relaxation) adds about 3 min once. It leaves about 0.75 GB in OUT (the maps 0.65 GB).
 
 scene:
   name: collision_medium
-  description: "the shipped collision at 2 x 3000 particles: global steps, direct gravity"
+  description: "the shipped collision at 2 x 3000 particles: individual time steps, direct gravity"
   precision: float64
 
 units:
@@ -62,6 +63,7 @@ integrator:
   method: leapfrog
   courant: 0.3
   force_factor: 0.25
+  timesteps: individual      # each particle on its own power-of-two time bin (2.8x faster here)
 
 time:
   t_end: 80000.0             # s (47 t_dyn)

@@ -411,6 +411,7 @@ def test_the_medium_and_high_resolution_scenes_are_the_shipped_impact():
             "output.vtk",
             "initial.bodies.0.particles",
             "initial.bodies.1.particles",
+            "integrator.timesteps",
         },
         "collision_hires.yaml": {
             "scene.name",
