@@ -3,10 +3,10 @@
 # impact's shocks, the tidal arms and the merged body's layers are resolved.
 # Each planet is relaxed once for 5-6 t_dyn (global steps) and cached in ~/.cache/warpsph/relaxed,
 # then the collision runs with individual time steps and tree gravity.
-# Run time measured on a 2-core CPU (python benchmarks/bench_hires.py --unrelaxed --relax-steps 3):
-# 36 min per planet of relaxation (once, cached), then 1.28 wall s per simulated s with nothing
-# else running, about 28 h to t_end (1.69 s/s, 37 h, with gravity once per block at load 2-3:
-# the hydrodynamic pair loops, not gravity, set the cost at this size; docs/timesteps.md).
+# Run time measured on a 2-core CPU with nothing else running (python benchmarks/bench_hires.py
+# --unrelaxed --global-steps 3, from the bare polytropes' first blocks): 36 min per planet of
+# relaxation (once, cached), then 0.50 wall s per simulated s, about 11 h to t_end (global steps:
+# 13.9 h; docs/timesteps.md, "The high-resolution collision").
 # Checkpoints every 10 min of wall time: python -m warpsph --resume OUT continues.
 
 scene:
