@@ -32,6 +32,19 @@ import warpsph  # noqa: E402
 from warpsph.run import Simulation  # noqa: E402
 
 
+def time_global_steps(sim, steps: int) -> tuple[float, float]:
+    """Wall seconds of ``steps`` global steps of ``sim`` after a first, untimed one (it loads the
+    kernels), and the simulated internal time they covered."""
+    integ = sim.integrator
+    integ.start()
+    integ.step(integ.dt_next)
+    wall, span = time.perf_counter(), 0.0
+    for _ in range(steps):
+        span += integ.dt_next
+        integ.step(integ.dt_next)
+    return time.perf_counter() - wall, span
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--blocks", type=int, default=3)
@@ -105,14 +118,7 @@ def main() -> None:
         gsim = Simulation(
             warpsph.load_scene(ROOT / "scenes" / "collision_hires.yaml", {**over, "integrator.timesteps": "global"})
         )
-        gint = gsim.integrator
-        gint.start()
-        gint.step(gint.dt_next)  # loads the kernels
-        wall, span = time.perf_counter(), 0.0
-        for _ in range(args.global_steps):
-            span += gint.dt_next
-            gint.step(gint.dt_next)
-        w = time.perf_counter() - wall
+        w, span = time_global_steps(gsim, args.global_steps)
         t_end = scene["time"]["t_end"]
         rate = w / (span * t_unit)
         print(
@@ -130,15 +136,7 @@ def main() -> None:
                 "gravity.method": "tree",
             },
         )
-        psim = Simulation(planet)
-        pint = psim.integrator
-        pint.start()
-        pint.step(pint.dt_next)  # loads the kernels
-        wall, span = time.perf_counter(), 0.0
-        for _ in range(args.relax_steps):
-            span += pint.dt_next
-            pint.step(pint.dt_next)
-        w = time.perf_counter() - wall
+        w, span = time_global_steps(Simulation(planet), args.relax_steps)
         t_dyn = 1.0  # internal time unit of a planet: sqrt(R^3 / (G M)), the relaxation's t_dyn
         print(
             f"relaxation, one planet, global steps: {w / args.relax_steps:.2f} s per "
