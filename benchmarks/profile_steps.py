@@ -8,8 +8,9 @@ Runs the scene twice, in two processes, once with global and once with individua
 (``--modes``), each on one thread (WARPSPH_THREADS=1) and without captured graphs
 (WARPSPH_NO_GRAPHS=1), so every Warp launch can be timed on its own. Each run first steps to
 ``--t-start`` (untimed; the state there is the same physics for both modes up to their step
-errors), then times every launch, every hash-grid build and the host time around them over the
-next ``--span`` of simulated time. The launches are classed as
+errors; the neighbour grid is refitted at every output time, as in a run), then times every
+launch, every hash-grid build and the host time around them over the next ``--span`` of
+simulated time. The launches are classed as
 
 * pair passes (``pair_pass__*``: density, gradients, forces, limiter, pair kicks): their threads
   skip the inactive particles, so their cost should follow the active ones;
@@ -61,9 +62,21 @@ def profile(scene_path: str, overrides: dict, mode: str, t_start: float, span: f
     integ.start()
     t = 0.0
     t0, t1 = t_start / units.time, (t_start + span) / units.time
-    while t < t0:  # untimed: to the start of the profile (every kernel loaded on the way)
+    # the grid is refitted at every output time, as a run's stepper does (stepper.refit_at_outputs):
+    # the cell follows the particles' h
+    interval = sim.scene["time"]["output_interval"] / units.time
+    next_refit = [interval]
+
+    def step() -> float:
         dt, _ = integ.step(integ.dt_next)
-        t += dt
+        if t + dt >= next_refit[0]:
+            sim.model.refit_grid()
+            while next_refit[0] <= t + dt:
+                next_refit[0] += interval
+        return dt
+
+    while t < t0:  # untimed: to the start of the profile (every kernel loaded on the way)
+        t += step()
     seconds, calls = collections.Counter(), collections.Counter()
     launch, build = wp.launch, wp.HashGrid.build
     sort = wp.utils.radix_sort_pairs
@@ -96,8 +109,7 @@ def profile(scene_path: str, overrides: dict, mode: str, t_start: float, span: f
     steps = 0
     wall = time.perf_counter()
     while t < t1:
-        dt, _ = integ.step(integ.dt_next)
-        t += dt
+        t += step()
         steps += 1
     wall = time.perf_counter() - wall
     wp.launch, wp.HashGrid.build, wp.utils.radix_sort_pairs = launch, build, sort
