@@ -271,6 +271,8 @@ def native_stderr(log: Path):
 
 # --------------------------------------------------------------------------- naming what failed
 
+#: the spurious error of CPython 3.11's AST constructor under threads (check, below)
+AST_RACE = "SystemError: AST constructor recursion depth mismatch"
 ERROR_AT = re.compile(r'^"?(wp_[\w.]+?)\.cu"?\((\d+)\): (?:error|catastrophic error): (.*)$')
 INSTANTIATED_AT = re.compile(r'at line (\d+) of "?(?:[^"\s]*/)?(wp_[\w.]+?)\.cu"?')
 DEFINITION = re.compile(r'^(?:extern "C" __global__ void|static CUDA_CALLABLE [^(]*?)\s*\b(\w+)\($')
@@ -378,6 +380,14 @@ def check(modules: list[Checked], cache: Path, archs: tuple, jobs: int) -> int:
                 n = len(c.module.kernels)
                 kernels = f"{n} kernel{'s' * (n != 1)}"
                 print(f"{c.seconds:7.1f} s  {state:8s}  {c.module.name}  ({kernels}; {c.origin})", flush=True)
+            # CPython 3.11's AST constructor can raise a spurious SystemError when threads parse
+            # at once (python/cpython gh-106905): Warp's code generation parses
+            # kernel source, so a module that failed so is built again alone, on this thread
+            for c in modules:
+                if any(AST_RACE in text for text in c.errors.values()):
+                    print(f"{c.module.name}: {AST_RACE} (CPython gh-106905): built again alone", flush=True)
+                    c.errors.clear()
+                    build(c, cache, archs)
         log_text = log.read_text(encoding="utf-8", errors="replace")
     failed = sorted((c for c in modules if c.errors), key=lambda c: c.module.name)
     if log_text.strip():  # NVRTC's log and any warning printed while building, after the module lines
