@@ -8,8 +8,8 @@ to ``--t-end`` with outputs every 0.1, once per mode (default: ``global`` and ``
 that is ``integrator.timesteps`` global and individual with the scene's other settings; each
 ``--mode`` adds a named run with extra scene keys, e.g. ``--mode gf1=integrator.timesteps:individual,
 integrator.gravity_factor:1.0``). With ``--rounds R`` the modes run R times in turn (A B A B ...)
-and the best wall time of each is kept. Every run first compiles nothing: an untimed one-step run
-of each mode loads its modules into Warp's kernel cache before the timed rounds.
+and the best wall time of each is kept. No timed run compiles: a short untimed run of each mode
+loads its modules first.
 
 Prints for each mode: blocks (time-loop steps), substeps, force evaluations (particle updates)
 per particle, stepping wall time, E_kin, E_th and E_pot at t = 0.8 and 1.2 relative to the
@@ -93,7 +93,6 @@ def main() -> None:
                     continue
                 E = np.array([row["total_energy"] for row in d])
                 row = dict(
-                    particles=s.get("particles"),
                     blocks=s["steps"],
                     substeps=s.get("substeps", s["steps"]),
                     updates=s.get("force_evaluations_per_particle", s["rhs_evaluations"]),
