@@ -1,9 +1,11 @@
 """Where a block of the collision goes, kernel by kernel (one thread, no captured graphs).
 
     python benchmarks/bench_kernels.py [--particles 3000] [--blocks 2] [--timesteps individual|global]
-                                       [--gravity direct|tree]
+                                       [--gravity direct|tree] [--scene scenes/collision.yaml] [--unrelaxed]
 
-Runs scenes/collision.yaml with ``--particles`` per body (relaxed once, cached) for ``--blocks``
+Runs ``--scene`` (scenes/collision.yaml; scenes/collision_hires.yaml takes its relaxed planets
+from the same cache as a run of that scene) with ``--particles`` per body (relaxed once, cached;
+``--unrelaxed``: the bare bodies) for ``--blocks``
 steps of the time loop (blocks with individual steps) with WARPSPH_THREADS=1 and
 WARPSPH_NO_GRAPHS=1, every warp.launch timed by kernel name, and prints the kernels by total
 time: the cost split of a step, independent of how busy the second core is. Run it for two
@@ -35,7 +37,9 @@ def main() -> None:
     ap.add_argument("--particles", type=int, default=3000, help="particles per body")
     ap.add_argument("--blocks", type=int, default=2)
     ap.add_argument("--timesteps", default="individual", choices=("individual", "global"))
-    ap.add_argument("--gravity", default=None, choices=("direct", "tree"), help="default: the scene's (direct)")
+    ap.add_argument("--gravity", default=None, choices=("direct", "tree"), help="default: the scene's")
+    ap.add_argument("--scene", default=str(ROOT / "scenes" / "collision.yaml"), help="a two-body planets scene")
+    ap.add_argument("--unrelaxed", action="store_true", help="start from the bare bodies (no relaxation, no cache)")
     args = ap.parse_args()
     body = {"particles": args.particles}
     over = {
@@ -47,7 +51,15 @@ def main() -> None:
     }
     if args.gravity:
         over["gravity.method"] = args.gravity
-    sim = Simulation(warpsph.load_scene(ROOT / "scenes" / "collision.yaml", over))
+    if args.unrelaxed:
+        over.update(
+            {
+                "initial.relax.dynamical_times": 0.0,
+                "initial.relax.max_dynamical_times": 0.0,
+                "initial.relax.cache": False,
+            }
+        )
+    sim = Simulation(warpsph.load_scene(args.scene, over))
     integ = sim.integrator
     integ.start()
     integ.step(integ.dt_next)  # loads every kernel (compiled once) before the timing

@@ -149,6 +149,7 @@ class HydroScheme:
         levels: int = 5,
         levels_above: int = 500,
         box=None,
+        individual_marks: bool = True,
     ) -> HydroScheme:
         """The scheme of a run (``params``: params.Params) for ``particle_count`` particles in
         ``dimension`` dimensions (the particles', which tests may choose apart from the scene's).
@@ -156,7 +157,10 @@ class HydroScheme:
         (``periodic_box``). ``reach``, ``levels`` and ``levels_above`` are the force model's
         neighbour-search policy (force_model.ForceModel): with adaptive h the per-particle reach is
         used if ``reach`` (2-D/3-D: from ``levels_above`` particles on, with ``levels`` h-level
-        grids); they change the cost, never the pairs summed."""
+        grids); ``individual_marks``: with individual time steps the reach comes from marks too
+        (the active particles' density passes and the inactive particles' marks pass,
+        kernels/pairs/reach_marks.py), else it is h_max. They change the cost, never the pairs
+        summed."""
         hydro, visc = params.hydro, params.hydro.viscosity
         kernel, support = SMOOTHING_KERNELS[hydro.kernel]
         switch = ViscositySwitchKind.named(visc.switch)
@@ -191,10 +195,11 @@ class HydroScheme:
             velocity_gradients=(bool(visc.balsara) or switch is ViscositySwitchKind.CULLEN_DEHNEN) and dimension > 1,
             reach=reach,
             levels=levels if reach and dimension > 1 else 0,
-            # the reach marks come from every particle's density pass; with individual time steps
-            # only the active particles run it, and the reach is h_max (the h levels still keep
-            # the queries of small-h particles small)
-            marks=reach and dimension > 1 and not individual,
+            # the reach marks come from the density passes; with individual time steps only the
+            # active particles run one, and the inactive ones mark their active neighbours in a
+            # pass of their own (kernels/pairs/reach_marks.py); without individual_marks the
+            # reach is h_max there (the h levels still keep the queries of small-h particles small)
+            marks=reach and dimension > 1 and (individual_marks or not individual),
             zeta=params.gravity is not None and adaptive and params.gravity.softening == "adaptive",
             individual=individual,
             pair_kicks=individual and HydroKicks.named(integ.hydro_kicks) is HydroKicks.PAIRWISE,

@@ -229,6 +229,17 @@ def h_levels(h: wp.array(dtype=Any), level_cap: wp.array(dtype=Any), n_levels: i
 
 
 @wp.kernel
+def active_groups(active: wp.array(dtype=Any), group: wp.array(dtype=wp.int32)):
+    """group_i = 1 for an active particle, else 0 (the grouped build of the active grids,
+    neighbours.LevelGrids)."""
+    i = wp.tid()
+    g = int(0)
+    if active[i] != type(active[i])(0.0):
+        g = 1
+    group[i] = g
+
+
+@wp.kernel
 def fill_values(dst: wp.array(dtype=Any), value: Any):
     i = wp.tid()
     dst[i] = value

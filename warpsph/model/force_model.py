@@ -5,7 +5,8 @@
     positions -> hash grid (+ its cell-ordered copy, neighbours.py)
               -> density (and h, if adaptive; with it the neighbour-reach marks and, for
                  self-gravity, the adaptive-softening zeta) -> equation of state
-              -> [reach and h-level grids, if adaptive h in 2-D/3-D]
+              -> [reach and h-level grids, if adaptive h in 2-D/3-D; with individual time
+                 steps the inactive particles' reach marks first (kernels/pairs/reach_marks.py)]
               -> [velocity gradients, if the Cullen & Dehnen switch or the Balsara factor is on, 2-D/3-D]
               -> pressure + viscosity (+ conductivity) forces, de/dt
               -> for each term (terms/): its contribution to F (self-gravity)
@@ -58,9 +59,11 @@ class SchemeKernels:
             self.density = pairs.density_fixed_h_kernel(scheme, scalar)
         self.gradients = pairs.velocity_gradients_kernel(scheme, scalar) if scheme.velocity_gradients else None
         self.forces = pairs.forces_kernel(scheme, scalar)
+        # individual time steps with marks: the inactive particles' marks (reach_marks.py)
+        self.reach_marks = pairs.reach_marks_kernel(scheme, scalar) if scheme.individual and scheme.marks else None
 
     def all(self) -> list:
-        return [k for k in (self.density, self.gradients, self.forces) if k is not None]
+        return [k for k in (self.density, self.gradients, self.reach_marks, self.forces) if k is not None]
 
 
 class ForceModel:
@@ -73,14 +76,17 @@ class ForceModel:
     #: 2-D/3-D adaptive h: the hash-grid cell is the support of this quantile of h (measured on
     #: the 2 x 50 000 collision, benchmarks/bench_gravity.py --step; see the README)
     CELL_QUANTILE = 0.5
-    #: (with individual time steps, which have no reach marks, the cell is the quantile of h
-    #: that minimises the first queries' modelled cost: grid_cell.cheapest_cell_h)
+    #: (with individual time steps the cell is the quantile of h that minimises the first
+    #: queries' modelled cost: grid_cell.cheapest_cell_h)
     #: 2-D/3-D adaptive h: h levels (factors of 2 from the cell's h; the last is open-ended)
     LEVELS = 5
     #: ... from this many particles on; below, the reach marks and the level grids' builds cost
     #: more than they save (measured on a planet: 22 % slower at 150 particles, 11 % faster at
     #: 1000), and the force loop queries out to 2 h_max
     LEVELS_ABOVE = 500
+    #: individual time steps: the reach from marks (the active particles' density passes and the
+    #: inactive particles' marks pass) instead of h_max; the pairs summed are unchanged
+    INDIVIDUAL_MARKS = True
 
     def __init__(self, params: Params, state: ParticleState, internal: dict | None = None, units: Units | None = None):
         """``params``: the run's typed parameters (params.Params); ``internal``: what the initial
@@ -92,7 +98,14 @@ class ForceModel:
         n = state.count
         box = (internal or {}).get("periodic_box")  # (box_lo, period) of the initial conditions, if they set one
         scheme = self.scheme = HydroScheme.from_params(
-            params, n, state.dimension, reach=self.REACH, levels=self.LEVELS, levels_above=self.LEVELS_ABOVE, box=box
+            params,
+            n,
+            state.dimension,
+            reach=self.REACH,
+            levels=self.LEVELS,
+            levels_above=self.LEVELS_ABOVE,
+            box=box,
+            individual_marks=self.INDIVIDUAL_MARKS,
         )
         gas, hydro_cfg = params.gas, params.hydro
         visc = hydro_cfg.viscosity
@@ -137,9 +150,10 @@ class ForceModel:
             support=scheme.support,
             points=state.points,
             h=state.smoothing_length,
+            active_grids=scheme.individual and scheme.marks,
         )
         self.kernels = SchemeKernels(scheme, s)
-        self._nb, self._nb_version, self._context_cache = None, None, {}
+        self._nb, self._nb_version, self._context_cache, self._marks_cache = None, None, {}, {}
         setup = TermSetup(
             params, scheme, state, fields, self.launcher, self.grid, dict(internal or {}), units or Units()
         )
@@ -178,15 +192,20 @@ class ForceModel:
         # candidates; with the reach bound (adaptive h) the pair loops query only as far as the
         # particles around them reach, so the cell follows a typical h instead:
         # the median in a periodic box, the CELL_QUANTILE of h in 2-D and 3-D (with individual
-        # steps the cheapest quantile by grid_cell.py's cost model).
+        # steps the cheapest quantile by grid_cell.py's cost model, from each particle's reach).
         scheme = self.scheme
         if scheme.periodic:
             h_cell = float(np.median(h))
-        elif scheme.reach and scheme.dimension > 1 and scheme.marks:
+        elif scheme.reach and scheme.dimension > 1 and not scheme.individual:
             h_cell = float(np.quantile(h, self.CELL_QUANTILE))
-        elif scheme.reach and scheme.dimension > 1:  # individual steps: no marks (grid_cell.py)
+        elif scheme.reach and scheme.dimension > 1:  # individual steps (grid_cell.py)
+            reach = None  # without marks the first queries reach h_max
+            if scheme.marks:
+                # the reach of the last evaluation (at an output every particle was active; before
+                # the first one the reach is 0 and h stands in for it)
+                reach = np.maximum(self.fields.reach.numpy().astype(np.float64), h)
             h_cell = cheapest_cell_h(
-                h, scheme.levels, LevelGrids.factor, float(self.eta), scheme.support, scheme.dimension
+                h, scheme.levels, LevelGrids.factor, float(self.eta), scheme.support, scheme.dimension, reach
             )
         else:
             h_cell = h_max
@@ -213,16 +232,19 @@ class ForceModel:
         self.bin_cell = span / self.bin_count if scheme.periodic else width
         self.bin_h = wp.zeros(self.bin_count, dtype=s, device=self.device)
 
-    def _reach_launches(self) -> None:
+    def _reach_launches(self, Y: wp.array, marked: bool = True) -> None:
         """reach_i >= max h_j over the particles j that can interact with i (adaptive h): the
-        force loop then queries support reach_i instead of support h_max."""
+        force loop then queries support reach_i instead of support h_max. ``marked``: the
+        density pass just ran (2-D/3-D: its marks are there); else the reach is h_max."""
         st, dev, n, s = self.state, self.device, self.state.count, self.state.scalar
         scheme, reach = self.scheme, self.fields.reach
-        if scheme.dimension > 1 and not scheme.marks:
-            # individual time steps: only the active particles' density passes ran (no marks)
+        if scheme.dimension > 1 and not (scheme.marks and marked):
+            # no marks: individual time steps without them, or no density pass (pairs_at)
             wp.launch(hydro.fill_from_slot, dim=n, inputs=[reach, self.reducer.slots, self.h_max_slot], device=dev)
             return
         if scheme.dimension > 1:
+            if self.kernels.reach_marks is not None:
+                self._inactive_marks_launches(Y)
             # the density passes marked every particle with the h of each support containing it
             wp.launch(
                 hydro.reach_combine,
@@ -257,6 +279,27 @@ class ForceModel:
                 ],
                 outputs=[reach],
             )
+
+    def _inactive_marks_launches(self, Y: wp.array) -> None:
+        """Individual time steps: the inactive particles mark the active ones in their supports
+        (kernels/pairs/reach_marks.py), from the active particles' grids of each h level."""
+        st, dev, n, lv = self.state, self.device, self.state.count, self.grid.levels
+        wp.launch(hydro.active_groups, dim=n, inputs=[st.active], outputs=[lv.active_groups], device=dev)
+        lv.build_active(st.points)
+        key = Y.ptr
+        ctx = self._marks_cache.get(key)
+        if ctx is None:
+            ctx = self._marks_cache[key] = pairs.fill(
+                pairs.reach_marks_context(st.scalar),
+                p=self.pair_contexts(Y)[0].p,
+                reach_parts=self.reach_parts,
+                active_grids=lv.active_ids,
+            )
+        nb, kernel = self.neighbour_struct(), self.kernels.reach_marks
+        self.launcher.split(
+            "reach_marks",
+            lambda part, parts, dim: wp.launch(kernel, dim=dim, inputs=[part, parts, n, nb, ctx], device=dev),
+        )
 
     # ------------------------------------------------------------------ the right-hand side
 
@@ -377,9 +420,9 @@ class ForceModel:
         for term in self._accumulate_all if gravity else self._accumulate_short:
             term.accumulate(F)
 
-    def _after_density(self, Y: wp.array) -> None:
+    def _after_density(self, Y: wp.array, marked: bool = True) -> None:
         """What the force loop needs once h and density are known: h_max, the equation of state,
-        the reach and the h-level grids."""
+        the reach and the h-level grids (``marked``: the density pass just ran, _reach_launches)."""
         st, dev, n = self.state, self.device, self.state.count
         # on one thread: split, these two short launches would save less than the hand-off costs
         if self.scheme.adaptive_h:
@@ -392,7 +435,7 @@ class ForceModel:
             device=dev,
         )
         if self.scheme.reach:
-            self._reach_launches()
+            self._reach_launches(Y, marked)
         self.grid.sort_h(st.smoothing_length)
         if self.scheme.levels:
             lv = self.grid.levels
@@ -411,7 +454,7 @@ class ForceModel:
         at a block's start, timesteps.py), the same whether the state was just evaluated or read
         from a checkpoint."""
         self._grid_at(Y)
-        self._after_density(Y)
+        self._after_density(Y, marked=False)
 
     def _grid_at(self, Y: wp.array) -> None:
         """The positions of state Y into the points array and the hash grid built from them."""

@@ -48,14 +48,20 @@ class NeighbourGrid:
         support: float = 2.0,
         points=None,
         h=None,
+        active_grids: bool = False,
     ):
         """``levels`` > 0 also keeps that many grouped grids for the h levels (see LevelGrids);
-        ``support`` is the kernel's support radius / h. In 1-D, below CELL_ORDER_ABOVE particles
+        ``support`` is the kernel's support radius / h; ``active_grids``: the level grids also
+        keep grids of the active particles (individual time steps, LevelGrids). In 1-D, below CELL_ORDER_ABOVE particles
         (or when ``points``/``h``, the arrays the grid will be built from, are not given) there is
         no copy: the "sorted" arrays are ``points`` and ``h`` themselves, ``order`` the identity
         and the sorted grid the grid."""
         self.particle_count = particle_count
-        self.levels = LevelGrids(levels, device, scalar_type, particle_count, support) if levels else None
+        self.levels = (
+            LevelGrids(levels, device, scalar_type, particle_count, support, active_grids=active_grids)
+            if levels
+            else None
+        )
         self.cell_ordered = points is None or (dimension > 1 and particle_count >= CELL_ORDER_ABOVE)
         if self.cell_ordered:
             self.order = wp.zeros(particle_count, dtype=wp.int32, device=device)
@@ -231,13 +237,24 @@ class LevelGrids:
     (h_i, reach_i], out to support min(reach_i, cap_l): at most 27 cells each, and only that
     level's particles (the grids are grouped by level, Warp's grouped build). Everything here
     follows from the ordinary grid's dims and cell, so a resumed run rebuilds the same grids.
+
+    With ``active_grids`` (individual time steps) each level's geometry also has a grid of the
+    active particles (grouped by activity, group 1): an inactive particle of level l finds the
+    active particles inside its support, support h <= support cap_l = level l's cell, in at
+    most 27 of its cells (the reach marks pass, kernels/pairs/reach_marks.py).
     """
 
     #: h ratio between consecutive levels
     factor = 2.0
 
-    def __init__(self, count: int, device, scalar_type, particle_count: int, support: float):
+    def __init__(
+        self, count: int, device, scalar_type, particle_count: int, support: float, active_grids: bool = False
+    ):
         self.count = int(count)
+        self.with_active = bool(active_grids)
+        self.active_grids = []
+        self.active_groups = wp.zeros(particle_count, dtype=wp.int32, device=device) if active_grids else None
+        self.active_ids = wp.zeros(self.count, dtype=wp.uint64, device=device)
         self.support = float(support)
         self.device = device
         self.scalar_type = scalar_type
@@ -256,7 +273,7 @@ class LevelGrids:
         cell = dims x cell): the level cell is then cell x n / n_l >= cell x scale, with n the
         fewest periodic dims (the others are whole multiples of it, see NeighbourGrid.fit) and
         n_l = floor(n / scale)."""
-        self.grids, self.cells, self.shapes, caps = [], [], [], []
+        self.grids, self.cells, self.shapes, self.active_grids, caps = [], [], [], [], []
         periodic_dims = [d for d, p in zip(dims, periodic) if p]
         for level in range(self.count):
             scale = self.factor**level if level < self.count - 1 else self.factor ** (self.count - 1)
@@ -274,13 +291,25 @@ class LevelGrids:
             grid = wp.HashGrid(*level_dims, device=self.device, dtype=self.scalar_type)
             grid.reserve(self.particle_count, with_groups=True)
             self.grids.append(grid)
+            if self.with_active:
+                active = wp.HashGrid(*level_dims, device=self.device, dtype=self.scalar_type)
+                active.reserve(self.particle_count, with_groups=True)
+                self.active_grids.append(active)
             self.shapes.append(level_dims)
             self.cells.append(level_cell)
             caps.append(float(cell) / self.support * self.factor**level if level < self.count - 1 else 1.0e30)
         self.ids.assign(np.array([g.id for g in self.grids], dtype=np.uint64))
+        if self.with_active:
+            self.active_ids.assign(np.array([g.id for g in self.active_grids], dtype=np.uint64))
         self.caps.assign(wp.array(caps, dtype=self.scalar_type, device="cpu"))
 
     def build(self, points: wp.array) -> None:
         """Bucket the points into every level grid, grouped by ``groups`` (set on the device)."""
         for grid, cell in zip(self.grids, self.cells):
             grid.build(points, cell, groups=self.groups)
+
+    def build_active(self, points: wp.array) -> None:
+        """Bucket the points into every level's active grid, grouped by ``active_groups`` (1:
+        active; set on the device)."""
+        for grid, cell in zip(self.active_grids, self.cells):
+            grid.build(points, cell, groups=self.active_groups)

@@ -2,8 +2,8 @@
 
 Files by term: density.py (summation density, the adaptive-h solve), forces.py (pressure force,
 de/dt, the switch's div v and v_signal), viscosity.py (Pi_ij), conductivity.py (Price 2008),
-gradients.py (Balsara factor, Cullen & Dehnen limiter), limiter.py and pair_kicks.py (individual
-time steps). Each pass is init / pair / end (a PairPass); pass_kernel.py generates the kernel
+gradients.py (Balsara factor, Cullen & Dehnen limiter), limiter.py, pair_kicks.py and
+reach_marks.py (individual time steps). Each pass is init / pair / end (a PairPass); pass_kernel.py generates the kernel
 around it (thread -> particle, the active check, the first query) and neighbour_loop.py is the
 one traversal they all use; structs.py holds the arrays they read.
 
@@ -17,6 +17,7 @@ cache on later runs; factories are cached per (scheme, precision) within a proce
 from .density import density_adaptive_h_kernel, density_context, density_fixed_h_kernel
 from .forces import force_context, forces_kernel
 from .gradients import gradient_context, velocity_gradients_kernel
+from .reach_marks import reach_marks_context, reach_marks_kernel
 from .structs import fill, neighbours, particles
 
 __all__ = [
@@ -29,5 +30,7 @@ __all__ = [
     "gradient_context",
     "neighbours",
     "particles",
+    "reach_marks_context",
+    "reach_marks_kernel",
     "velocity_gradients_kernel",
 ]

@@ -1,0 +1,120 @@
+"""The neighbour reach of individual time steps (kernels/pairs/reach_marks.py).
+
+The force pass of an active particle i queries out to support reach_i, so reach_i must be at
+least h_j for every j whose support contains x_i: the active particles' density passes mark
+those j's targets, and the inactive particles mark theirs in a pass of their own. Checked here
+against a brute-force search at every substep of a collision of two bare polytropes (h spreads
+over a factor of about 5, so the outer particles, of large h and long steps, sit inactive next
+to active ones), and by the state: runs with the marks and with the reach h_max are the same
+bit for bit (the same pairs in the same order).
+"""
+
+import numpy as np
+import pytest
+from conftest import SCENES
+from scipy.spatial import cKDTree
+
+import warpsph
+from warpsph.model.force_model import ForceModel
+from warpsph.run import Simulation
+
+SUPPORT = 2.0  # the cubic spline's support radius / h
+
+
+def collision(n: int = 700):
+    """2 x n particles (above ForceModel.LEVELS_ABOVE: the reach and h levels are on), bare
+    polytropes (no relaxation), individual time steps."""
+    body = {"particles": n}
+    return warpsph.load_scene(
+        SCENES / "collision.yaml",
+        {
+            "initial.bodies": [body, body],
+            "initial.relax.dynamical_times": 0.0,
+            "initial.relax.max_dynamical_times": 0.0,
+            "initial.relax.cache": False,
+            "integrator.timesteps": "individual",
+            "output.vtk": False,
+            "output.snapshots": False,
+        },
+    )
+
+
+def blocks_of(sim, blocks: int):
+    integ = sim.integrator
+    integ.start()
+    for _ in range(blocks):
+        integ.step(integ.dt_next)
+    return integ
+
+
+def test_every_active_particle_reaches_every_support_that_contains_it(monkeypatch):
+    """At every substep with inactive particles: for each active i, reach_i >= max h_j over
+    every j with r_ij < support h_j (cKDTree over all particles at the substep's positions and
+    h). The substeps must include active particles that only the inactive particles' marks
+    cover (a larger-h inactive neighbour beyond every active one's support), or the inactive
+    pass would not be tested; and the reach must be as tight as the brute force's and below
+    h_max for most (else the bound would hold trivially)."""
+    monkeypatch.setenv("WARPSPH_NO_GRAPHS", "1")  # every launch runs, so the hook sees each substep
+    seen = []
+    original = ForceModel._reach_launches
+
+    def hooked(self, Y, marked=True):
+        original(self, Y, marked)
+        active = self.state.active.numpy() != 0.0
+        if marked and 0 < active.sum() < active.size:
+            seen.append(
+                (
+                    self.state.points.numpy().astype(np.float64),
+                    self.state.smoothing_length.numpy().astype(np.float64),
+                    active,
+                    self.fields.reach.numpy().astype(np.float64),
+                )
+            )
+
+    monkeypatch.setattr(ForceModel, "_reach_launches", hooked)
+    sim = Simulation(collision())
+    blocks_of(sim, 3)
+    assert len(seen) >= 3, "the blocks had too few substeps with inactive particles"
+    only_inactive_covers = tighter_than_h_max = 0
+    for x, h, active, reach in seen:
+        tree = cKDTree(x)
+        needed = h.copy()  # reach_i >= h_i (its own support)
+        from_active = h.copy()  # what the active particles' marks alone give
+        for j, near in enumerate(tree.query_ball_point(x, r=SUPPORT * h)):
+            near = np.asarray(near, dtype=np.int64)
+            np.maximum.at(needed, near, h[j])
+            if active[j]:
+                np.maximum.at(from_active, near, h[j])
+        i = np.flatnonzero(active)
+        # float32 rounding cannot enter: the state is float64, and the marks copy h exactly
+        assert np.all(reach[i] >= needed[i]), "an active particle's reach misses a support containing it"
+        only_inactive_covers += int(np.sum(needed[i] > from_active[i]))
+        # as tight as the brute force: the marks are the h of the supports that contain x_i (the
+        # last Newton trial of an active particle can leave its mark a relative 1e-5 above its h)
+        assert np.mean(reach[i] <= needed[i] * (1.0 + 1e-3)) > 0.99
+        tighter_than_h_max += int(np.sum(reach[i] < 0.99 * h.max()))
+    assert only_inactive_covers > 0, "no active particle needed an inactive particle's mark"
+    assert tighter_than_h_max > 0.5 * sum(int(a.sum()) for _, _, a, _ in seen)
+
+
+@pytest.mark.parametrize("gravity", ["direct", "tree"])
+def test_the_marks_change_no_bit_of_the_state(monkeypatch, gravity):
+    """Two blocks with the reach from the marks and with the reach h_max (ForceModel.
+    INDIVIDUAL_MARKS off): the force pass takes the same pairs in the same order (a smaller query
+    box keeps the order of the cells it shares with a larger one), so the states, bins and
+    substeps are identical. (Where a query box is wider than the grid, Warp visits each cell
+    once from the box's start, and the order can differ: with 2 x 600 particles the box of
+    support h_max spans 8 cells of a grid 7 deep, and 7 of the 1200 rows then differ by 1e-15.
+    The grid here is 10 deep.)"""
+    out = {}
+    for marks in (True, False):
+        monkeypatch.setattr(ForceModel, "INDIVIDUAL_MARKS", marks)
+        scene = collision(1000)
+        scene["gravity"]["method"] = gravity
+        sim = Simulation(scene)
+        assert sim.model.scheme.marks is marks
+        integ = blocks_of(sim, 2)
+        out[marks] = (sim.state.Y.numpy().copy(), integ.time_bin.numpy().copy(), integ.substeps)
+    assert out[True][2] == out[False][2] and out[True][2] > 2  # several bins in use
+    np.testing.assert_array_equal(out[True][1], out[False][1])
+    np.testing.assert_array_equal(out[True][0], out[False][0])
