@@ -4,9 +4,10 @@
 # Each planet is relaxed once for 5-6 t_dyn (global steps) and cached in ~/.cache/warpsph/relaxed,
 # then the collision runs with individual time steps and tree gravity.
 # Run time measured on a 2-core CPU with nothing else running (python benchmarks/bench_hires.py
-# --unrelaxed --global-steps 3, from the bare polytropes' first blocks): 36 min per planet of
-# relaxation (once, cached), then 0.50 wall s per simulated s, about 11 h to t_end (global steps:
-# 13.9 h; docs/timesteps.md, "The high-resolution collision").
+# --global-steps 3, from the relaxed planets' first blocks): about 42 min of relaxation (once,
+# cached; 2364 global steps), then 0.32-0.33 wall s per simulated s, about 7.2 h to t_end (global
+# steps: 14.1 h); a real run to first contact (4500 s) stepped at 0.334 wall s per simulated s
+# (docs/timesteps.md, "The high-resolution collision").
 # Checkpoints every 10 min of wall time: python -m warpsph --resume OUT continues.
 
 scene:
