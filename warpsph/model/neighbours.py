@@ -254,7 +254,7 @@ class LevelGrids:
         self.with_active = bool(active_grids)
         self.active_grids = []
         self.active_groups = wp.zeros(particle_count, dtype=wp.int32, device=device) if active_grids else None
-        self.active_ids = wp.zeros(self.count, dtype=wp.uint64, device=device)
+        self.active_ids = wp.zeros(self.count, dtype=wp.uint64, device=device) if active_grids else None
         self.support = float(support)
         self.device = device
         self.scalar_type = scalar_type

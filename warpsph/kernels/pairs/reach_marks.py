@@ -80,7 +80,8 @@ def reach_marks_kernel(scheme, scalar):
         return me, int(0)
 
     @wp.func
-    def solve(c: Context, nb: neighbours(scalar), me: Particle, marked: int):
+    def solve(c: Context, nb: neighbours(scalar), me: Particle, unused: int):
+        # (a pass's sums: this one has none, it only writes the marks)
         hj = me.hi
         radius = me.support_h * hj
         r2_max = scalar(1.0 + MARGIN) * radius * radius
@@ -97,11 +98,10 @@ def reach_marks_kernel(scheme, scalar):
                 dx = min_image(dx, nb.periods)
             if wp.dot(dx, dx) < r2_max:
                 wp.atomic_max(c.reach_parts, me.part, k, hj)
-                marked += 1
-        return marked
+        return unused
 
     @wp.func
-    def end(c: Context, nb: neighbours(scalar), me: Particle, marked: int):
+    def end(c: Context, nb: neighbours(scalar), me: Particle, unused: int):
         pass
 
     return pass_kernel(
