@@ -102,10 +102,15 @@ def test_the_marks_change_no_bit_of_the_state(monkeypatch, gravity):
     """Two blocks with the reach from the marks and with the reach h_max (ForceModel.
     INDIVIDUAL_MARKS off): the force pass takes the same pairs in the same order (a smaller query
     box keeps the order of the cells it shares with a larger one), so the states, bins and
-    substeps are identical. (Where a query box is wider than the grid, Warp visits each cell
-    once from the box's start, and the order can differ: with 2 x 600 particles the box of
-    support h_max spans 8 cells of a grid 7 deep, and 7 of the 1200 rows then differ by 1e-15.
-    The grid here is 10 deep.)"""
+    substeps are identical. Both runs take the grid cell of the 25 % quantile of h (the cost
+    model would choose different cells for the two reaches, and another cell orders the
+    candidates differently: tests/test_grid_cell.py). (Where a query box is wider than the grid,
+    Warp visits each cell once from the box's start, and the order can differ: with 2 x 600
+    particles the box of support h_max spans 8 cells of a grid 7 deep, and 7 of the 1200 rows
+    then differ by 1e-15. The grid here is deeper than that box.)"""
+    from warpsph.model import force_model
+
+    monkeypatch.setattr(force_model, "cheapest_cell_h", lambda h, *args: float(np.quantile(h, 0.25)))
     out = {}
     for marks in (True, False):
         monkeypatch.setattr(ForceModel, "INDIVIDUAL_MARKS", marks)
@@ -115,6 +120,9 @@ def test_the_marks_change_no_bit_of_the_state(monkeypatch, gravity):
         assert sim.model.scheme.marks is marks
         integ = blocks_of(sim, 2)
         out[marks] = (sim.state.Y.numpy().copy(), integ.time_bin.numpy().copy(), integ.substeps)
+        # the grid is deeper than the box of support h_max on every axis (docstring)
+        grid, h_max = sim.model.grid, float(sim.state.smoothing_length.numpy().max())
+        assert min(grid.dims) >= 2.0 * SUPPORT * h_max / grid.cell_size + 1.0
     assert out[True][2] == out[False][2] and out[True][2] > 2  # several bins in use
     np.testing.assert_array_equal(out[True][1], out[False][1])
     np.testing.assert_array_equal(out[True][0], out[False][0])
