@@ -434,11 +434,8 @@ class ForceModel:
             outputs=[st.pressure, st.sound_speed, st.p_over_rho2],
             device=dev,
         )
-        if self.scheme.reach:
-            self._reach_launches(Y, marked)
-        self.grid.sort_h(st.smoothing_length)
-        if self.scheme.levels:
-            lv = self.grid.levels
+        lv = self.grid.levels
+        if self.scheme.levels:  # each particle's h level (the inactive marks pass reads it)
             wp.launch(
                 hydro.h_levels,
                 dim=n,
@@ -446,6 +443,10 @@ class ForceModel:
                 outputs=[lv.groups],
                 device=dev,
             )
+        if self.scheme.reach:
+            self._reach_launches(Y, marked)
+        self.grid.sort_h(st.smoothing_length)
+        if self.scheme.levels:
             lv.build(st.points)
 
     def pairs_at(self, Y: wp.array) -> None:

@@ -62,7 +62,7 @@ def _particle_j(scalar):
 @functools.cache
 def reach_marks_kernel(scheme, scalar):
     """The marks pass (module docstring) of ``scheme`` in precision ``scalar``."""
-    KIND, LEVELS, PERIODIC = scheme.kernel, scheme.levels, scheme.periodic
+    KIND, PERIODIC = scheme.kernel, scheme.periodic
     Particle, Context = _particle_j(scalar), reach_marks_context(scalar)
 
     @wp.func
@@ -85,12 +85,9 @@ def reach_marks_kernel(scheme, scalar):
         hj = me.hi
         radius = me.support_h * hj
         r2_max = scalar(1.0 + MARGIN) * radius * radius
-        # j's h level: the first l with h_j <= cap_l (the top level takes every larger h)
-        level = int(0)
-        while level < LEVELS - 1 and hj > nb.level_cap[level]:
-            level += 1
         xj = c.p.points[me.i]
-        query = wp.hash_grid_query(c.active_grids[level], xj, radius, 1)
+        # the active grid of j's h level (kernels/hydro.h_levels, from this substep's h)
+        query = wp.hash_grid_query(c.active_grids[nb.level_of[me.i]], xj, radius, 1)
         k = int(0)
         while wp.hash_grid_query_next(query, k):
             dx = xj - c.p.points[k]
