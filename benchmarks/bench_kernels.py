@@ -2,6 +2,7 @@
 
     python benchmarks/bench_kernels.py [--particles 3000] [--blocks 2] [--timesteps individual|global]
                                        [--gravity direct|tree] [--scene scenes/collision.yaml] [--unrelaxed]
+                                       [--set KEY=VALUE ...]
 
 Runs ``--scene`` (scenes/collision.yaml; scenes/collision_hires.yaml takes its relaxed planets
 from the same cache as a run of that scene) with ``--particles`` per body (relaxed once, cached;
@@ -40,6 +41,7 @@ def main() -> None:
     ap.add_argument("--gravity", default=None, choices=("direct", "tree"), help="default: the scene's")
     ap.add_argument("--scene", default=str(ROOT / "scenes" / "collision.yaml"), help="a two-body planets scene")
     ap.add_argument("--unrelaxed", action="store_true", help="start from the bare bodies (no relaxation, no cache)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene override (repeatable)")
     args = ap.parse_args()
     body = {"particles": args.particles}
     over = {
@@ -59,6 +61,9 @@ def main() -> None:
                 "initial.relax.cache": False,
             }
         )
+    from warpsph.config.scene import parse_override
+
+    over.update(parse_override(text) for text in args.set)
     sim = Simulation(warpsph.load_scene(args.scene, over))
     integ = sim.integrator
     integ.start()
