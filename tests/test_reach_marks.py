@@ -50,10 +50,12 @@ def blocks_of(sim, blocks: int):
 def test_every_active_particle_reaches_every_support_that_contains_it(monkeypatch):
     """At every substep with inactive particles: for each active i, reach_i >= max h_j over
     every j with r_ij < support h_j (cKDTree over all particles at the substep's positions and
-    h). The substeps must include active particles that only the inactive particles' marks
-    cover (a larger-h inactive neighbour beyond every active one's support), or the inactive
-    pass would not be tested; and the reach must be as tight as the brute force's and below
-    h_max for most (else the bound would hold trivially)."""
+    h), and for each inactive particle (a pairwise kick's halo) reach_j >= max h_k over the
+    active k with r_jk < support h_k. The substeps must include active particles that only the
+    inactive particles' marks cover (a larger-h inactive neighbour beyond every active one's
+    support), or the inactive pass would not be tested, and inactive particles inside a larger
+    active support; and the reach must be as tight as the brute force's and below h_max for most
+    (else the bound would hold trivially)."""
     monkeypatch.setenv("WARPSPH_NO_GRAPHS", "1")  # every launch runs, so the hook sees each substep
     seen = []
     original = ForceModel._reach_launches
@@ -75,7 +77,7 @@ def test_every_active_particle_reaches_every_support_that_contains_it(monkeypatc
     sim = Simulation(collision())
     blocks_of(sim, 3)
     assert len(seen) >= 3, "the blocks had too few substeps with inactive particles"
-    only_inactive_covers = tighter_than_h_max = 0
+    only_inactive_covers = tighter_than_h_max = halo_needs_marks = 0
     for x, h, active, reach in seen:
         tree = cKDTree(x)
         needed = h.copy()  # reach_i >= h_i (its own support)
@@ -93,18 +95,27 @@ def test_every_active_particle_reaches_every_support_that_contains_it(monkeypatc
         # last Newton trial of an active particle can leave its mark a relative 1e-5 above its h)
         assert np.mean(reach[i] <= needed[i] * (1.0 + 1e-3)) > 0.99
         tighter_than_h_max += int(np.sum(reach[i] < 0.99 * h.max()))
+        # an inactive particle exchanges pair kicks with the active ones that pair with it
+        # (hydro_kicks: pairwise, its "halo"): its reach must cover every active support that
+        # contains it, which the active particles' density passes marked
+        k = np.flatnonzero(~active)
+        assert np.all(reach[k] >= from_active[k]), "an inactive particle's reach misses an active support"
+        halo_needs_marks += int(np.sum(from_active[k] > h[k]))
+    assert halo_needs_marks > 0, "no inactive particle lay in a larger active support"
     assert only_inactive_covers > 0, "no active particle needed an inactive particle's mark"
     assert tighter_than_h_max > 0.5 * sum(int(a.sum()) for _, _, a, _ in seen)
 
 
-@pytest.mark.parametrize("gravity", ["direct", "tree"])
-def test_the_marks_change_no_bit_of_the_state(monkeypatch, gravity):
+@pytest.mark.parametrize("gravity, kicks", [("direct", "particle"), ("tree", "particle"), ("direct", "pairwise")])
+def test_the_marks_change_no_bit_of_the_state(monkeypatch, gravity, kicks):
     """Two blocks with the reach from the marks and with the reach h_max (ForceModel.
     INDIVIDUAL_MARKS off): the force pass takes the same pairs in the same order (a smaller query
     box keeps the order of the cells it shares with a larger one), so the states, bins and
-    substeps are identical. Both runs take the grid cell of the 25 % quantile of h (the cost
-    model would choose different cells for the two reaches, and another cell orders the
-    candidates differently: tests/test_grid_cell.py). (Where a query box is wider than the grid,
+    substeps are identical. With pairwise kicks the kick pass queries out to the same reach
+    (its inactive halo particles' reach is checked against brute force in the test above). Both
+    runs take the grid cell of the 25 % quantile of h (the cost model would choose different
+    cells for the two reaches, and another cell orders the candidates differently:
+    tests/test_grid_cell.py). (Where a query box is wider than the grid,
     Warp visits each cell once from the box's start, and the order can differ: with 2 x 600
     particles the box of support h_max spans 8 cells of a grid 7 deep, and 7 of the 1200 rows
     then differ by 1e-15. The grid here is deeper than that box.)"""
@@ -116,6 +127,7 @@ def test_the_marks_change_no_bit_of_the_state(monkeypatch, gravity):
         monkeypatch.setattr(ForceModel, "INDIVIDUAL_MARKS", marks)
         scene = collision(1000)
         scene["gravity"]["method"] = gravity
+        scene["integrator"]["hydro_kicks"] = kicks
         sim = Simulation(scene)
         assert sim.model.scheme.marks is marks
         integ = blocks_of(sim, 2)
