@@ -138,3 +138,71 @@ def test_the_marks_change_no_bit_of_the_state(monkeypatch, gravity, kicks):
     assert out[True][2] == out[False][2] and out[True][2] > 2  # several bins in use
     np.testing.assert_array_equal(out[True][1], out[False][1])
     np.testing.assert_array_equal(out[True][0], out[False][0])
+
+
+def test_the_density_list_holds_the_first_trials_candidates_and_changes_no_bit(monkeypatch):
+    """The density pass's list (kernels/pairs/density.py, scheme.density_list): after each
+    substep's density pass, row i of the pair list holds exactly the j within
+    DENSITY_LIST_MARGIN x support x h_i of the first Newton trial (the predicted h_i), checked
+    against a cKDTree search for every active i whose row did not overflow; for most active
+    particles the solved h lies inside that radius, so their later trials walk the list; and
+    three blocks with and without the list (ForceModel.DENSITY_LISTS) give the same state, bins
+    and h bit for bit (the walk takes the grid's pairs in the grid's order)."""
+    from warpsph.config.scheme import DENSITY_LIST_MARGIN
+
+    monkeypatch.setenv("WARPSPH_NO_GRAPHS", "1")  # every launch runs, so the hooks see each substep
+    seen, h_first = [], {}
+    rhs, after = ForceModel.rhs, ForceModel._after_density
+
+    def hooked_rhs(self, Y, F, **kwargs):
+        h_first[id(self)] = self.state.smoothing_length.numpy().astype(np.float64)  # the first trial's h
+        return rhs(self, Y, F, **kwargs)
+
+    def hooked_after(self, Y, marked=True):
+        active = self.state.active.numpy() != 0.0
+        h0 = h_first.pop(id(self), None)
+        if self.scheme.density_list and h0 is not None and active.any():
+            seen.append(
+                (
+                    self.state.points.numpy().astype(np.float64),
+                    h0,
+                    self.state.smoothing_length.numpy().astype(np.float64),
+                    active,
+                    self.fields.pair_list.numpy().copy(),
+                )
+            )
+        after(self, Y, marked)
+
+    out = {}
+    for on in (False, True):
+        monkeypatch.setattr(ForceModel, "DENSITY_LISTS", on)
+        if on:
+            monkeypatch.setattr(ForceModel, "rhs", hooked_rhs)
+            monkeypatch.setattr(ForceModel, "_after_density", hooked_after)
+        sim = Simulation(collision(1000))
+        assert (sim.model.scheme.density_list > 0) is on
+        integ = blocks_of(sim, 3)
+        out[on] = (sim.state.Y.numpy().copy(), integ.time_bin.numpy().copy(), sim.state.smoothing_length.numpy().copy())
+    for a, b in zip(out[True], out[False]):
+        np.testing.assert_array_equal(a, b)
+
+    assert len(seen) >= 5
+    capacity = sim.model.scheme.density_list
+    checked = walkable = evaluated = 0
+    for x, h0, h, active, rows in seen:
+        tree = cKDTree(x)
+        radius = SUPPORT * h0 * DENSITY_LIST_MARGIN
+        for i in np.flatnonzero(active):
+            near = np.asarray(tree.query_ball_point(x[i], r=radius[i] * (1.0 + 1e-12)), dtype=np.int64)
+            r2 = np.sum((x[i] - x[near]) ** 2, axis=1)
+            inside = near[r2 < radius[i] ** 2 * (1.0 - 1e-12)]  # clear of the boundary's last bit
+            evaluated += 1
+            if near.size > capacity:
+                continue
+            listed = set(rows[i, : near.size].tolist()) if near.size == inside.size else None
+            if listed is not None:
+                assert listed == set(inside.tolist()), f"row {i} is not the first trial's candidates"
+                checked += 1
+            walkable += int(SUPPORT * h[i] <= radius[i])
+    assert checked > 0.9 * evaluated, (checked, evaluated)
+    assert walkable > 0.9 * evaluated, (walkable, evaluated)

@@ -87,6 +87,9 @@ class ForceModel:
     #: individual time steps: the reach from marks (the active particles' density passes and the
     #: inactive particles' marks pass) instead of h_max; the pairs summed are unchanged
     INDIVIDUAL_MARKS = True
+    #: individual time steps with the limiter: the density pass's later Newton trials walk the
+    #: candidates its first trial listed (kernels/pairs/density.py); the sums are unchanged
+    DENSITY_LISTS = True
 
     def __init__(self, params: Params, state: ParticleState, internal: dict | None = None, units: Units | None = None):
         """``params``: the run's typed parameters (params.Params); ``internal``: what the initial
@@ -106,6 +109,7 @@ class ForceModel:
             levels_above=self.LEVELS_ABOVE,
             box=box,
             individual_marks=self.INDIVIDUAL_MARKS,
+            density_lists=self.DENSITY_LISTS,
         )
         gas, hydro_cfg = params.gas, params.hydro
         visc = hydro_cfg.viscosity
@@ -356,7 +360,14 @@ class ForceModel:
                 max_iterations=self.h_iterations,
                 iterations=f.iterations,
             )
-        dens = fill(pairs.density_context(s), p=p, reach_parts=self.reach_parts, zeta=f.get("zeta"), **solve)
+        dens = fill(
+            pairs.density_context(s),
+            p=p,
+            reach_parts=self.reach_parts,
+            zeta=f.get("zeta"),
+            pair_list=f.get("pair_list") if self.scheme.density_list else None,
+            **solve,
+        )
         force = fill(
             pairs.force_context(s),
             p=p,

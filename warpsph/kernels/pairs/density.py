@@ -8,6 +8,13 @@ bracket of the root when Newton leaves it. On exit
 Omega_i = 1 + h_i/(d rho_i) sum_j m_j dW_ij/dh (the grad-h term, Price 2012 eq. 30).
 The query radius grows with the trial h, so the grid's cell size only affects speed.
 scheme.fast_h: a converged h_i keeps the rho, Omega of its own pass instead of one more pass.
+scheme.density_list (individual time steps with the pair list, 2-D/3-D): the first trial queries
+out to DENSITY_LIST_MARGIN times its support and lists, in row i of the pair list, the j within
+that radius in traversal order; a later trial, and the final pass, whose support lies inside it
+walks the list instead of querying the grid (the grid where the row overflowed or h grew past
+it). A smaller query box visits the cells it shares with a larger one in the same order, so the
+walk takes the same pairs in the same order as the grid: the sums are the same bit for bit. The
+force pass of the same substep rewrites the rows before the limiter reads them (pair_list.py).
 
 Each pass also, as the scheme asks:
   marks (2-D/3-D reach): raises reach_parts[part, j] to h_i for every j inside the support
@@ -20,10 +27,13 @@ Candidates come in the grid's cell order (neighbour_loop.py), so the sums' order
 """
 
 import functools
+from typing import Any
 
 import warp as wp
 
+from ...config.scheme import DENSITY_LIST_MARGIN
 from ..smoothing import kernel_norm, kernel_shape, kernel_shape_df, softening_dh_shape, support_factor
+from .neighbour_loop import min_image
 from .pass_kernel import PairPass, Traversal, pass_kernel, skip_inactive, sweep_function
 from .structs import neighbours, particles, vector_type
 
@@ -43,6 +53,7 @@ def density_context(scalar):
         reach_parts: wp.array2d(dtype=scalar)  # marks (one row per thread part)
         iterations: wp.array(dtype=int)  # out: Newton iterations per particle
         zeta: wp.array(dtype=scalar)  # out (self-gravity): zeta_i
+        pair_list: wp.array2d(dtype=wp.int32)  # scheme.density_list: the first trial's candidates per row
 
     return DensityContext
 
@@ -59,6 +70,8 @@ def _particle_i(scalar):
         soft2: scalar  # (2 h_i)^2, the gravitational softening's support
         inv_h: scalar
         d: scalar  # the dimension
+        record2: scalar  # scheme.density_list: (the listed radius)^2
+        listed: int  # ... and how many candidates lie inside it
 
     return DensityParticle
 
@@ -72,6 +85,7 @@ def _sums(scalar):
         dphidh: scalar  # sum_{j != i} m_j s(R) (smoothing.softening_dh_shape)
         h: scalar  # adaptive h: the solved h_i (the sums above then are rho_i and its derivatives)
         iterations: int
+        listed: int  # scheme.density_list: candidates listed so far
 
     return DensitySums
 
@@ -102,6 +116,47 @@ def _pair(scalar, KIND, DIM, MARK, ZETA, with_dh: bool):
 
 def _traversal(scheme):
     return Traversal.of(scheme, pair_support=False)
+
+
+def _recording(pair, capacity: int):
+    """``pair`` that also lists j in row i of c.pair_list where r_ij^2 < me.record2 (the first
+    ``capacity``; the count goes on past it)."""
+
+    @wp.func
+    def record(c: Any, me: Any, acc: Any, j: int, dx: Any, hj: Any):
+        if wp.dot(dx, dx) < me.record2:
+            if acc.listed < capacity:
+                c.pair_list[me.i, acc.listed] = j
+            acc.listed += 1
+        return wp.static(pair)(c, me, acc, j, dx, hj)
+
+    return record
+
+
+@wp.func
+def _wide_centre(me: Any):
+    """The first trial's query: DENSITY_LIST_MARGIN times its support."""
+    return me.i, me.hi, me.support_h * type(me.hi)(DENSITY_LIST_MARGIN)
+
+
+def _walk(pair, periodic: bool):
+    """``sweep(c, nb, me, acc)`` over the me.listed candidates of row i, with dx = x_i - x_j
+    from c.p.points (minimum image in a periodic box): the values the grid sweep reads."""
+
+    @wp.func
+    def walk(c: Any, nb: Any, me: Any, acc: Any):
+        p = c.p
+        xi = p.points[me.i]
+        out = acc
+        for m in range(me.listed):
+            j = c.pair_list[me.i, m]
+            dx = xi - p.points[j]
+            if wp.static(periodic):
+                dx = min_image(dx, nb.periods)
+            out = wp.static(pair)(c, me, out, j, dx, me.hi)
+        return out
+
+    return walk
 
 
 @functools.cache
@@ -148,12 +203,19 @@ def density_fixed_h_kernel(scheme, scalar):
 def density_adaptive_h_kernel(scheme, scalar):
     """h_i, rho_i, Omega_i (and the marks, zeta_i) by the Newton solve of the module docstring."""
     KIND, DIM, FAST, MARK, ZETA = scheme.kernel, scheme.dimension, scheme.fast_h, scheme.marks, scheme.zeta
+    LIST = scheme.density_list
     Particle, Sums, Context = _particle_i(scalar), _sums(scalar), density_context(scalar)
     traversal = _traversal(scheme)
     # zeta is summed on the pass whose h is kept: the extra final pass, or with fast every pass
     # (the converged one is the last)
-    trial_sweep = sweep_function(_pair(scalar, KIND, DIM, MARK, ZETA and FAST, True), traversal)
-    final_sweep = sweep_function(_pair(scalar, KIND, DIM, MARK, ZETA, True), traversal)
+    trial_pair = _pair(scalar, KIND, DIM, MARK, ZETA and FAST, True)
+    final_pair = _pair(scalar, KIND, DIM, MARK, ZETA, True)
+    trial_sweep = sweep_function(trial_pair, traversal)
+    final_sweep = sweep_function(final_pair, traversal)
+    # with the list (module docstring): the first trial lists, the later ones walk the list
+    first_sweep = sweep_function(_recording(trial_pair, LIST), traversal, _wide_centre) if LIST else trial_sweep
+    trial_walk = _walk(trial_pair, traversal.periodic) if LIST else trial_sweep
+    final_walk = _walk(final_pair, traversal.periodic) if LIST else final_sweep
 
     def sums_at(sweep):
         @wp.func
@@ -169,14 +231,22 @@ def density_adaptive_h_kernel(scheme, scalar):
             acc.rho = scalar(0.0)
             acc.dwdh = scalar(0.0)
             acc.dphidh = scalar(0.0)
+            acc.listed = 0
             acc = sweep(c, nb, me, acc)
             sigma = kernel_norm(KIND, DIM, hi)
             # dphi/dh = -s(R)/h^2 (smoothing.softening_dh_shape)
-            return sigma * acc.rho, -sigma * me.inv_h * acc.dwdh, -me.inv_h * me.inv_h * acc.dphidh
+            return sigma * acc.rho, -sigma * me.inv_h * acc.dwdh, -me.inv_h * me.inv_h * acc.dphidh, acc.listed
 
         return sums
 
     trial_sums, final_sums = sums_at(trial_sweep), sums_at(final_sweep)
+    first_sums, trial_walk_sums, final_walk_sums = sums_at(first_sweep), sums_at(trial_walk), sums_at(final_walk)
+
+    @wp.func
+    def walkable(me: Particle, hi: scalar):
+        """The listed candidates hold every j within support h_i (scheme.density_list)."""
+        support = me.support_h * hi
+        return me.listed <= LIST and support * support <= me.record2
 
     @wp.func
     def init(c: Context, i: int, part: int):
@@ -202,9 +272,21 @@ def density_adaptive_h_kernel(scheme, scalar):
         converged = int(0)
         bracket_lo = c.h_min
         bracket_hi = c.h_max_allowed
+        listed = int(0)
         while it < c.max_iterations and converged == 0:
             me.hi = hi
-            rho, sum_dwdh, sum_dphidh = trial_sums(c, nb, me)
+            if wp.static(LIST > 0):
+                if it == 0:
+                    wide = me.support_h * hi * scalar(DENSITY_LIST_MARGIN)
+                    me.record2 = wide * wide
+                    rho, sum_dwdh, sum_dphidh, listed = first_sums(c, nb, me)
+                    me.listed = listed
+                elif walkable(me, hi):
+                    rho, sum_dwdh, sum_dphidh, listed = trial_walk_sums(c, nb, me)
+                else:
+                    rho, sum_dwdh, sum_dphidh, listed = trial_sums(c, nb, me)
+            else:
+                rho, sum_dwdh, sum_dphidh, listed = trial_sums(c, nb, me)
             rho_h = mi * wp.pow(c.eta / hi, d)
             f = rho - rho_h
             # Newton on the neighbour number rho h^d / m - eta^d, which increases monotonically
@@ -241,7 +323,13 @@ def density_adaptive_h_kernel(scheme, scalar):
             again = converged == 0
         if again:
             me.hi = hi
-            rho, sum_dwdh, sum_dphidh = final_sums(c, nb, me)
+            if wp.static(LIST > 0):
+                if walkable(me, hi):
+                    rho, sum_dwdh, sum_dphidh, listed = final_walk_sums(c, nb, me)
+                else:
+                    rho, sum_dwdh, sum_dphidh, listed = final_sums(c, nb, me)
+            else:
+                rho, sum_dwdh, sum_dphidh, listed = final_sums(c, nb, me)
         out.h = hi
         out.iterations = it
         out.rho = rho
