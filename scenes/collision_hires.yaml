@@ -4,10 +4,11 @@
 # Each planet is relaxed once for 5-6 t_dyn (global steps) and cached in ~/.cache/warpsph/relaxed,
 # then the collision runs with individual time steps and tree gravity.
 # Run time measured on a 2-core CPU with nothing else running (python benchmarks/bench_hires.py
-# --global-steps 3, from the relaxed planets' first blocks): about 42 min of relaxation (once,
-# cached; 2364 global steps), then 0.32-0.33 wall s per simulated s, about 7.2 h to t_end (global
-# steps: 14.1 h); a real run to first contact (4500 s) stepped at 0.334 wall s per simulated s
-# (docs/timesteps.md, "The high-resolution collision").
+# --blocks 8, from the relaxed planets' first blocks): about 42 min of relaxation (once, cached;
+# 2364 global steps), then 0.25 wall s per simulated s, about 5.5 h to t_end (global steps, on a
+# slower day: 14.1 h); a real run stepped at 0.33 wall s per simulated s to first contact (4500 s)
+# and at 0.24 on through the impact and the graze to 16 870 s (docs/timesteps.md, "The
+# high-resolution collision").
 # Checkpoints every 10 min of wall time: python -m warpsph --resume OUT continues.
 
 scene:
