@@ -206,3 +206,27 @@ def test_the_density_list_holds_the_first_trials_candidates_and_changes_no_bit(m
             walkable += int(SUPPORT * h[i] <= radius[i])
     assert checked > 0.9 * evaluated, (checked, evaluated)
     assert walkable > 0.9 * evaluated, (walkable, evaluated)
+
+
+def test_the_density_list_changes_no_bit_of_global_steps(monkeypatch):
+    """Global steps list too (adaptive h, 3-D): four steps of the 2 x 1000 collision with and
+    without the density list give the same state and h bit for bit, and the list's rows were
+    written (the first trial listed every particle's candidates). tests/reference_cases.py
+    --check --long compares every shipped kind of run with the stored results bit for bit."""
+    out = {}
+    for on in (True, False):
+        monkeypatch.setattr(ForceModel, "DENSITY_LISTS", on)
+        scene = collision(1000)
+        scene["integrator"]["timesteps"] = "global"
+        sim = Simulation(scene)
+        assert (sim.model.scheme.density_list > 0) is on and not sim.model.scheme.pair_list
+        integ = sim.integrator
+        integ.start()
+        for _ in range(4):
+            integ.step(integ.dt_next)
+        out[on] = (sim.state.Y.numpy().copy(), sim.state.smoothing_length.numpy().copy())
+        if on:  # each row starts with a particle's first neighbours, never all zero
+            rows = sim.model.fields.pair_list.numpy()
+            assert np.all(rows.max(axis=1) > 0)
+    for a, b in zip(out[True], out[False]):
+        np.testing.assert_array_equal(a, b)

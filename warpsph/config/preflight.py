@@ -10,7 +10,8 @@ Estimates (per particle, float64; float32 halves the arrays but not the bookkeep
 * memory: ``BYTES_PER_PARTICLE`` covers the state, derivative and integrator stage rows (rk45
   keeps seven derivative rows of 7 values), neighbour-grid, gravity-tree and host-copy arrays;
   measured peaks (benchmarks/bench_memory.py): 1660 bytes (tube, rk45, 400 000 particles) and
-  4250 bytes (planet, tree gravity, 100 000 particles), kernel modules included;
+  4748 bytes (planet, tree gravity, 100 000 particles, with the density pass's candidate list
+  of 512 bytes), kernel modules included;
 * disk: ``OUTPUT_BYTES_PER_PARTICLE`` per output (an HDF5 snapshot and a VTK frame with about a
   dozen values each) plus ``checkpoints.keep`` checkpoints of ``CHECKPOINT_BYTES_PER_PARTICLE``;
 * steps: t_end over the largest step any explicit scheme here survives, ``STEP_STABILITY_LIMIT``

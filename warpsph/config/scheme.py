@@ -98,9 +98,10 @@ SMOOTHING_KERNELS = {
 #: Evrard sphere at 10 000 particles (t = 0 .. 0.1) has 60 pairs per update on average, at most 83;
 #: the 2 x 3000 collision (t = 0 .. 1000 s) 73, at most 92
 PAIR_LIST_CAPACITY = 128
-#: ... and with adaptive h (2-D/3-D) the density pass's first Newton trial lists, in the same
-#: rows, the candidates within this factor of its support; the later trials and the final pass
-#: of that particle walk the list while their support stays inside it (kernels/pairs/density.py).
+#: With adaptive h (2-D/3-D, global or individual steps) the density pass's first Newton trial
+#: lists, in rows of the same capacity (the same rows where the limiter has a pair list), the
+#: candidates within this factor of its support; the later trials and the final pass of that
+#: particle walk the list while their support stays inside it (kernels/pairs/density.py).
 #: Measured, the solved h against the predicted one it starts from: on the Evrard collapse
 #: (10 000 asked for, 60 blocks) 99 % within 1.5 %, 0.2 % beyond 2 %; on the 2 x 3000
 #: collision all within 3e-5. A larger margin lists more candidates than the walks save.
@@ -140,7 +141,7 @@ class HydroScheme:
     individual: bool  # individual time steps: the pair kernels evaluate only the active particles
     pair_kicks: bool = False  # individual time steps with pairwise hydrodynamic kicks (kernels/pairs/pair_kicks.py)
     pair_list: int = 0  # capacity of the force pass's pair list for the limiter (kernels/pairs/pair_list.py); 0: none
-    density_list: int = 0  # capacity of the density pass's candidate list (the same rows); 0: none
+    density_list: int = 0  # capacity of the density pass's candidate list (kernels/pairs/density.py); 0: none
 
     @property
     def periodic(self) -> bool:
@@ -168,9 +169,9 @@ class HydroScheme:
         used if ``reach`` (2-D/3-D: from ``levels_above`` particles on, with ``levels`` h-level
         grids); ``individual_marks``: with individual time steps the reach comes from marks too
         (the active particles' density passes and the inactive particles' marks pass,
-        kernels/pairs/reach_marks.py), else it is h_max; ``density_lists``: with the pair list,
-        the adaptive-h density pass walks a list of its first trial's candidates in its later
-        trials. They change the cost, never the pairs summed or their order."""
+        kernels/pairs/reach_marks.py), else it is h_max; ``density_lists``: the adaptive-h
+        density pass (2-D/3-D) walks a list of its first trial's candidates in its later trials.
+        They change the cost, never the pairs summed or their order."""
         hydro, visc = params.hydro, params.hydro.viscosity
         kernel, support = SMOOTHING_KERNELS[hydro.kernel]
         switch = ViscositySwitchKind.named(visc.switch)
@@ -214,9 +215,5 @@ class HydroScheme:
             individual=individual,
             pair_kicks=individual and HydroKicks.named(integ.hydro_kicks) is HydroKicks.PAIRWISE,
             pair_list=PAIR_LIST_CAPACITY if individual and integ.limiter else 0,
-            density_list=(
-                PAIR_LIST_CAPACITY
-                if individual and integ.limiter and adaptive and density_lists and dimension > 1
-                else 0
-            ),
+            density_list=PAIR_LIST_CAPACITY if adaptive and density_lists and dimension > 1 else 0,
         )

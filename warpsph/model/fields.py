@@ -109,7 +109,9 @@ def hydro_fields(scheme) -> list[Field]:
     iterations: the h solver's count. Individual time steps: halo (the inactive neighbours of
     active particles, pairwise kicks) and step_done (the step each particle finished at a
     substep) and, with the limiter, the force pass's pair list (kernels/pairs/pair_list.py: not
-    checkpointed, each substep's force pass rewrites it before the limiter reads it)."""
+    checkpointed, each substep's force pass rewrites it before the limiter reads it). With
+    adaptive h in 2-D/3-D the density pass lists its first trial's candidates in the same rows
+    (kernels/pairs/density.py; rewritten by every density pass before its later trials read them)."""
     individual, gradients = scheme.individual, scheme.velocity_gradients
     switch = scheme.switch != 0
     out = []
@@ -130,7 +132,8 @@ def hydro_fields(scheme) -> list[Field]:
     if individual:
         out.append(Field("halo"))
         out.append(Field("step_done"))
+    if scheme.pair_list or scheme.density_list:  # the two lists share the rows (both PAIR_LIST_CAPACITY)
+        out.append(Field("pair_list", dtype=INT, columns=max(scheme.pair_list, scheme.density_list)))
     if scheme.pair_list:
-        out.append(Field("pair_list", dtype=INT, columns=scheme.pair_list))
         out.append(Field("pair_count", dtype=INT))
     return out

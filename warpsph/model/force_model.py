@@ -87,8 +87,8 @@ class ForceModel:
     #: individual time steps: the reach from marks (the active particles' density passes and the
     #: inactive particles' marks pass) instead of h_max; the pairs summed are unchanged
     INDIVIDUAL_MARKS = True
-    #: individual time steps with the limiter: the density pass's later Newton trials walk the
-    #: candidates its first trial listed (kernels/pairs/density.py); the sums are unchanged
+    #: adaptive h (2-D/3-D): the density pass's later Newton trials walk the candidates its
+    #: first trial listed (kernels/pairs/density.py); the sums are unchanged
     DENSITY_LISTS = True
 
     def __init__(self, params: Params, state: ParticleState, internal: dict | None = None, units: Units | None = None):
@@ -322,6 +322,8 @@ class ForceModel:
         nb.periods = self.state.vector(*self.scheme.period)
         nb.reduced = self.reducer.slots
         nb.h_max_slot = self.h_max_slot
+        nb.cell_width_inv = s(1.0 / g.cell_size)
+        nb.min_dim = min([int(d) for d in g.dims if int(d) > 1], default=1 << 30)
         if self.scheme.reach:
             nb.reach = self.fields.reach
         if self.scheme.levels:

@@ -8,12 +8,15 @@ bracket of the root when Newton leaves it. On exit
 Omega_i = 1 + h_i/(d rho_i) sum_j m_j dW_ij/dh (the grad-h term, Price 2012 eq. 30).
 The query radius grows with the trial h, so the grid's cell size only affects speed.
 scheme.fast_h: a converged h_i keeps the rho, Omega of its own pass instead of one more pass.
-scheme.density_list (individual time steps with the pair list, 2-D/3-D): the first trial queries
-out to DENSITY_LIST_MARGIN times its support and lists, in row i of the pair list, the j within
-that radius in traversal order; a later trial, and the final pass, whose support lies inside it
-walks the list instead of querying the grid (the grid where the row overflowed or h grew past
-it). A smaller query box visits the cells it shares with a larger one in the same order, so the
-walk takes the same pairs in the same order as the grid: the sums are the same bit for bit. The
+scheme.density_list (2-D/3-D): the first trial queries out to DENSITY_LIST_MARGIN times its
+support and lists, in row i of the pair list, the j within that radius in traversal order; a
+later trial, and the final pass, whose support lies inside it walks the list instead of querying
+the grid (the grid where the row overflowed or h grew past it). A smaller query box visits the
+cells it shares with a larger one in the same order, so the walk takes the same pairs in the
+same order as the grid: the sums are the same bit for bit. That holds while the larger box
+spans fewer cells than the grid along every axis of more than one cell (Warp visits a wider
+box's cells once, from the box's start, so two boxes can then take them in different orders):
+a particle whose listed box could span the grid takes no list. With individual time steps the
 force pass of the same substep rewrites the rows before the limiter reads them (pair_list.py).
 
 Each pass also, as the scheme asks:
@@ -278,9 +281,13 @@ def density_adaptive_h_kernel(scheme, scalar):
             if wp.static(LIST > 0):
                 if it == 0:
                     wide = me.support_h * hi * scalar(DENSITY_LIST_MARGIN)
-                    me.record2 = wide * wide
-                    rho, sum_dwdh, sum_dphidh, listed = first_sums(c, nb, me)
-                    me.listed = listed
+                    if scalar(2.0) * wide * nb.cell_width_inv + scalar(2.0) < scalar(nb.min_dim):
+                        me.record2 = wide * wide
+                        rho, sum_dwdh, sum_dphidh, listed = first_sums(c, nb, me)
+                        me.listed = listed
+                    else:  # a box that spans the grid (see the module docstring): no list
+                        me.listed = LIST + 1
+                        rho, sum_dwdh, sum_dphidh, listed = trial_sums(c, nb, me)
                 elif walkable(me, hi):
                     rho, sum_dwdh, sum_dphidh, listed = trial_walk_sums(c, nb, me)
                 else:

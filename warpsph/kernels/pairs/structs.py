@@ -56,6 +56,8 @@ def neighbours(scalar):
         level_grids: wp.array(dtype=wp.uint64)  # h-level grids (neighbours.LevelGrids)
         level_cap: wp.array(dtype=scalar)  # the largest h of each level
         level_of: wp.array(dtype=wp.int32)  # level of each particle
+        cell_width_inv: scalar  # 1 / the grid's cell (the cell-ordered grid has the same cells)
+        min_dim: int  # the grid's fewest cells along an axis of more than one cell (1 << 30: none)
 
     return Neighbours
 
