@@ -36,7 +36,7 @@ import warp as wp
 
 from ...config.scheme import DENSITY_LIST_MARGIN
 from ..smoothing import kernel_norm, kernel_shape, kernel_shape_df, softening_dh_shape, support_factor
-from .neighbour_loop import min_image
+from .pair_list import list_walk, record_pair
 from .pass_kernel import PairPass, Traversal, pass_kernel, skip_inactive, sweep_function
 from .structs import neighbours, particles, vector_type
 
@@ -128,9 +128,7 @@ def _recording(pair, capacity: int):
     @wp.func
     def record(c: Any, me: Any, acc: Any, j: int, dx: Any, hj: Any):
         if wp.dot(dx, dx) < me.record2:
-            if acc.listed < capacity:
-                c.pair_list[me.i, acc.listed] = j
-            acc.listed += 1
+            acc.listed = record_pair(c.pair_list, me.i, acc.listed, j, capacity)
         return wp.static(pair)(c, me, acc, j, dx, hj)
 
     return record
@@ -143,23 +141,14 @@ def _wide_centre(me: Any):
 
 
 def _walk(pair, periodic: bool):
-    """``sweep(c, nb, me, acc)`` over the me.listed candidates of row i, with dx = x_i - x_j
-    from c.p.points (minimum image in a periodic box): the values the grid sweep reads."""
+    """``sweep(c, nb, me, acc)`` over the me.listed candidates of row i (pair_list.list_walk)."""
+    walk = list_walk(pair, periodic, with_h=False)
 
     @wp.func
-    def walk(c: Any, nb: Any, me: Any, acc: Any):
-        p = c.p
-        xi = p.points[me.i]
-        out = acc
-        for m in range(me.listed):
-            j = c.pair_list[me.i, m]
-            dx = xi - p.points[j]
-            if wp.static(periodic):
-                dx = min_image(dx, nb.periods)
-            out = wp.static(pair)(c, me, out, j, dx, me.hi)
-        return out
+    def sweep(c: Any, nb: Any, me: Any, acc: Any):
+        return walk(c, nb, me, acc, me.i, me.listed)
 
-    return walk
+    return sweep
 
 
 @functools.cache

@@ -30,13 +30,37 @@ def record_pair(pair_list: Any, i: int, listed: int, j: int, capacity: int):
     return listed + 1
 
 
+def list_walk(pair, periodic: bool, with_h: bool = True):
+    """``walk(c, nb, me, acc, i, count) -> acc``: ``pair`` folded over the first ``count`` entries
+    of row i of ``c.pair_list``, with dx = x_i - x_j from ``c.p.points`` (minimum image in a
+    periodic box) and h_j = ``c.p.h[j]`` (``with_h``; else h_j is passed as 0 and not read): the
+    values the grid sweep reads."""
+
+    @wp.func
+    def walk(c: Any, nb: Any, me: Any, acc: Any, i: int, count: int):
+        p = c.p
+        xi = p.points[i]
+        out = acc
+        for m in range(count):
+            j = c.pair_list[i, m]
+            dx = xi - p.points[j]
+            if wp.static(periodic):
+                dx = min_image(dx, nb.periods)
+            hj = type(xi[0])(0.0)
+            if wp.static(with_h):
+                hj = p.h[j]
+            out = wp.static(pair)(c, me, out, j, dx, hj)
+        return out
+
+    return walk
+
+
 def listed_sweep(pair, traversal, capacity: int, centre=default_centre):
     """``sweep(c, nb, me, acc) -> acc`` (pass_kernel.sweep_function's signature): ``pair`` folded
-    over particle i's listed pairs (``c.pair_list``, ``c.pair_count``), with dx = x_i - x_j from
-    ``c.p.points`` (minimum image in a periodic box) and h_j = ``c.p.h[j]``, the values the grid
-    sweep reads; the grid sweep where i's pairs did not fit."""
+    over particle i's listed pairs (``c.pair_list``, ``c.pair_count``; list_walk); the grid sweep
+    where i's pairs did not fit."""
     grid_sweep = sweep_function(pair, traversal, centre)
-    PERIODIC = traversal.periodic
+    walk = list_walk(pair, traversal.periodic)
 
     @wp.func
     def sweep(c: Any, nb: Any, me: Any, acc: Any):
@@ -46,14 +70,7 @@ def listed_sweep(pair, traversal, capacity: int, centre=default_centre):
         if count > capacity:
             out = grid_sweep(c, nb, me, acc)
         else:
-            p = c.p
-            xi = p.points[i]
-            for m in range(count):
-                j = c.pair_list[i, m]
-                dx = xi - p.points[j]
-                if wp.static(PERIODIC):
-                    dx = min_image(dx, nb.periods)
-                out = wp.static(pair)(c, me, out, j, dx, p.h[j])
+            out = walk(c, nb, me, acc, i, count)
         return out
 
     return sweep
