@@ -240,6 +240,23 @@ def density_adaptive_h_kernel(scheme, scalar):
         support = me.support_h * hi
         return me.listed <= LIST and support * support <= me.record2
 
+    def listed_or_grid(walk_sums, grid_sums):
+        """The sums at me.hi from the list where it holds them, else from the grid."""
+
+        @wp.func
+        def sums(c: Context, nb: neighbours(scalar), me: Particle):
+            if wp.static(LIST > 0):
+                if walkable(me, me.hi):
+                    return walk_sums(c, nb, me)
+            return grid_sums(c, nb, me)
+
+        return sums
+
+    later_trial_sums, last_sums = (
+        listed_or_grid(trial_walk_sums, trial_sums),
+        listed_or_grid(final_walk_sums, final_sums),
+    )
+
     @wp.func
     def init(c: Context, i: int, part: int):
         hi = c.p.h[i]
@@ -267,22 +284,18 @@ def density_adaptive_h_kernel(scheme, scalar):
         listed = int(0)
         while it < c.max_iterations and converged == 0:
             me.hi = hi
+            listing = False
             if wp.static(LIST > 0):
                 if it == 0:
                     wide = me.support_h * hi * scalar(DENSITY_LIST_MARGIN)
+                    me.listed = LIST + 1  # a box that spans the grid (module docstring) takes no list
                     if scalar(2.0) * wide * nb.cell_width_inv + scalar(2.0) < scalar(nb.min_dim):
                         me.record2 = wide * wide
+                        listing = True
                         rho, sum_dwdh, sum_dphidh, listed = first_sums(c, nb, me)
                         me.listed = listed
-                    else:  # a box that spans the grid (see the module docstring): no list
-                        me.listed = LIST + 1
-                        rho, sum_dwdh, sum_dphidh, listed = trial_sums(c, nb, me)
-                elif walkable(me, hi):
-                    rho, sum_dwdh, sum_dphidh, listed = trial_walk_sums(c, nb, me)
-                else:
-                    rho, sum_dwdh, sum_dphidh, listed = trial_sums(c, nb, me)
-            else:
-                rho, sum_dwdh, sum_dphidh, listed = trial_sums(c, nb, me)
+            if not listing:
+                rho, sum_dwdh, sum_dphidh, listed = later_trial_sums(c, nb, me)
             rho_h = mi * wp.pow(c.eta / hi, d)
             f = rho - rho_h
             # Newton on the neighbour number rho h^d / m - eta^d, which increases monotonically
@@ -319,13 +332,7 @@ def density_adaptive_h_kernel(scheme, scalar):
             again = converged == 0
         if again:
             me.hi = hi
-            if wp.static(LIST > 0):
-                if walkable(me, hi):
-                    rho, sum_dwdh, sum_dphidh, listed = final_walk_sums(c, nb, me)
-                else:
-                    rho, sum_dwdh, sum_dphidh, listed = final_sums(c, nb, me)
-            else:
-                rho, sum_dwdh, sum_dphidh, listed = final_sums(c, nb, me)
+            rho, sum_dwdh, sum_dphidh, listed = last_sums(c, nb, me)
         out.h = hi
         out.iterations = it
         out.rho = rho
