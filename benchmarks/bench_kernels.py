@@ -2,10 +2,11 @@
 
     python benchmarks/bench_kernels.py [--particles 3000] [--blocks 2] [--timesteps individual|global]
                                        [--gravity direct|tree] [--scene scenes/collision.yaml] [--unrelaxed]
-                                       [--set KEY=VALUE ...]
+                                       [--set KEY=VALUE ...] [--no-density-list]
 
 Runs ``--scene`` (scenes/collision.yaml; scenes/collision_hires.yaml takes its relaxed planets
-from the same cache as a run of that scene) with ``--particles`` per body (relaxed once, cached;
+from the same cache as a run of that scene; another scene, e.g. scenes/evrard.yaml, gets
+``--particles`` as initial.particles) with ``--particles`` per body (relaxed once, cached;
 ``--unrelaxed``: the bare bodies) for ``--blocks``
 steps of the time loop (blocks with individual steps) with WARPSPH_THREADS=1 and
 WARPSPH_NO_GRAPHS=1, every warp.launch timed by kernel name, and prints the kernels by total
@@ -39,18 +40,30 @@ def main() -> None:
     ap.add_argument("--blocks", type=int, default=2)
     ap.add_argument("--timesteps", default="individual", choices=("individual", "global"))
     ap.add_argument("--gravity", default=None, choices=("direct", "tree"), help="default: the scene's")
-    ap.add_argument("--scene", default=str(ROOT / "scenes" / "collision.yaml"), help="a two-body planets scene")
+    ap.add_argument(
+        "--scene", default=str(ROOT / "scenes" / "collision.yaml"), help="a two-body planets scene, or another"
+    )
     ap.add_argument("--unrelaxed", action="store_true", help="start from the bare bodies (no relaxation, no cache)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene override (repeatable)")
+    ap.add_argument(
+        "--no-density-list", action="store_true", help="the density pass without its candidate list (ForceModel)"
+    )
     args = ap.parse_args()
-    body = {"particles": args.particles}
+    if args.no_density_list:
+        from warpsph.model.force_model import ForceModel
+
+        ForceModel.DENSITY_LISTS = False
     over = {
-        "initial.bodies": [body, body],
         "integrator.timesteps": args.timesteps,
         "time.t_end": 1e9,
         "output.vtk": False,
         "output.snapshots": False,
     }
+    if warpsph.load_scene(args.scene)["initial"]["kind"] == "planets":
+        body = {"particles": args.particles}
+        over["initial.bodies"] = [body, body]
+    else:  # e.g. scenes/evrard.yaml: --particles asked for
+        over["initial.particles"] = args.particles
     if args.gravity:
         over["gravity.method"] = args.gravity
     if args.unrelaxed:
@@ -92,9 +105,13 @@ def main() -> None:
     )
     total = sum(seconds.values())
     print(
-        f"2 x {args.particles}, {args.timesteps} steps, {args.blocks} blocks: {wall:.2f} s, {per_particle:.2f} "
+        f"{n} particles, {args.timesteps} steps, {args.blocks} blocks: {wall:.2f} s, {per_particle:.2f} "
         f"force evaluations per particle; launches {total:.2f} s"
     )
+    density = sum(s for name, s in seconds.items() if name.startswith("pair_pass__density"))
+    forces = seconds.get("pair_pass__hydro_forces", 0.0)
+    if forces:  # the force pass as the yardstick of a change to the density pass
+        print(f"density pass / force pass: {density / forces:.3f}")
     print("| kernel | calls | s | share of the launches |")
     print("|---|---|---|---|")
     for name, s in seconds.most_common(12):
